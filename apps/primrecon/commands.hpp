@@ -1,0 +1,11 @@
+// Each subcommand lives in cmd_<name>.cpp and registers itself on the app here.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace primrecon::cli {
+
+// Registration functions, one per subcommand (cmd_<name>.cpp).
+
+}  // namespace primrecon::cli
