@@ -31,6 +31,7 @@ find_package(CLI11 REQUIRED)
 add_subdirectory(src/core)
 add_subdirectory(src/spatial)
 add_subdirectory(src/primitives)
+add_subdirectory(src/rpd)
 
 add_subdirectory(apps/primrecon)
 

@@ -1,0 +1,8 @@
+# rpd: restricted power diagram (and Voronoi, equal weights) of seeds on a triangle mesh, its dual
+# restricted Delaunay triangulation and the repair of that dual. CGAL (AABB tree, exact numbers)
+# stays inside the .cpp files.
+find_package(CGAL REQUIRED)
+primrecon_module(rpd
+  SOURCES restricted_power_diagram.cpp
+  DEPS primrecon::core primrecon::spatial
+  PRIVATE_DEPS CGAL::CGAL)

@@ -1,0 +1,113 @@
+// The restricted power diagram (RPD) of weighted seeds on a triangle mesh, and its dual, the
+// restricted Delaunay triangulation (RDT), repaired into a closed, oriented 2-manifold. With no
+// weights it is the restricted Voronoi diagram (RVD) of stage 1; stage 5 passes the weights of
+// the paper's equation (3.2).
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/params.hpp"
+#include "core/types.hpp"
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace primrecon {
+
+struct RpdParams {
+  // Nearest seeds fetched per seed as candidate bisectors (default 20). Only a speed knob: a
+  // security-radius test fetches more whenever these cannot prove the cell complete, so the
+  // result does not depend on it.
+  int neighbours = 20;
+  // Project the seeds onto the surface (closest point) before computing the cells (default
+  // true, as in the paper's §2.7). The dual keeps the seeds' original positions as vertices.
+  bool project_seeds = true;
+  // Keep the clipped cell polygons in RpdResult::cells, for export or inspection (default false;
+  // costs memory proportional to the number of cell pieces).
+  bool keep_cells = false;
+  // Repair the dual into a closed 2-manifold (default true). When false, `dual` holds the raw
+  // restricted Delaunay triangles, deduplicated and sorted.
+  bool repair = true;
+  // Largest hole, in boundary edges, that the repair fills (default 32 edges). Larger holes are
+  // left open and counted in RpdDiagnostics::holes_left.
+  int max_hole_edges = 32;
+
+  void visit(ParamVisitor& v) {
+    v.field("neighbours", neighbours, "candidate neighbour seeds per seed (count; more fetched when needed)");
+    v.field("project_seeds", project_seeds, "project seeds onto the surface before building cells");
+    v.field("keep_cells", keep_cells, "keep the restricted cell polygons in the result");
+    v.field("repair", repair, "repair the dual into a closed, oriented 2-manifold");
+    v.field("max_hole_edges", max_hole_edges, "largest hole filled by the repair (boundary edges)");
+  }
+};
+
+// The part of one seed's power cell inside one surface triangle: a convex polygon in that
+// triangle's plane, counter-clockwise seen from the side the triangle's normal points to.
+struct RestrictedCell {
+  int seed = -1;
+  int surface_face = -1;
+  std::vector<Vec3> polygon;
+};
+
+struct RpdDiagnostics {
+  std::size_t seeds = 0;
+  std::size_t surface_faces = 0;
+  std::size_t seeds_projected = 0;          // seeds farther than 1e-12 x bbox diagonal from the surface
+  double max_projection_distance = 0.0;     // largest seed-to-surface distance, in input length units
+  std::size_t cell_pieces = 0;              // (seed, surface triangle) pairs with a non-empty polygon
+  std::size_t neighbour_refetches = 0;      // cells whose candidate list had to be enlarged
+  std::size_t exact_fallbacks = 0;          // predicate evaluations the floating-point filter could not decide
+  std::size_t perturbed_ties = 0;           // exact ties decided by the symbolic perturbation
+
+  std::size_t dual_raw = 0;                 // restricted Delaunay triangles found (before any repair)
+  std::size_t dual_duplicates = 0;          // triangles on the same three seeds found twice, dropped
+  std::size_t nonmanifold_removed = 0;      // triangles removed at edges with more than two faces
+  std::size_t nonmanifold_vertex_removed = 0;  // triangles removed to split non-manifold vertices
+  std::size_t holes_filled = 0;
+  std::size_t hole_triangles_added = 0;
+  std::size_t holes_left = 0;               // boundary loops too large (or impossible) to fill
+  std::size_t orientation_flips = 0;        // triangles re-oriented to agree with their component
+  std::size_t isolated_seeds = 0;           // seeds in no triangle of the final dual (includes hidden ones)
+
+  double seconds_projection = 0.0;
+  double seconds_cells = 0.0;
+  double seconds_repair = 0.0;
+};
+
+struct RpdResult {
+  // Vertices = the seeds as given (not projected), faces = the (repaired) restricted Delaunay
+  // triangulation, oriented like the surface's faces (outward for an outward-oriented surface).
+  TriangleMesh dual;
+  // Non-empty pieces of the restricted cells, sorted by (seed, surface_face); only when
+  // RpdParams::keep_cells.
+  std::vector<RestrictedCell> cells;
+  // Seeds whose power cell misses the surface (hidden by heavier neighbours, or duplicates of a
+  // lower-indexed seed), in increasing order.
+  std::vector<int> hidden_seeds;
+  RpdDiagnostics diagnostics;
+};
+
+// Power distance |x - p|^2 - w_p. `weights` is empty (RVD: all weights 0) or one weight per seed,
+// in squared length units. Ties (four cells through one point, cocircular seeds) are broken by a
+// symbolic perturbation of the weights, w_i - eps * i, decided with exact arithmetic, so every
+// restricted Delaunay triangle is decided once and consistently.
+// Throws InputError for an empty surface, no seeds, non-finite coordinates or weights, or a
+// weight count that differs from the seed count; Cancelled through the Context's progress.
+RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, const std::vector<Vec3>& seeds,
+                                   const std::vector<double>& weights, const RpdParams& params);
+
+// Shorthand for the equal-weight case (stage 1).
+inline RpdResult restricted_voronoi_diagram(Context& ctx, const TriangleMesh& surface,
+                                            const std::vector<Vec3>& seeds, const RpdParams& params) {
+  return restricted_power_diagram(ctx, surface, seeds, {}, params);
+}
+
+// Writes the cell polygons as an OBJ file (one `f` per piece, `g seed_<i>` groups), atomically
+// (temporary file renamed on success). Throws InputError when the file cannot be written.
+void write_cells_obj(const std::string& path, const std::vector<RestrictedCell>& cells);
+
+// Area of every seed's restricted cell (sum over its pieces); seeds without a cell get 0.
+std::vector<double> cell_areas(const std::vector<RestrictedCell>& cells, std::size_t seed_count);
+
+}  // namespace primrecon
