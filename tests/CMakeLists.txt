@@ -15,3 +15,4 @@ endfunction()
 
 primrecon_test(test_core SOURCES test_core.cpp LIBS primrecon::core)
 primrecon_test(test_kdtree SOURCES test_kdtree.cpp LIBS primrecon::spatial)
+primrecon_test(test_fit SOURCES test_fit.cpp LIBS primrecon::primitives)

@@ -1,0 +1,425 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "primitives/fit.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace primrecon {
+
+namespace {
+
+// The patch copied into contiguous arrays, evenly subsampled to params.max_points.
+struct Patch {
+  std::vector<Vec3> p, n;
+  Vec3 centroid = Vec3::Zero();
+  double diagonal = 0.0;
+};
+
+Patch gather(const FitData& data, const FitParams& params) {
+  Patch patch;
+  const std::size_t m = data.size();
+  const std::size_t cap = std::size_t(std::max(params.max_points, 16));
+  const double stride = m > cap ? double(m) / double(cap) : 1.0;
+  const std::size_t count = m > cap ? cap : m;
+  patch.p.reserve(count);
+  if (data.has_normals()) patch.n.reserve(count);
+  Box3 box;
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::size_t i = std::min(m - 1, std::size_t(double(k) * stride));
+    patch.p.push_back(data.point(i));
+    if (data.has_normals()) patch.n.push_back(data.normal(i));
+    box.extend(patch.p.back());
+    patch.centroid += patch.p.back();
+  }
+  if (count) patch.centroid /= double(count);
+  patch.diagonal = box.diagonal();
+  return patch;
+}
+
+Vec3 perpendicular(const Vec3& a) {
+  const Vec3 t = std::abs(a.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  return a.cross(t).normalized();
+}
+
+Fit evaluate(const Patch& patch, const Primitive& prim) {
+  Fit f;
+  f.primitive = prim;
+  double sd = 0, sa = 0;
+  for (std::size_t i = 0; i < patch.p.size(); ++i) {
+    const double d = signed_distance(prim, patch.p[i]);
+    sd += d * d;
+    if (!patch.n.empty()) {
+      const double c = std::min(1.0, std::abs(patch.n[i].dot(normal_at(prim, patch.p[i]))));
+      const double a = std::acos(c);
+      sa += a * a;
+    }
+  }
+  const double m = double(std::max<std::size_t>(1, patch.p.size()));
+  f.rms = std::sqrt(sd / m);
+  f.normal_rms = patch.n.empty() ? 0.0 : std::sqrt(sa / m);
+  f.valid = std::isfinite(f.rms);
+  return f;
+}
+
+int parameter_count(PrimitiveType t) {
+  switch (t) {
+    case PrimitiveType::plane: return 3;
+    case PrimitiveType::sphere: return 4;
+    case PrimitiveType::cylinder: return 5;
+    case PrimitiveType::cone: return 6;
+  }
+  return 3;
+}
+
+// Local parametrisation around `base`: d = 0 is base itself; directions move in the tangent
+// plane of the unit sphere, so no constraint is needed.
+Primitive perturb(const Primitive& base, const Vec3& e1, const Vec3& e2, const Eigen::VectorXd& d) {
+  Primitive p = base;
+  switch (base.type) {
+    case PrimitiveType::plane:
+      p.axis = (base.axis + d[0] * e1 + d[1] * e2).normalized();
+      p.origin = base.origin + d[2] * base.axis;
+      break;
+    case PrimitiveType::sphere:
+      p.origin = base.origin + Vec3(d[0], d[1], d[2]);
+      p.radius = base.radius + d[3];
+      break;
+    case PrimitiveType::cylinder:
+      p.axis = (base.axis + d[0] * e1 + d[1] * e2).normalized();
+      p.origin = base.origin + d[2] * e1 + d[3] * e2;
+      p.radius = base.radius + d[4];
+      break;
+    case PrimitiveType::cone:
+      p.origin = base.origin + Vec3(d[0], d[1], d[2]);
+      p.axis = (base.axis + d[3] * e1 + d[4] * e2).normalized();
+      p.angle = base.angle + d[5];
+      break;
+  }
+  return p;
+}
+
+bool is_length_parameter(PrimitiveType t, int j) {
+  switch (t) {
+    case PrimitiveType::plane: return j == 2;
+    case PrimitiveType::sphere: return true;
+    case PrimitiveType::cylinder: return j >= 2;
+    case PrimitiveType::cone: return j <= 2;
+  }
+  return false;
+}
+
+double cost_of(const Patch& patch, const Primitive& prim, Eigen::VectorXd* r = nullptr) {
+  double c = 0;
+  for (std::size_t i = 0; i < patch.p.size(); ++i) {
+    const double d = signed_distance(prim, patch.p[i]);
+    if (r) (*r)[Eigen::Index(i)] = d;
+    c += d * d;
+  }
+  return c;
+}
+
+// Levenberg–Marquardt with a forward-difference Jacobian: residuals are cheap closed-form
+// distances and the patches small (subsampled), so analytic derivatives are not worth their bugs.
+Fit levenberg_marquardt(const Patch& patch, Primitive cur, int max_iterations) {
+  const int k = parameter_count(cur.type);
+  const Eigen::Index m = Eigen::Index(patch.p.size());
+  const double scale = std::max(patch.diagonal, 1e-300);
+  Eigen::VectorXd r(m), rh(m);
+  Eigen::MatrixXd J(m, k);
+  double cost = cost_of(patch, cur, &r);
+  double lambda = 1e-3;
+  int it = 0;
+  for (; it < max_iterations && std::isfinite(cost); ++it) {
+    const Vec3 e1 = perpendicular(cur.axis), e2 = cur.axis.cross(e1);
+    for (int j = 0; j < k; ++j) {
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(k);
+      const double h = is_length_parameter(cur.type, j) ? 1e-7 * scale : 1e-7;
+      d[j] = h;
+      cost_of(patch, perturb(cur, e1, e2, d), &rh);
+      J.col(j) = (rh - r) / h;
+    }
+    const Eigen::MatrixXd A = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * r;
+    bool accepted = false;
+    double new_cost = cost;
+    for (int tries = 0; tries < 12 && !accepted; ++tries) {
+      Eigen::MatrixXd D = A;
+      for (int j = 0; j < k; ++j) D(j, j) += lambda * (A(j, j) + 1e-12);
+      const Eigen::VectorXd step = D.ldlt().solve(-g);
+      const Primitive cand = perturb(cur, e1, e2, step);
+      new_cost = step.allFinite() ? cost_of(patch, cand) : std::numeric_limits<double>::infinity();
+      if (new_cost < cost) {
+        cur = cand;
+        accepted = true;
+        lambda = std::max(lambda * 0.3, 1e-12);
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!accepted) break;
+    const double gain = cost - new_cost;
+    cost = cost_of(patch, cur, &r);
+    if (gain <= 1e-12 * cost + 1e-300) break;
+  }
+  Fit f = evaluate(patch, cur);
+  f.iterations = it;
+  return f;
+}
+
+// Moves the origin of axial primitives to the axis point nearest the centroid (readable output).
+void canonicalise(Primitive& p, const Vec3& centroid) {
+  if (p.type == PrimitiveType::cylinder) p.origin += (centroid - p.origin).dot(p.axis) * p.axis;
+  if (p.type == PrimitiveType::sphere) p.radius = std::abs(p.radius);
+}
+
+// Algebraic circle fit (Kåsa) of 2D points, centred and scaled for conditioning.
+bool circle_fit(const std::vector<Eigen::Vector2d>& q, Eigen::Vector2d& centre, double& radius) {
+  if (q.size() < 3) return false;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& x : q) mean += x;
+  mean /= double(q.size());
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (const auto& x0 : q) {
+    const Eigen::Vector2d x = x0 - mean;
+    const Eigen::Vector3d row(2 * x.x(), 2 * x.y(), 1.0);
+    A += row * row.transpose();
+    b += row * x.squaredNorm();
+  }
+  const Eigen::Vector3d s = A.ldlt().solve(b);
+  if (!s.allFinite()) return false;
+  centre = mean + s.head<2>();
+  const double r2 = s[2] + s.head<2>().squaredNorm();
+  if (!(r2 > 0)) return false;
+  radius = std::sqrt(r2);
+  return true;
+}
+
+bool degenerate(const Fit& f, const Patch& patch, const FitParams& params) {
+  if (!f.valid) return true;
+  const Primitive& p = f.primitive;
+  const double far = params.max_radius * std::max(patch.diagonal, 1e-300);
+  const double min_angle = params.min_cone_angle * std::numbers::pi / 180.0;
+  switch (p.type) {
+    case PrimitiveType::plane: return false;
+    case PrimitiveType::sphere:
+    case PrimitiveType::cylinder: return !(p.radius > 0 && p.radius < far);
+    case PrimitiveType::cone:
+      return !(p.angle > min_angle && p.angle < std::numbers::pi / 2 - min_angle) ||
+             !((p.origin - patch.centroid).norm() < far);
+  }
+  return true;
+}
+
+Fit invalid() { return Fit{}; }
+
+Fit plane_from(const Patch& patch) {
+  if (patch.p.size() < 3) return invalid();
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const Vec3& x : patch.p) C += (x - patch.centroid) * (x - patch.centroid).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  Primitive prim;
+  prim.type = PrimitiveType::plane;
+  prim.origin = patch.centroid;
+  prim.axis = es.eigenvectors().col(0).normalized();
+  // Orient the plane normal with the point normals when they exist (sign is otherwise arbitrary).
+  double agree = 0;
+  for (const Vec3& n : patch.n) agree += n.dot(prim.axis);
+  if (agree < 0) prim.axis = -prim.axis;
+  return evaluate(patch, prim);
+}
+
+Fit sphere_from(const Patch& patch, const FitParams& params) {
+  if (patch.p.size() < 4) return invalid();
+  const double s = 1.0 / std::max(patch.diagonal, 1e-300);
+  Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d b = Eigen::Vector4d::Zero();
+  for (const Vec3& x0 : patch.p) {
+    const Vec3 x = (x0 - patch.centroid) * s;
+    const Eigen::Vector4d row(2 * x.x(), 2 * x.y(), 2 * x.z(), 1.0);
+    A += row * row.transpose();
+    b += row * x.squaredNorm();
+  }
+  const Eigen::Vector4d sol = A.ldlt().solve(b);
+  if (!sol.allFinite()) return invalid();
+  const double r2 = sol[3] + sol.head<3>().squaredNorm();
+  if (!(r2 > 0)) return invalid();
+  Primitive prim;
+  prim.type = PrimitiveType::sphere;
+  prim.origin = patch.centroid + sol.head<3>() / s;
+  prim.radius = std::sqrt(r2) / s;
+  if (!(prim.radius < params.max_radius * patch.diagonal)) return invalid();
+  Fit f = levenberg_marquardt(patch, prim, params.max_iterations);
+  canonicalise(f.primitive, patch.centroid);
+  return f;
+}
+
+Fit cylinder_around(const Patch& patch, const Vec3& axis, const FitParams& params) {
+  const Vec3 e1 = perpendicular(axis), e2 = axis.cross(e1);
+  std::vector<Eigen::Vector2d> q;
+  q.reserve(patch.p.size());
+  for (const Vec3& x : patch.p) q.emplace_back((x - patch.centroid).dot(e1), (x - patch.centroid).dot(e2));
+  Eigen::Vector2d c;
+  double r;
+  if (!circle_fit(q, c, r) || !(r < params.max_radius * patch.diagonal)) return invalid();
+  Primitive prim;
+  prim.type = PrimitiveType::cylinder;
+  prim.axis = axis.normalized();
+  prim.origin = patch.centroid + c.x() * e1 + c.y() * e2;
+  prim.radius = r;
+  Fit f = levenberg_marquardt(patch, prim, params.max_iterations);
+  canonicalise(f.primitive, patch.centroid);
+  return f;
+}
+
+Fit cylinder_from(const Patch& patch, const FitParams& params) {
+  if (patch.p.size() < 5) return invalid();
+  std::vector<Vec3> axes;
+  if (!patch.n.empty()) {
+    // The normals of a cylinder are all perpendicular to its axis: the axis is the null
+    // direction of their scatter matrix.
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    for (const Vec3& n : patch.n) M += n * n.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M);
+    axes.push_back(es.eigenvectors().col(0));
+  } else {
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    for (const Vec3& x : patch.p) C += (x - patch.centroid) * (x - patch.centroid).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+    for (int j = 0; j < 3; ++j) axes.push_back(es.eigenvectors().col(j));
+  }
+  Fit best;
+  for (const Vec3& a : axes) {
+    Fit f = cylinder_around(patch, a, params);
+    if (f.valid && f.rms < best.rms) best = f;
+  }
+  return best;
+}
+
+Fit cone_from(const Patch& patch, const FitParams& params) {
+  if (patch.p.size() < 6 || patch.n.empty()) return invalid();
+  // Every tangent plane of a cone passes through its apex: least-squares intersection.
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < patch.p.size(); ++i) {
+    const Eigen::Matrix3d nn = patch.n[i] * patch.n[i].transpose();
+    A += nn;
+    b += nn * (patch.p[i] - patch.centroid);
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ea(A);
+  if (!(ea.eigenvalues()[0] > 1e-6 * ea.eigenvalues()[2])) return invalid();  // a cylinder or a plane
+  const Vec3 apex = patch.centroid + Vec3(A.ldlt().solve(b));
+  // The directions from the apex to the points make a constant angle with the axis: they lie on
+  // a plane whose normal is the axis. Unlike the normals, they need no consistent orientation.
+  std::vector<Vec3> u;
+  u.reserve(patch.p.size());
+  Vec3 umean = Vec3::Zero();
+  for (const Vec3& x : patch.p) {
+    const double len = (x - apex).norm();
+    if (len > 1e-12 * patch.diagonal) u.push_back((x - apex) / len), umean += u.back();
+  }
+  if (u.size() < 6) return invalid();
+  umean /= double(u.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const Vec3& d : u) C += (d - umean) * (d - umean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ec(C);
+  Vec3 axis = ec.eigenvectors().col(0).normalized();
+  if (umean.dot(axis) < 0) axis = -axis;
+  double sum_angle = 0;
+  for (const Vec3& d : u) sum_angle += std::acos(std::clamp(d.dot(axis), -1.0, 1.0));
+  sum_angle *= double(patch.p.size()) / double(u.size());
+  Primitive prim;
+  prim.type = PrimitiveType::cone;
+  prim.origin = apex;
+  prim.axis = axis;
+  prim.angle = sum_angle / double(patch.p.size());
+  if (!std::isfinite(prim.angle) || !apex.allFinite()) return invalid();
+  return levenberg_marquardt(patch, prim, params.max_iterations);
+}
+
+int complexity_rank(PrimitiveType t) { return parameter_count(t) - 3; }
+
+double noise_floor(const FitParams& params, const Patch& patch) {
+  return params.noise > 0 ? params.noise : 1e-3 * std::max(patch.diagonal, 1e-300);
+}
+
+Fit checked(Fit f, const Patch& patch, const FitParams& params) {
+  if (degenerate(f, patch, params)) f.valid = false;
+  return f;
+}
+
+}  // namespace
+
+Fit fit_plane(const FitData& data, const FitParams& params) {
+  const Patch patch = gather(data, params);
+  return plane_from(patch);
+}
+
+Fit fit_sphere(const FitData& data, const FitParams& params) {
+  const Patch patch = gather(data, params);
+  return checked(sphere_from(patch, params), patch, params);
+}
+
+Fit fit_cylinder(const FitData& data, const FitParams& params) {
+  const Patch patch = gather(data, params);
+  return checked(cylinder_from(patch, params), patch, params);
+}
+
+Fit fit_cone(const FitData& data, const FitParams& params) {
+  const Patch patch = gather(data, params);
+  return checked(cone_from(patch, params), patch, params);
+}
+
+Fit fit_type(PrimitiveType type, const FitData& data, const FitParams& params) {
+  switch (type) {
+    case PrimitiveType::plane: return fit_plane(data, params);
+    case PrimitiveType::sphere: return fit_sphere(data, params);
+    case PrimitiveType::cylinder: return fit_cylinder(data, params);
+    case PrimitiveType::cone: return fit_cone(data, params);
+  }
+  return invalid();
+}
+
+double selection_cost(const Fit& fit, double noise, const FitParams& params) {
+  if (!fit.valid) return std::numeric_limits<double>::infinity();
+  const double nn = std::max(params.normal_noise, 1e-9);
+  double c = 1.0 + (fit.rms * fit.rms) / (noise * noise);
+  if (std::isfinite(fit.normal_rms)) c += 1.0 + (fit.normal_rms * fit.normal_rms) / (nn * nn);
+  return c * std::pow(1.0 + params.margin, complexity_rank(fit.primitive.type));
+}
+
+Fit fit_best(const FitData& data, const FitParams& params) {
+  const Patch patch = gather(data, params);
+  const double noise = noise_floor(params, patch);
+  Fit best = plane_from(patch);
+  if (!best.valid) return best;
+  double best_cost = selection_cost(best, noise, params);
+  for (Fit f : {sphere_from(patch, params), cylinder_from(patch, params), cone_from(patch, params)}) {
+    f = checked(f, patch, params);
+    const double c = selection_cost(f, noise, params);
+    if (c < best_cost) {
+      best = f;
+      best_cost = c;
+    }
+  }
+  return best;
+}
+
+Fit refine_fit(const FitData& data, const Primitive& initial, const FitParams& params) {
+  const Patch patch = gather(data, params);
+  if (patch.p.size() < std::size_t(parameter_count(initial.type))) return evaluate(patch, initial);
+  Fit f = levenberg_marquardt(patch, initial, params.max_iterations);
+  canonicalise(f.primitive, patch.centroid);
+  return checked(f, patch, params);
+}
+
+Fit evaluate_fit(const FitData& data, const Primitive& primitive) {
+  FitParams all;
+  all.max_points = int(std::max<std::size_t>(data.size(), 16));
+  return evaluate(gather(data, all), primitive);
+}
+
+}  // namespace primrecon
