@@ -3,6 +3,7 @@
 # stays inside the .cpp files.
 find_package(CGAL REQUIRED)
 primrecon_module(rpd
-  SOURCES restricted_power_diagram.cpp
+  SOURCES restricted_power_diagram.cpp power_predicates.cpp cell_clipper.cpp projection.cpp dual_repair.cpp
+          cells_obj.cpp
   DEPS primrecon::core primrecon::spatial
   PRIVATE_DEPS CGAL::CGAL)

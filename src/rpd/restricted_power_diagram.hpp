@@ -57,6 +57,7 @@ struct RpdDiagnostics {
   double max_projection_distance = 0.0;     // largest seed-to-surface distance, in input length units
   std::size_t cell_pieces = 0;              // (seed, surface triangle) pairs with a non-empty polygon
   std::size_t neighbour_refetches = 0;      // cells whose candidate list had to be enlarged
+  std::size_t degenerate_faces = 0;         // surface triangles of zero area, skipped
   std::size_t exact_fallbacks = 0;          // predicate evaluations the floating-point filter could not decide
   std::size_t perturbed_ties = 0;           // exact ties decided by the symbolic perturbation
 
@@ -82,6 +83,12 @@ struct RpdResult {
   // Non-empty pieces of the restricted cells, sorted by (seed, surface_face); only when
   // RpdParams::keep_cells.
   std::vector<RestrictedCell> cells;
+  // The restricted Delaunay triangles as found, before repair (duplicates dropped, sorted), each
+  // with its witness: the point of surface face rdt_face[t] where the three cells meet, at equal
+  // power distance from the three (projected) seeds.
+  std::vector<Triangle> rdt;
+  std::vector<Vec3> rdt_witness;
+  std::vector<int> rdt_face;
   // Seeds whose power cell misses the surface (hidden by heavier neighbours, or duplicates of a
   // lower-indexed seed), in increasing order.
   std::vector<int> hidden_seeds;

@@ -1,0 +1,320 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "rpd/dual_repair.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <queue>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace primrecon::rpd_detail {
+namespace {
+
+std::uint64_t edge_key(int a, int b) {
+  const auto lo = std::uint32_t(std::min(a, b)), hi = std::uint32_t(std::max(a, b));
+  return (std::uint64_t(lo) << 32) | hi;
+}
+
+struct EdgeRec {
+  std::uint64_t key;
+  int face;
+  bool operator<(const EdgeRec& o) const { return key != o.key ? key < o.key : face < o.face; }
+};
+
+std::vector<EdgeRec> edge_records(const std::vector<Triangle>& faces, const std::vector<char>& alive) {
+  std::vector<EdgeRec> recs;
+  recs.reserve(faces.size() * 3);
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (!alive[f]) continue;
+    for (int e = 0; e < 3; ++e) recs.push_back({edge_key(faces[f][e], faces[f][(e + 1) % 3]), int(f)});
+  }
+  std::sort(recs.begin(), recs.end());
+  return recs;
+}
+
+// Calls fn(begin, end) for each run of records on one edge.
+template <class Fn>
+void for_each_edge(const std::vector<EdgeRec>& recs, Fn&& fn) {
+  for (std::size_t b = 0; b < recs.size();) {
+    std::size_t e = b + 1;
+    while (e < recs.size() && recs[e].key == recs[b].key) ++e;
+    fn(b, e);
+    b = e;
+  }
+}
+
+// 4 sqrt(3) area / sum of squared edge lengths: 1 for equilateral, 0 for degenerate.
+double quality(const Triangle& t, const std::vector<Vec3>& p) {
+  const Vec3& a = p[std::size_t(t[0])];
+  const Vec3& b = p[std::size_t(t[1])];
+  const Vec3& c = p[std::size_t(t[2])];
+  const double s = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
+  if (!(s > 0.0)) return 0.0;
+  return 2.0 * std::sqrt(3.0) * (b - a).cross(c - a).norm() / s;
+}
+
+// True when face f traverses a -> b (rather than b -> a).
+bool traverses(const Triangle& t, int a, int b) {
+  for (int e = 0; e < 3; ++e)
+    if (t[e] == a && t[(e + 1) % 3] == b) return true;
+  return false;
+}
+
+std::size_t remove_nonmanifold_edges(std::vector<Triangle>& faces, std::vector<char>& alive,
+                                     const std::vector<Vec3>& p) {
+  std::size_t removed = 0;
+  const auto recs = edge_records(faces, alive);
+  for_each_edge(recs, [&](std::size_t b, std::size_t e) {
+    if (e - b <= 2) return;
+    std::vector<std::pair<double, int>> inc;
+    for (std::size_t r = b; r < e; ++r)
+      if (alive[std::size_t(recs[r].face)]) inc.push_back({quality(faces[std::size_t(recs[r].face)], p), recs[r].face});
+    if (inc.size() <= 2) return;
+    // Best two stay; ties keep the lower face index.
+    std::sort(inc.begin(), inc.end(), [](const auto& x, const auto& y) {
+      return x.first != y.first ? x.first > y.first : x.second < y.second;
+    });
+    for (std::size_t k = 2; k < inc.size(); ++k) {
+      alive[std::size_t(inc[k].second)] = 0;
+      ++removed;
+    }
+  });
+  return removed;
+}
+
+std::size_t split_nonmanifold_vertices(const std::vector<Triangle>& faces, std::vector<char>& alive,
+                                       std::size_t vertex_count) {
+  std::vector<int> start(vertex_count + 1, 0);
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    if (alive[f])
+      for (int v : faces[f]) ++start[std::size_t(v) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<int> inc(std::size_t(start.back()));
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    if (alive[f])
+      for (int v : faces[f]) inc[std::size_t(fill[std::size_t(v)]++)] = int(f);
+
+  std::size_t removed = 0;
+  std::vector<int> local, group;
+  for (std::size_t v = 0; v < vertex_count; ++v) {
+    local.clear();
+    for (int k = start[v]; k < start[v + 1]; ++k)
+      if (alive[std::size_t(inc[std::size_t(k)])]) local.push_back(inc[std::size_t(k)]);
+    if (local.size() < 2) continue;
+    // Fans: faces around v joined through a shared edge (v, w).
+    group.assign(local.size(), -1);
+    int groups = 0;
+    for (std::size_t s = 0; s < local.size(); ++s) {
+      if (group[s] >= 0) continue;
+      group[s] = groups;
+      std::vector<std::size_t> stack{s};
+      while (!stack.empty()) {
+        const std::size_t a = stack.back();
+        stack.pop_back();
+        for (std::size_t b = 0; b < local.size(); ++b) {
+          if (group[b] >= 0) continue;
+          const Triangle& ta = faces[std::size_t(local[a])];
+          const Triangle& tb = faces[std::size_t(local[b])];
+          bool share = false;
+          for (int x : ta)
+            if (x != int(v) && (x == tb[0] || x == tb[1] || x == tb[2])) share = true;
+          if (share) {
+            group[b] = groups;
+            stack.push_back(b);
+          }
+        }
+      }
+      ++groups;
+    }
+    if (groups < 2) continue;
+    std::vector<int> size(std::size_t(groups), 0);
+    for (int g : group) ++size[std::size_t(g)];
+    // Largest fan stays (ties: the one met first, i.e. holding the lowest face index).
+    const int keep = int(std::max_element(size.begin(), size.end()) - size.begin());
+    for (std::size_t s = 0; s < local.size(); ++s) {
+      if (group[s] != keep) {
+        alive[std::size_t(local[s])] = 0;
+        ++removed;
+      }
+    }
+  }
+  return removed;
+}
+
+// Orients each component consistently, keeping the orientation most of its faces already had.
+std::size_t orient(std::vector<Triangle>& faces, const std::vector<char>& alive) {
+  const auto recs = edge_records(faces, alive);
+  std::vector<std::array<int, 3>> nbr(faces.size(), {-1, -1, -1});
+  std::vector<std::array<char, 3>> same(faces.size(), {0, 0, 0});
+  auto add = [&](int f, int g, bool s) {
+    for (int k = 0; k < 3; ++k)
+      if (nbr[std::size_t(f)][k] < 0) {
+        nbr[std::size_t(f)][k] = g;
+        same[std::size_t(f)][k] = s;
+        return;
+      }
+  };
+  for_each_edge(recs, [&](std::size_t b, std::size_t e) {
+    if (e - b != 2) return;
+    const int f = recs[b].face, g = recs[b + 1].face;
+    const Triangle& tf = faces[std::size_t(f)];
+    int a = -1, c = -1;
+    for (int k = 0; k < 3; ++k) {
+      const int x = tf[k], y = tf[(k + 1) % 3];
+      if (edge_key(x, y) == recs[b].key) {
+        a = x;
+        c = y;
+      }
+    }
+    const bool s = traverses(faces[std::size_t(g)], a, c);
+    add(f, g, s);
+    add(g, f, s);
+  });
+  std::vector<signed char> flip(faces.size(), -1);
+  std::size_t flips = 0;
+  std::vector<int> comp;
+  for (std::size_t s = 0; s < faces.size(); ++s) {
+    if (!alive[s] || flip[s] >= 0) continue;
+    comp.clear();
+    flip[s] = 0;
+    std::queue<int> q;
+    q.push(int(s));
+    while (!q.empty()) {
+      const int f = q.front();
+      q.pop();
+      comp.push_back(f);
+      for (int k = 0; k < 3; ++k) {
+        const int g = nbr[std::size_t(f)][k];
+        if (g < 0 || flip[std::size_t(g)] >= 0) continue;
+        flip[std::size_t(g)] = static_cast<signed char>(flip[std::size_t(f)] ^ (same[std::size_t(f)][k] ? 1 : 0));
+        q.push(g);
+      }
+    }
+    std::size_t flipped = 0;
+    for (int f : comp) flipped += std::size_t(flip[std::size_t(f)]);
+    const bool invert = 2 * flipped > comp.size();
+    for (int f : comp) {
+      if ((flip[std::size_t(f)] != 0) != invert) {
+        std::swap(faces[std::size_t(f)][1], faces[std::size_t(f)][2]);
+        ++flips;
+      }
+    }
+  }
+  return flips;
+}
+
+// Fills boundary loops of at most max_edges edges by ear clipping (shortest new diagonal first),
+// never creating an edge that already exists.
+void fill_holes(std::vector<Triangle>& faces, std::vector<char>& alive, const std::vector<Vec3>& p,
+                int max_edges, RepairCounts& counts) {
+  const auto recs = edge_records(faces, alive);
+  std::unordered_map<int, int> hole_next;  // hole edge start -> end (reverse of a boundary edge)
+  std::unordered_set<int> ambiguous;
+  std::size_t boundary = 0;
+  for_each_edge(recs, [&](std::size_t b, std::size_t e) {
+    if (e - b != 1) return;
+    ++boundary;
+    const Triangle& t = faces[std::size_t(recs[b].face)];
+    for (int k = 0; k < 3; ++k) {
+      const int x = t[k], y = t[(k + 1) % 3];
+      if (edge_key(x, y) != recs[b].key) continue;
+      if (!hole_next.emplace(y, x).second) ambiguous.insert(y);
+    }
+  });
+  if (boundary == 0) return;
+  std::unordered_set<std::uint64_t> edges;
+  edges.reserve(recs.size());
+  for (const EdgeRec& r : recs) edges.insert(r.key);
+
+  // Deterministic loop order: by smallest start vertex.
+  std::vector<int> starts;
+  starts.reserve(hole_next.size());
+  for (const auto& [s, e] : hole_next) starts.push_back(s);
+  std::sort(starts.begin(), starts.end());
+  std::unordered_set<int> used;
+  std::vector<int> loop;
+  for (int s0 : starts) {
+    if (used.count(s0)) continue;
+    loop.clear();
+    bool ok = true;
+    int v = s0;
+    do {
+      if (ambiguous.count(v) || used.count(v) || int(loop.size()) > max_edges) {
+        ok = false;
+        break;
+      }
+      used.insert(v);
+      loop.push_back(v);
+      const auto it = hole_next.find(v);
+      if (it == hole_next.end()) {
+        ok = false;
+        break;
+      }
+      v = it->second;
+    } while (v != s0);
+    if (!ok || loop.size() < 3) {
+      ++counts.holes_left;
+      continue;
+    }
+    std::vector<Triangle> added;
+    while (loop.size() > 3) {
+      double best = std::numeric_limits<double>::infinity();
+      std::size_t best_t = loop.size();
+      for (std::size_t t = 0; t < loop.size(); ++t) {
+        const int a = loop[(t + loop.size() - 1) % loop.size()], c = loop[(t + 1) % loop.size()];
+        if (a == c || edges.count(edge_key(a, c))) continue;
+        const double len = (p[std::size_t(a)] - p[std::size_t(c)]).squaredNorm();
+        if (len < best) {
+          best = len;
+          best_t = t;
+        }
+      }
+      if (best_t == loop.size()) break;
+      const std::size_t n = loop.size();
+      const int a = loop[(best_t + n - 1) % n], b = loop[best_t], c = loop[(best_t + 1) % n];
+      added.push_back({a, b, c});
+      edges.insert(edge_key(a, c));
+      loop.erase(loop.begin() + std::ptrdiff_t(best_t));
+    }
+    if (loop.size() != 3) {
+      ++counts.holes_left;
+      continue;  // the diagonals already inserted only make later ears more cautious
+    }
+    added.push_back({loop[0], loop[1], loop[2]});
+    for (const Triangle& t : added) {
+      faces.push_back(t);
+      alive.push_back(1);
+    }
+    ++counts.holes_filled;
+    counts.hole_triangles_added += added.size();
+  }
+}
+
+}  // namespace
+
+void repair_dual(std::vector<Triangle>& faces, const std::vector<Vec3>& positions, int max_hole_edges,
+                 RepairCounts& counts) {
+  std::vector<char> alive(faces.size(), 1);
+  for (int round = 0; round < 4; ++round) {
+    const std::size_t before_faces = faces.size();
+    const std::size_t e = remove_nonmanifold_edges(faces, alive, positions);
+    const std::size_t v = split_nonmanifold_vertices(faces, alive, positions.size());
+    counts.nonmanifold_removed += e;
+    counts.nonmanifold_vertex_removed += v;
+    counts.orientation_flips += orient(faces, alive);
+    const std::size_t left_before = counts.holes_left;
+    fill_holes(faces, alive, positions, max_hole_edges, counts);
+    if (e == 0 && v == 0 && faces.size() == before_faces) break;
+    if (round < 3) counts.holes_left = left_before;  // recounted by the next round
+  }
+  std::size_t w = 0;
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    if (alive[f]) faces[w++] = faces[f];
+  faces.resize(w);
+}
+
+}  // namespace primrecon::rpd_detail
