@@ -30,6 +30,7 @@ find_package(CLI11 REQUIRED)
 # One module per pipeline stage; see docs/architecture.md.
 add_subdirectory(src/core)
 add_subdirectory(src/spatial)
+add_subdirectory(src/io)
 add_subdirectory(src/primitives)
 add_subdirectory(src/rpd)
 

@@ -7,5 +7,9 @@
 namespace primrecon::cli {
 
 // Registration functions, one per subcommand (cmd_<name>.cpp).
+void register_info(CLI::App& app);
+void register_convert(CLI::App& app);
+void register_normalize(CLI::App& app);
+void register_synth(CLI::App& app);
 
 }  // namespace primrecon::cli

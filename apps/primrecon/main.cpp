@@ -21,6 +21,10 @@ int main(int argc, char** argv) {
   app.add_option("--config", g.config_path, "JSON file of parameter groups, e.g. {\"poisson\": {\"depth\": 9}}; "
                  "command-line flags take precedence")->check(CLI::ExistingFile);
   app.fallthrough();  // global options may follow the subcommand
+  cli::register_info(app);
+  cli::register_convert(app);
+  cli::register_normalize(app);
+  cli::register_synth(app);
 
   try {
     app.parse(argc, argv);

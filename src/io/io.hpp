@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <string>
+#include <string_view>
 
 namespace primrecon::io {
 
@@ -41,8 +42,20 @@ TriangleMesh read_mesh(const std::string& path, const ReadOptions& options = {},
 PointCloud read_point_cloud(const std::string& path, const ReadOptions& options = {},
                             ReadReport* report = nullptr);
 
+// Curve networks: PLY `edge` elements (vertex1 vertex2, other integer properties become
+// edge_labels) or OBJ `l` lines (polylines split into edges). InputError when there are no edges.
+CurveNetwork read_curves(const std::string& path, const ReadOptions& options = {}, ReadReport* report = nullptr);
+
+// The same readers over bytes already in memory (fuzzers, tests); `name` stands for the file in
+// error messages.
+TriangleMesh read_mesh_from_memory(std::string_view bytes, Format format, const std::string& name,
+                                   const ReadOptions& options = {}, ReadReport* report = nullptr);
+CurveNetwork read_curves_from_memory(std::string_view bytes, Format format, const std::string& name,
+                                     const ReadOptions& options = {}, ReadReport* report = nullptr);
+
 struct WriteOptions {
-  bool ascii = false;  // PLY only: ascii instead of binary little-endian (default binary)
+  bool ascii = false;             // PLY only: ascii instead of binary little-endian (default binary)
+  bool single_precision = false;  // PLY only: float instead of double coordinates (default double)
 };
 
 // PLY writes normals, colours, labels and scalars; XYZ writes positions and normals; OBJ/OFF
@@ -51,6 +64,9 @@ void write_point_cloud(const std::string& path, const PointCloud& cloud, const W
 void write_mesh(const std::string& path, const TriangleMesh& mesh, const WriteOptions& options = {});
 // PLY (vertex + edge elements) or OBJ (`l` lines).
 void write_curves(const std::string& path, const CurveNetwork& curves, const WriteOptions& options = {});
+
+// Any text (reports, JSON), with the same atomic temporary-and-rename as the writers above.
+void write_text(const std::string& path, std::string_view text);
 
 PointCloud to_point_cloud(const TriangleMesh& mesh);
 
