@@ -10,6 +10,5 @@ namespace primrecon::cli {
 void register_info(CLI::App& app);
 void register_convert(CLI::App& app);
 void register_normalize(CLI::App& app);
-void register_synth(CLI::App& app);
 
 }  // namespace primrecon::cli
