@@ -32,6 +32,8 @@ add_subdirectory(src/core)
 add_subdirectory(src/spatial)
 add_subdirectory(src/io)
 add_subdirectory(src/primitives)
+add_subdirectory(src/features)
+add_subdirectory(src/denoise)
 add_subdirectory(src/rpd)
 
 add_subdirectory(apps/primrecon)

@@ -1,0 +1,264 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "denoise/denoise.hpp"
+
+#include "core/errors.hpp"
+#include "core/parallel.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <LBFGSB.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+
+namespace primrecon {
+
+void DenoiseParams::visit(ParamVisitor& v) {
+  v.field("xi", xi, "fidelity weight xi of equation (3.1), delta-normalised (dimensionless)");
+  v.field("radius", radius, "neighbourhood radius r (x delta)");
+  v.field("max_normal_angle_deg", max_normal_angle_deg, "neighbours with normals farther apart are ignored (degrees)");
+  v.field("max_displacement", max_displacement, "bound on the move along the normal (x delta)");
+  v.field("max_displacement_rms", max_displacement_rms, "or this multiple of the patch RMS, if larger");
+  v.field("max_iterations", max_iterations, "L-BFGS-B iterations");
+  v.field("optimize_normals", optimize_normals, "re-estimate normals from the denoised neighbourhoods");
+  v.field("max_normal_change_deg", max_normal_change_deg, "largest accepted normal change (degrees)");
+  v.field("outlier_k", outlier_k, "neighbours of the outlier score");
+  v.field("outlier_sigma", outlier_sigma, "outlier when score > mean + this x stddev ...");
+  v.field("outlier_ratio", outlier_ratio, "... and > this x median score; 0 = keep every point");
+  v.field("delta", delta, "average spacing (length); 0 = computed from the points");
+}
+
+namespace detail {
+
+double DenoiseObjective::operator()(Context& ctx, const std::vector<double>& x, std::vector<double>& grad) const {
+  const std::size_t m = p.size();
+  std::vector<double> f(m), gself(m), gnb(nbr.size());
+  parallel_for(ctx, m, [&](std::size_t i) {
+    const Vec3 qi = p[i] + x[i] * n[i];
+    Vec3 v = Vec3::Zero(), dsum = Vec3::Zero();
+    double ssum = 0;
+    for (int k = offsets[i]; k < offsets[i + 1]; ++k) {
+      const int j = nbr[k];
+      const Vec3 d = qi - (p[j] + x[j] * n[j]);
+      const double s = d.dot(n[i]);
+      v += s * d;
+      dsum += d;
+      ssum += s;
+    }
+    f[i] = w[i] * v.squaredNorm() + xi[i] * x[i] * x[i];
+    const double vn = v.dot(n[i]);
+    gself[i] = 2 * w[i] * (ssum * vn + v.dot(dsum)) + 2 * xi[i] * x[i];
+    for (int k = offsets[i]; k < offsets[i + 1]; ++k) {
+      const int j = nbr[k];
+      const Vec3 d = qi - (p[j] + x[j] * n[j]);
+      const double s = d.dot(n[i]);
+      gnb[k] = -2 * w[i] * (n[j].dot(n[i]) * v.dot(d) + s * v.dot(n[j]));
+    }
+  });
+  grad.assign(gself.begin(), gself.end());
+  for (std::size_t i = 0; i < m; ++i)
+    for (int k = offsets[i]; k < offsets[i + 1]; ++k) grad[nbr[k]] += gnb[k];
+  return std::accumulate(f.begin(), f.end(), 0.0);
+}
+
+}  // namespace detail
+
+namespace {
+
+// Smallest-eigenvalue eigenvector of M = Σ (p_i − p_j)(p_i − p_j)ᵀ over the filtered neighbourhood.
+Vec3 flattest_direction(const std::vector<Vec3>& p, std::size_t i, const std::vector<int>& offsets,
+                        const std::vector<int>& nbr) {
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  for (int k = offsets[i]; k < offsets[i + 1]; ++k) {
+    const Vec3 d = p[i] - p[nbr[k]];
+    M += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M);
+  return es.eigenvectors().col(0);
+}
+
+std::vector<int> find_outliers(Context& ctx, const DenoiseInput& in, const DenoiseParams& prm) {
+  const std::size_t n = in.points.size();
+  if (prm.outlier_ratio <= 0 || n < std::size_t(prm.outlier_k) + 2) return {};
+  const KdTree tree(std::vector<Vec3>(in.points.begin(), in.points.end()));
+  const KnnTable t = tree.knn_self(ctx, prm.outlier_k);
+  std::vector<double> score(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    double s = 0;
+    for (int c = 0; c < t.k; ++c) s += std::sqrt(t.row_sq_distance(i)[c]);
+    score[i] = s / t.k;
+  }
+  double mean = 0, var = 0;
+  for (double s : score) mean += s;
+  mean /= double(n);
+  for (double s : score) var += (s - mean) * (s - mean);
+  const double sd = std::sqrt(var / double(n));
+  std::vector<double> sorted = score;
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(n / 2), sorted.end());
+  const double cut = std::max(mean + prm.outlier_sigma * sd, prm.outlier_ratio * sorted[n / 2]);
+  std::vector<int> out;
+  for (std::size_t i = 0; i < n; ++i)
+    if (score[i] > cut && (in.is_feature.empty() || !in.is_feature[i])) out.push_back(int(i));
+  return out;
+}
+
+}  // namespace
+
+DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& prm) {
+  const std::size_t n0 = in.points.size();
+  if (in.normals.size() != n0) throw InputError("denoise: need one normal per point");
+  if (!in.segment.empty() && in.segment.size() != n0) throw InputError("denoise: need one segment id per point");
+  if (!in.is_feature.empty() && in.is_feature.size() != n0) throw InputError("denoise: need one feature flag per point");
+  if (n0 < 3) throw InputError("denoise: need at least 3 points, got " + std::to_string(n0));
+  for (std::size_t i = 0; i < n0; ++i)
+    if (!in.points[i].allFinite() || !in.normals[i].allFinite())
+      throw InputError("denoise: point " + std::to_string(i) + " has a non-finite coordinate or normal");
+  if (prm.radius <= 0 || prm.max_iterations < 0 || prm.xi < 0) throw UsageError("denoise: radius must be > 0, xi and max_iterations >= 0");
+  ProgressScope progress(ctx, "denoise", 4);
+
+  DenoiseResult res;
+  res.removed = find_outliers(ctx, in, prm);
+  res.diagnostics.outliers = res.removed.size();
+  std::vector<bool> keep(n0, true);
+  for (int i : res.removed) keep[i] = false;
+  for (std::size_t i = 0; i < n0; ++i)
+    if (keep[i]) res.index.push_back(int(i));
+  const std::size_t m = res.index.size();
+  std::vector<Vec3> pts(m), nrm(m);
+  for (std::size_t k = 0; k < m; ++k) pts[k] = in.points[res.index[k]], nrm[k] = in.normals[res.index[k]].normalized();
+  progress.advance();
+
+  const double delta = prm.delta > 0 ? prm.delta : average_spacing(ctx, pts);
+  res.diagnostics.delta = delta;
+  if (!(delta > 0)) throw InputError("denoise: all points coincide");
+
+  // Filtered neighbourhoods (radius r, normals within the angle), as a CSR.
+  const KdTree tree(pts);
+  const double cos_max = std::cos(prm.max_normal_angle_deg * std::numbers::pi / 180.0);
+  std::vector<std::vector<int>> lists(m);
+  parallel_for(ctx, m, [&](std::size_t i) {
+    std::vector<int> idx;
+    tree.radius(pts[i], prm.radius * delta, idx);
+    std::sort(idx.begin(), idx.end());  // radius() orders by distance; ties would depend on the tree
+    for (int j : idx)
+      if (std::size_t(j) != i && nrm[i].dot(nrm[j]) >= cos_max) lists[i].push_back(j);
+  });
+  detail::DenoiseObjective obj;
+  obj.offsets.assign(m + 1, 0);
+  for (std::size_t i = 0; i < m; ++i) obj.offsets[i + 1] = obj.offsets[i] + int(lists[i].size());
+  obj.nbr.reserve(obj.offsets[m]);
+  for (auto& l : lists) obj.nbr.insert(obj.nbr.end(), l.begin(), l.end());
+  res.diagnostics.mean_neighbours = double(obj.nbr.size()) / double(m);
+  progress.advance();
+
+  // Per-patch fitting quality: ξ_i = ξ · (global mean squared error) / (patch mean squared error).
+  const auto seg_of = [&](std::size_t k) { return in.segment.empty() ? -1 : in.segment[res.index[k]]; };
+  int nseg = 0;
+  for (std::size_t k = 0; k < m; ++k) nseg = std::max(nseg, seg_of(k) + 1);
+  std::vector<double> mse(nseg, 0.0), count(nseg, 0.0);
+  for (int s = 0; s < nseg; ++s) {
+    if (s < int(in.segment_rms.size())) mse[s] = in.segment_rms[s] * in.segment_rms[s];
+    if (s < int(in.segment_points.size())) count[s] = in.segment_points[s];
+  }
+  if (in.segment_points.empty())
+    for (std::size_t k = 0; k < m; ++k)
+      if (seg_of(k) >= 0) count[seg_of(k)] += 1;
+  double total_err = 0, total_pts = 0;
+  for (int s = 0; s < nseg; ++s)
+    if (mse[s] > 0) total_err += mse[s] * count[s], total_pts += count[s];
+  const double global_mse = total_pts > 0 ? total_err / total_pts : 0.0;
+
+  const double r_norm = prm.radius;  // r / δ
+  obj.p.resize(m);
+  obj.n = nrm;
+  obj.w.resize(m);
+  obj.xi.resize(m);
+  Eigen::VectorXd lb(m), ub(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    obj.p[i] = pts[i] / delta;
+    const double K = obj.offsets[i + 1] - obj.offsets[i];
+    obj.w[i] = K > 0 ? 1.0 / (K * K * r_norm * r_norm) : 0.0;
+    const int s = seg_of(i);
+    double ratio = 1.0, rms = 0.0;
+    if (s >= 0 && mse[s] > 0 && global_mse > 0) {
+      ratio = std::clamp(global_mse / mse[s], 0.01, 100.0);
+      rms = std::sqrt(mse[s]);
+    }
+    obj.xi[i] = prm.xi * ratio;
+    const double bound = std::max(prm.max_displacement, prm.max_displacement_rms * rms / delta);
+    const bool fixed = !in.is_feature.empty() && in.is_feature[res.index[i]];
+    lb[i] = fixed ? 0.0 : -bound;
+    ub[i] = fixed ? 0.0 : bound;
+  }
+
+  // Eq. (3.1) with L-BFGS-B; the best iterate is kept if the line search gives up.
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(Eigen::Index(m));
+  Eigen::VectorXd best_x = x;
+  double best_f = std::numeric_limits<double>::infinity();
+  std::vector<double> xs(m), g(m);
+  auto fun = [&](const Eigen::VectorXd& xv, Eigen::VectorXd& gv) {
+    std::copy(xv.data(), xv.data() + m, xs.begin());
+    const double f = obj(ctx, xs, g);
+    std::copy(g.begin(), g.end(), gv.data());
+    if (f < best_f) best_f = f, best_x = xv;
+    ctx.report("denoise", 0.5);
+    return f;
+  };
+  {
+    Eigen::VectorXd g0(m);
+    res.diagnostics.objective_before = fun(x, g0);
+  }
+  if (prm.max_iterations > 0 && m > 0) {
+    LBFGSpp::LBFGSBParam<double> lp;
+    lp.m = 8;
+    lp.max_iterations = prm.max_iterations;
+    lp.epsilon = 1e-7;
+    lp.epsilon_rel = 1e-7;
+    lp.past = 1;
+    lp.delta = 1e-7;
+    lp.max_linesearch = 40;
+    LBFGSpp::LBFGSBSolver<double> solver(lp);
+    double fx = 0;
+    try {
+      res.diagnostics.iterations = solver.minimize(fun, x, fx, lb, ub);
+    } catch (const Cancelled&) {
+      throw;
+    } catch (const std::exception&) {
+      // Line search failures near the optimum: the best iterate so far is the answer.
+    }
+  }
+  res.diagnostics.objective_after = best_f;
+  progress.advance();
+
+  res.points.resize(m);
+  res.displacement.resize(m);
+  double sum_abs = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    res.displacement[i] = best_x[Eigen::Index(i)] * delta;
+    res.points[i] = pts[i] + res.displacement[i] * nrm[i];
+    sum_abs += std::abs(res.displacement[i]);
+  }
+  res.diagnostics.mean_abs_displacement = m ? sum_abs / double(m) : 0.0;
+
+  // Second stage: min ‖M_i n_i‖² over unit n_i is the flattest direction of the denoised
+  // neighbourhood, oriented like the input normal and trusted only near it.
+  res.normals = nrm;
+  if (prm.optimize_normals) {
+    const double cos_change = std::cos(prm.max_normal_change_deg * std::numbers::pi / 180.0);
+    std::vector<char> updated(m, 0);
+    parallel_for(ctx, m, [&](std::size_t i) {
+      if (!in.is_feature.empty() && in.is_feature[res.index[i]]) return;
+      if (obj.offsets[i + 1] - obj.offsets[i] < 3) return;
+      Vec3 e = flattest_direction(res.points, i, obj.offsets, obj.nbr);
+      if (e.dot(nrm[i]) < 0) e = -e;
+      if (e.dot(nrm[i]) >= cos_change) res.normals[i] = e, updated[i] = 1;
+    });
+    res.diagnostics.normals_updated = std::size_t(std::count(updated.begin(), updated.end(), 1));
+  }
+  progress.done();
+  return res;
+}
+
+}  // namespace primrecon

@@ -1,0 +1,78 @@
+// Stage 4 (paper §2.6): outlier removal, denoising by equation (3.1) — moving each point along its
+// normal so that its filtered neighbourhood becomes flat, weighted by its patch's fitting quality —
+// and the second stage that re-estimates the normals from the denoised points.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/params.hpp"
+#include "core/types.hpp"
+
+#include <span>
+#include <vector>
+
+namespace primrecon {
+
+struct DenoiseParams {
+  double xi = 0.01;               // dimensionless, default 0.01: fidelity weight ξ of eq. (3.1) (δ-normalised)
+  double radius = 2.0;            // × δ, default 2: neighbourhood radius r
+  double max_normal_angle_deg = 30.0;  // degrees, default 30: neighbours whose normals differ more are ignored
+  double max_displacement = 3.0;  // × δ, default 3: bound on |ε_i| ...
+  double max_displacement_rms = 3.0;  // × patch RMS, default 3: ... or this, whichever is larger
+  int max_iterations = 60;        // L-BFGS-B iterations, default 60
+  bool optimize_normals = true;   // default true: second stage, normals from the denoised neighbourhoods
+  double max_normal_change_deg = 30.0;  // degrees, default 30: a re-estimated normal farther from the input
+                                        // normal than this is not trusted (kept as given)
+  int outlier_k = 8;              // neighbours, default 8: outlier score = mean distance to them
+  double outlier_sigma = 3.0;     // default 3: outlier when the score > mean + this × stddev of scores ...
+  double outlier_ratio = 2.0;     // default 2: ... and > this × the median score; 0 disables outlier removal
+  double delta = 0.0;             // length, default 0 = computed: average spacing δ
+
+  void visit(ParamVisitor& v);
+};
+
+// Stage 4's inputs as plain data (views).
+struct DenoiseInput {
+  std::span<const Vec3> points;
+  std::span<const Vec3> normals;        // unit, consistently oriented (primitive normals from stage 2)
+  std::span<const int> segment;         // per point, -1 = none; may be empty
+  std::span<const double> segment_rms;  // per segment id: RMS fitting error E_p (length); may be empty
+  std::span<const int> segment_points;  // per segment id: point count N_p; may be empty (counted from segment)
+  std::span<const int> is_feature;      // per point, nonzero = feature point (kept in place); may be empty
+};
+
+struct DenoiseResult {
+  std::vector<Vec3> points;     // kept points, denoised, in input order
+  std::vector<Vec3> normals;
+  std::vector<int> index;       // input index of each kept point
+  std::vector<int> removed;     // input indices of the outliers
+  std::vector<double> displacement;  // ε_i of each kept point (length)
+
+  struct Diagnostics {
+    double delta = 0;
+    int iterations = 0;
+    double objective_before = 0, objective_after = 0;
+    double mean_abs_displacement = 0;  // length
+    std::size_t normals_updated = 0;
+    std::size_t outliers = 0;
+    double mean_neighbours = 0;
+  } diagnostics;
+};
+
+// Throws InputError on inconsistent lengths, non-finite input or fewer than 3 points.
+DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& params = {});
+
+namespace detail {
+// The δ-normalised objective of eq. (3.1) and its gradient over x = ε/δ, exposed for the
+// finite-difference test. Positions are p/δ; nbr is a CSR (offsets of size n+1).
+struct DenoiseObjective {
+  std::vector<Vec3> p;             // positions / δ
+  std::vector<Vec3> n;
+  std::vector<int> offsets, nbr;
+  std::vector<double> w;           // per-point weight of ‖M_i n_i‖²
+  std::vector<double> xi;          // per-point ξ_i
+  double operator()(Context& ctx, const std::vector<double>& x, std::vector<double>& grad) const;
+};
+}  // namespace detail
+
+}  // namespace primrecon

@@ -1,0 +1,406 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "features/features.hpp"
+
+#include "core/errors.hpp"
+#include "core/parallel.hpp"
+#include "features/intersection.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <optional>
+
+namespace primrecon {
+
+void FeatureParams::visit(ParamVisitor& v) {
+  v.field("min_angle_deg", min_angle_deg, "smallest primitive-normal angle across a patch boundary (degrees)");
+  v.field("max_angle_deg", max_angle_deg, "largest primitive-normal angle across a patch boundary (degrees)");
+  v.field("max_projection", max_projection, "largest move of a point onto a feature curve (x delta)");
+  v.field("spacing", spacing, "step between resampled feature points (x delta)");
+  v.field("max_gap", max_gap, "gaps bridged along a feature curve (x delta)");
+  v.field("end_support", end_support, "curve ends trimmed back to a projected point this close (x delta)");
+  v.field("min_support", min_support, "fewest projected points that make a curve piece");
+  v.field("pca_radius", pca_radius, "one-sided neighbourhood radius of the data dihedral test (x delta)");
+  v.field("min_data_angle_deg", min_data_angle_deg, "median data normal angle a real edge needs (degrees)");
+  v.field("max_rms_ratio", max_rms_ratio, "patch RMS / median RMS above which a patch is a free-form approximation");
+  v.field("corner_radius", corner_radius, "corner seed merge radius and largest corner move (x delta)");
+  v.field("delta", delta, "average spacing (length); 0 = computed from the points");
+}
+
+namespace {
+
+using Pair = std::array<int, 2>;
+using Triple = std::array<int, 3>;
+
+double angle_between(const Vec3& a, const Vec3& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+// Normal of the points of segment `seg` around q (one side of a boundary): the data's own
+// estimate, independent of the fitted primitives.
+std::optional<Vec3> one_sided_normal(const KdTree& tree, std::span<const int> segment, const Vec3& q, double r,
+                                     int seg, std::vector<int>& scratch) {
+  tree.radius(q, r, scratch);
+  Vec3 mean = Vec3::Zero();
+  int n = 0;
+  for (int j : scratch)
+    if (segment[j] == seg) mean += tree.points()[j], ++n;
+  if (n < 6) return std::nullopt;
+  mean /= n;
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (int j : scratch)
+    if (segment[j] == seg) {
+      const Vec3 d = tree.points()[j] - mean;
+      C += d * d.transpose();
+    }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  return Vec3(es.eigenvectors().col(0));
+}
+
+struct PairWork {
+  Pair seg;
+  std::vector<int> cand;        // candidate edge ids
+  bool accepted = false;
+  double data_angle = 0;
+  std::vector<Vec3> projected;  // side points moved onto the curve
+};
+
+struct Sample {
+  Vec3 pos;
+  bool supported = false;
+  int corner = -1;  // index into the corner list
+};
+
+struct Curve {
+  Pair seg;
+  std::vector<Sample> samples;
+  bool closed = false;
+};
+
+double segment_distance(const Vec3& c, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double t = std::clamp((c - a).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+  return (a + t * ab - c).norm();
+}
+
+struct Marcher {
+  const Primitive& pa;
+  const Primitive& pb;
+  const KdTree& support;             // projected points of the pair
+  std::vector<char>& visited;
+  const std::vector<std::pair<int, Vec3>>& corners;  // (corner id, position) on this pair's curve
+  double h, max_gap, end_support;
+  std::size_t max_steps;
+  std::vector<int> scratch;
+  std::size_t newly_visited = 0;
+
+  void mark(const Vec3& y) {
+    support.radius(y, h, scratch);
+    for (int k : scratch)
+      if (!visited[k]) visited[k] = 1, ++newly_visited;
+  }
+
+  // Walks from y0 along ±tangent; stops at a corner, a gap, a loop closure or a failed projection.
+  std::vector<Sample> walk(const Vec3& y0, double dir, bool& closed) {
+    std::vector<Sample> out;
+    Vec3 t_prev = dir * intersection_tangent(pa, pb, y0);
+    if (t_prev.isZero()) return out;
+    Vec3 y = y0;
+    double length = 0;
+    for (std::size_t step = 0; step < max_steps; ++step) {
+      Vec3 t = intersection_tangent(pa, pb, y);
+      if (t.isZero()) break;
+      if (t.dot(t_prev) < 0) t = -t;
+      const auto yn = project_to_intersection(pa, pb, y + h * t);
+      if (!yn) break;
+      const double moved = (*yn - y).norm();
+      if (moved > 2 * h || moved < 0.1 * h) break;  // jumped to another branch or stalled
+      for (const auto& [id, c] : corners)
+        if (segment_distance(c, y, *yn) <= 0.25 * h || (c - *yn).norm() <= 0.5 * h) {
+          out.push_back({c, true, id});
+          support.radius(c, h + end_support, scratch);  // the rest near the corner belongs to this curve
+          for (int k : scratch)
+            if (!visited[k]) visited[k] = 1, ++newly_visited;
+          return out;
+        }
+      double d2 = 0;
+      support.nearest(*yn, &d2);
+      const double ds = std::sqrt(d2);
+      if (ds > max_gap) break;
+      length += moved;
+      if (length > 3 * h && (*yn - y0).norm() < 0.75 * h) {
+        closed = true;
+        return out;
+      }
+      mark(*yn);
+      out.push_back({*yn, ds <= end_support, -1});
+      t_prev = (*yn - y) / moved;
+      y = *yn;
+    }
+    return out;
+  }
+};
+
+void trim_unsupported(std::vector<Sample>& s) {
+  while (!s.empty() && s.back().corner < 0 && !s.back().supported) s.pop_back();
+  std::size_t first = 0;
+  while (first < s.size() && s[first].corner < 0 && !s[first].supported) ++first;
+  s.erase(s.begin(), s.begin() + std::ptrdiff_t(first));
+}
+
+}  // namespace
+
+FeatureResult detect_features(Context& ctx, const FeatureInput& in, const FeatureParams& params) {
+  const std::size_t n = in.points.size();
+  if (in.normals.size() != n || in.segment.size() != n)
+    throw InputError("features: points, normals and segment ids must have the same length");
+  if (!in.segment_rms.empty() && in.segment_rms.size() != in.primitives.size())
+    throw InputError("features: segment_rms must have one entry per primitive");
+  for (int s : in.segment)
+    if (s >= int(in.primitives.size()))
+      throw InputError("features: segment id " + std::to_string(s) + " has no primitive (" +
+                       std::to_string(in.primitives.size()) + " given)");
+  if (params.min_angle_deg <= 0 || params.max_angle_deg >= 180 || params.min_angle_deg >= params.max_angle_deg)
+    throw UsageError("features: need 0 < min_angle_deg < max_angle_deg < 180");
+  if (params.spacing <= 0 || params.max_gap <= 0) throw UsageError("features: spacing and max_gap must be > 0");
+
+  FeatureResult res;
+  std::vector<Vec3> pts(in.points.begin(), in.points.end());
+  if (n < 2) return res;
+  const double delta = params.delta > 0 ? params.delta : average_spacing(ctx, pts);
+  res.diagnostics.delta = delta;
+  ctx.report("features", 0.0);
+  const KdTree tree(pts);
+  const double diag = bounding_box(pts).diagonal();
+  const double deg = std::numbers::pi / 180.0;
+
+  // Orientation of each primitive's normal_at relative to the input normals of its patch.
+  std::vector<double> sign(in.primitives.size(), 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (in.segment[i] >= 0) sign[in.segment[i]] += in.normals[i].dot(normal_at(in.primitives[in.segment[i]], in.points[i]));
+  for (double& s : sign) s = s < 0 ? -1.0 : 1.0;
+
+  // Candidate edges, grouped by patch pair.
+  std::map<Pair, std::size_t> pair_index;
+  std::vector<PairWork> pairs;
+  for (std::size_t e = 0; e < in.edges.size(); ++e) {
+    const auto [i, j] = in.edges[e];
+    if (i < 0 || j < 0 || std::size_t(i) >= n || std::size_t(j) >= n)
+      throw InputError("features: graph edge " + std::to_string(e) + " refers to a missing point");
+    const int si = in.segment[i], sj = in.segment[j];
+    if (si < 0 || sj < 0 || si == sj) continue;
+    const double a = angle_between(in.normals[i], in.normals[j]);
+    if (a < params.min_angle_deg * deg || a > params.max_angle_deg * deg) continue;
+    const Pair key{std::min(si, sj), std::max(si, sj)};
+    auto [it, fresh] = pair_index.emplace(key, pairs.size());
+    if (fresh) pairs.push_back(PairWork{key, {}, false, 0, {}});
+    pairs[it->second].cand.push_back(int(e));
+    ++res.diagnostics.candidate_edges;
+  }
+  res.diagnostics.pairs = pairs.size();
+
+  std::vector<double> rms_sorted;
+  for (double r : in.segment_rms)
+    if (r > 0) rms_sorted.push_back(r);
+  std::sort(rms_sorted.begin(), rms_sorted.end());
+  const double median_rms = rms_sorted.empty() ? 0.0 : rms_sorted[rms_sorted.size() / 2];
+
+  // Validate each pair on the data and project its side points onto the intersection curve.
+  parallel_for(ctx, pairs.size(), [&](std::size_t k) {
+    PairWork& pw = pairs[k];
+    const auto [a, b] = pw.seg;
+    const Primitive& pa = in.primitives[a];
+    const Primitive& pb = in.primitives[b];
+    std::vector<int> scratch;
+    std::vector<double> angles;
+    const std::size_t stride = std::max<std::size_t>(1, pw.cand.size() / 64);
+    for (std::size_t c = 0; c < pw.cand.size(); c += stride) {
+      auto [i, j] = in.edges[pw.cand[c]];
+      if (in.segment[i] != a) std::swap(i, j);
+      const auto ni = one_sided_normal(tree, in.segment, in.points[i], params.pca_radius * delta, a, scratch);
+      const auto nj = one_sided_normal(tree, in.segment, in.points[j], params.pca_radius * delta, b, scratch);
+      if (ni && nj) angles.push_back(std::acos(std::min(1.0, std::abs(ni->dot(*nj)))));
+    }
+    if (angles.empty()) return;
+    std::nth_element(angles.begin(), angles.begin() + std::ptrdiff_t(angles.size() / 2), angles.end());
+    pw.data_angle = angles[angles.size() / 2];
+    const bool free_form = !in.segment_rms.empty() && median_rms > 0 &&
+                           (in.segment_rms[a] > params.max_rms_ratio * median_rms ||
+                            in.segment_rms[b] > params.max_rms_ratio * median_rms);
+    const double need = (free_form ? params.min_angle_deg : params.min_data_angle_deg) * deg;
+    if (pw.data_angle < need) return;
+    pw.accepted = true;
+    const double reach = params.max_projection * delta;
+    for (int e : pw.cand)
+      for (int v : in.edges[e]) {
+        const auto y = project_to_intersection(pa, pb, in.points[v]);
+        if (y && (*y - in.points[v]).norm() <= reach) pw.projected.push_back(*y);
+      }
+  });
+  ctx.report("features", 0.3);
+  std::map<Pair, bool> accepted;
+  for (const PairWork& pw : pairs) {
+    accepted[pw.seg] = pw.accepted;
+    if (!pw.accepted) ++res.diagnostics.pairs_rejected;
+    res.diagnostics.projected += pw.projected.size();
+  }
+  auto is_feature_pair = [&](int a, int b) {
+    const auto it = accepted.find(Pair{std::min(a, b), std::max(a, b)});
+    return it != accepted.end() && it->second;
+  };
+
+  // Corners: points whose graph neighbourhood touches three patches that pairwise form features.
+  std::vector<std::vector<int>> adj(n);
+  for (const Edge& e : in.edges) adj[e[0]].push_back(e[1]), adj[e[1]].push_back(e[0]);
+  std::map<Triple, std::vector<int>> corner_seeds;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<int> segs;
+    if (in.segment[i] >= 0) segs.push_back(in.segment[i]);
+    for (int j : adj[i])
+      if (in.segment[j] >= 0) segs.push_back(in.segment[j]);
+    std::sort(segs.begin(), segs.end());
+    segs.erase(std::unique(segs.begin(), segs.end()), segs.end());
+    if (segs.size() < 3) continue;
+    for (std::size_t x = 0; x < segs.size(); ++x)
+      for (std::size_t y = x + 1; y < segs.size(); ++y)
+        for (std::size_t z = y + 1; z < segs.size(); ++z)
+          if (is_feature_pair(segs[x], segs[y]) && is_feature_pair(segs[y], segs[z]) &&
+              is_feature_pair(segs[x], segs[z]))
+            corner_seeds[Triple{segs[x], segs[y], segs[z]}].push_back(int(i));
+  }
+  struct Corner {
+    Triple seg;
+    Vec3 pos;
+  };
+  std::vector<Corner> corners;
+  const double corner_r = params.corner_radius * delta;
+  for (const auto& [tri, seeds] : corner_seeds) {
+    std::vector<char> used(seeds.size(), 0);
+    for (std::size_t s = 0; s < seeds.size(); ++s) {
+      if (used[s]) continue;
+      Vec3 c = Vec3::Zero();
+      int m = 0;
+      for (std::size_t t = s; t < seeds.size(); ++t)
+        if (!used[t] && (in.points[seeds[t]] - in.points[seeds[s]]).norm() <= 2 * corner_r)
+          used[t] = 1, c += in.points[seeds[t]], ++m;
+      c /= m;
+      const auto y = project_to_corner(in.primitives[tri[0]], in.primitives[tri[1]], in.primitives[tri[2]], c);
+      if (!y || (*y - c).norm() > corner_r) continue;
+      bool dup = false;
+      for (const Corner& o : corners) dup |= o.seg == tri && (o.pos - *y).norm() <= corner_r;
+      if (!dup) corners.push_back({tri, *y});
+    }
+  }
+
+  // March along each accepted pair's curve from its projected points, resampling at spacing h.
+  const double h = params.spacing * delta;
+  std::vector<std::vector<Curve>> pair_curves(pairs.size());
+  parallel_for(ctx, pairs.size(), [&](std::size_t k) {
+    PairWork& pw = pairs[k];
+    if (!pw.accepted || pw.projected.empty()) return;
+    const auto [a, b] = pw.seg;
+    // Drop projections past a corner: beyond it the edge belongs to the third patch.
+    std::vector<std::pair<int, Vec3>> my_corners;
+    for (std::size_t c = 0; c < corners.size(); ++c) {
+      const Triple& t = corners[c].seg;
+      if (std::count(t.begin(), t.end(), a) == 0 || std::count(t.begin(), t.end(), b) == 0) continue;
+      my_corners.emplace_back(int(c), corners[c].pos);
+      const int third = t[0] != a && t[0] != b ? t[0] : (t[1] != a && t[1] != b ? t[1] : t[2]);
+      const Primitive& pc = in.primitives[third];
+      double side = 0;
+      for (int e : pw.cand)
+        for (int v : in.edges[e])
+          if ((in.points[v] - corners[c].pos).norm() <= 4 * corner_r) side += signed_distance(pc, in.points[v]);
+      if (side == 0) continue;
+      std::erase_if(pw.projected, [&](const Vec3& y) {
+        return (y - corners[c].pos).norm() <= 4 * corner_r && signed_distance(pc, y) * side < 0;
+      });
+    }
+    if (pw.projected.empty()) return;
+    const KdTree support(pw.projected);
+    std::vector<char> visited(pw.projected.size(), 0);
+    Marcher m{in.primitives[a], in.primitives[b], support, visited, my_corners, h, params.max_gap * delta,
+              params.end_support * delta, std::size_t(8 * diag / h) + 16, {}, 0};
+    for (std::size_t s = 0; s < pw.projected.size(); ++s) {
+      if (visited[s]) continue;
+      m.newly_visited = 0;
+      const Vec3 y0 = pw.projected[s];
+      m.mark(y0);
+      if (!visited[s]) visited[s] = 1, ++m.newly_visited;
+      Curve cv{pw.seg, {}, false};
+      std::vector<Sample> fwd = m.walk(y0, 1.0, cv.closed);
+      std::vector<Sample> bwd;
+      if (!cv.closed) bwd = m.walk(y0, -1.0, cv.closed);
+      cv.closed = cv.closed && bwd.empty();
+      cv.samples.assign(bwd.rbegin(), bwd.rend());
+      cv.samples.push_back({y0, true, -1});
+      cv.samples.insert(cv.samples.end(), fwd.begin(), fwd.end());
+      if (!cv.closed) trim_unsupported(cv.samples);
+      const auto own = std::count_if(cv.samples.begin(), cv.samples.end(), [](const Sample& q) { return q.corner < 0; });
+      if (m.newly_visited < std::size_t(params.min_support) || own < 2) continue;
+      pair_curves[k].push_back(std::move(cv));
+    }
+  });
+  ctx.report("features", 0.9);
+
+  // Assemble: corners first, then the curves' own samples, in pair order (deterministic).
+  auto add_point = [&](const Vec3& p, int sa, int sb, int sc, int curve) {
+    Vec3 na = sign[sa] * normal_at(in.primitives[sa], p);
+    Vec3 nb = sign[sb] * normal_at(in.primitives[sb], p);
+    Vec3 nsum = na + nb;
+    if (sc >= 0) nsum += sign[sc] * normal_at(in.primitives[sc], p);
+    res.positions.push_back(p);
+    res.normal_a.push_back(na);
+    res.normal_b.push_back(nb);
+    res.normal.push_back(nsum.norm() > 1e-12 ? Vec3(nsum.normalized()) : na);
+    res.segment_a.push_back(sa);
+    res.segment_b.push_back(sb);
+    res.segment_c.push_back(sc);
+    res.curve.push_back(curve);
+    return int(res.positions.size() - 1);
+  };
+  for (const Corner& c : corners) res.corners.push_back(add_point(c.pos, c.seg[0], c.seg[1], c.seg[2], -1));
+  int curve_id = 0;
+  for (const auto& list : pair_curves)
+    for (const Curve& cv : list) {
+      std::vector<int> ids;
+      for (const Sample& s : cv.samples)
+        ids.push_back(s.corner >= 0 ? res.corners[s.corner] : add_point(s.pos, cv.seg[0], cv.seg[1], -1, curve_id));
+      for (std::size_t q = 0; q + 1 < ids.size(); ++q) res.curves.edges.push_back({ids[q], ids[q + 1]});
+      std::size_t edges_of_curve = ids.size() - 1;
+      if (cv.closed && ids.size() > 2) res.curves.edges.push_back({ids.back(), ids.front()}), ++edges_of_curve;
+      res.curves.edge_labels["curve"].insert(res.curves.edge_labels["curve"].end(), edges_of_curve, curve_id);
+      ++curve_id;
+    }
+  res.curves.vertices = res.positions;
+  res.diagnostics.curve_count = std::size_t(curve_id);
+  res.diagnostics.corner_count = corners.size();
+  ctx.report("features", 1.0);
+  return res;
+}
+
+PointCloud augment_with_features(const PointCloud& cloud, const FeatureResult& f) {
+  cloud.check_consistent();
+  PointCloud out = cloud;
+  const std::size_t n0 = cloud.size(), m = f.size();
+  out.positions.insert(out.positions.end(), f.positions.begin(), f.positions.end());
+  if (!out.normals.empty() || n0 == 0) out.normals.insert(out.normals.end(), f.normal.begin(), f.normal.end());
+  if (!out.colors.empty()) out.colors.resize(n0 + m, Rgb{255, 0, 0});
+  for (auto& [name, v] : out.labels) v.resize(n0 + m, -1);
+  for (auto& [name, v] : out.scalars) v.resize(n0 + m, 0.0);
+  auto& seg = out.labels["segment"];
+  seg.resize(n0, -1);
+  seg.insert(seg.end(), f.segment_a.begin(), f.segment_a.end());
+  auto& flag = out.labels["is_feature"];
+  flag.resize(n0, 0);
+  flag.resize(n0 + m, 1);
+  std::fill(flag.begin() + std::ptrdiff_t(n0), flag.end(), 1);
+  return out;
+}
+
+}  // namespace primrecon

@@ -1,0 +1,77 @@
+// Stage 3 (paper §2.5, second half): sharp feature curves on the intersections of neighbouring
+// primitives, resampled at a spacing tied to δ, with corners where three patches meet.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/params.hpp"
+#include "core/types.hpp"
+#include "primitives/primitive.hpp"
+
+#include <span>
+#include <vector>
+
+namespace primrecon {
+
+struct FeatureParams {
+  double min_angle_deg = 30.0;   // degrees, default 30: smallest primitive-normal angle across an edge (π/6)
+  double max_angle_deg = 150.0;  // degrees, default 150: largest one (5π/6); beyond it the wedge is too thin
+  double max_projection = 3.0;   // × δ, default 3: a point farther than this from the curve gives no feature point
+  double spacing = 0.5;          // × δ, default 0.5: step between resampled points along a feature curve
+  double max_gap = 4.0;          // × δ, default 4: gaps between projected points bridged by marching
+  double end_support = 1.0;      // × δ, default 1: curve ends are trimmed back to a projected point this close
+  int min_support = 4;           // projected points, default 4: fewer on one curve piece = noise, dropped
+  double pca_radius = 5.0;       // × δ, default 5: one-sided neighbourhood of the data dihedral test
+  double min_data_angle_deg = 15.0;  // degrees, default 15: median one-sided PCA normal angle a real edge needs
+  double max_rms_ratio = 4.0;    // default 4: a patch whose RMS fit error exceeds this × the median patch RMS
+                                 // is a free-form approximation: its edges need the data angle ≥ min_angle_deg
+  double corner_radius = 3.0;    // × δ, default 3: corner seeds closer than this merge; largest corner move
+  double delta = 0.0;            // length, default 0 = computed: average spacing δ (spatial/kdtree.hpp)
+
+  void visit(ParamVisitor& v);
+};
+
+// Stage 3's inputs as plain data (views; nothing is copied).
+struct FeatureInput {
+  std::span<const Vec3> points;
+  std::span<const Vec3> normals;        // primitive normals from stage 2, consistently oriented
+  std::span<const int> segment;         // per point, -1 = none
+  std::span<const Primitive> primitives;  // per segment id
+  std::span<const double> segment_rms;  // per segment id: RMS fit error (length); may be empty
+  std::span<const Edge> edges;          // the point graph (stage 1), pairs of point ids
+};
+
+// Feature points are new points, not input points. Each lies on two primitives and so has two
+// normals (normal_a on segment_a's primitive, normal_b on segment_b's), oriented like the input
+// normals of those patches; `normal` is their bisector, the single normal a point set carries.
+// A corner lies on three primitives (segment_c >= 0, curve = -1).
+struct FeatureResult {
+  std::vector<Vec3> positions;
+  std::vector<Vec3> normal;
+  std::vector<Vec3> normal_a, normal_b;
+  std::vector<int> segment_a, segment_b, segment_c;
+  std::vector<int> curve;           // curve id, -1 for corners
+  std::vector<int> corners;         // indices of the corner points
+  CurveNetwork curves;              // vertices = positions; edge label "curve"
+
+  struct Diagnostics {
+    double delta = 0;
+    std::size_t candidate_edges = 0;   // patch-crossing edges with the normal angle in range
+    std::size_t pairs = 0;             // neighbouring patch pairs with candidates
+    std::size_t pairs_rejected = 0;    // false features (data dihedral / fitting quality)
+    std::size_t projected = 0;         // side points that reached an intersection curve
+    std::size_t curve_count = 0;
+    std::size_t corner_count = 0;
+  } diagnostics;
+
+  std::size_t size() const { return positions.size(); }
+};
+
+// Throws InputError on inconsistent array lengths or segment ids without a primitive.
+FeatureResult detect_features(Context& ctx, const FeatureInput& in, const FeatureParams& params = {});
+
+// The input cloud with the feature points appended: is_feature = 1 for them (0 for the rest),
+// "segment" = segment_a, normals = bisectors; other labels -1 and scalars 0 on the new points.
+PointCloud augment_with_features(const PointCloud& cloud, const FeatureResult& features);
+
+}  // namespace primrecon

@@ -1,0 +1,193 @@
+// Stage 4: the gradient of equation (3.1), denoising quality on parts built in code, feature points
+// kept in place, fitting-quality weights, outliers, normal re-estimation.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "denoise/denoise.hpp"
+
+#include "core/context.hpp"
+#include "core/errors.hpp"
+#include "features/features.hpp"
+#include "test_features_shapes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace primrecon;
+namespace ts = primrecon::testshapes;
+
+namespace {
+
+double precision(const ts::SurfaceDistance& dist, const std::vector<Vec3>& pts, double tau) {
+  std::size_t ok = 0;
+  for (const Vec3& p : pts) ok += dist(p) < tau;
+  return double(ok) / double(pts.size());
+}
+
+}  // namespace
+
+TEST(DenoiseObjective, GradientMatchesFiniteDifferences) {
+  Context ctx;
+  Rng g = make_rng(4, 0);
+  detail::DenoiseObjective obj;
+  const int m = 30;
+  for (int i = 0; i < m; ++i) {
+    obj.p.push_back(Vec3(uniform01(g), uniform01(g), 0.2 * uniform01(g)) * 3.0);
+    obj.n.push_back(Vec3(0.2 * uniform01(g), 0.1, 1).normalized());
+    obj.w.push_back(0.5 + uniform01(g));
+    obj.xi.push_back(0.01 + uniform01(g));
+  }
+  obj.offsets.push_back(0);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j)
+      if (j != i && (obj.p[i] - obj.p[j]).norm() < 1.5) obj.nbr.push_back(j);
+    obj.offsets.push_back(int(obj.nbr.size()));
+  }
+  ASSERT_GT(obj.nbr.size(), 100u);
+  std::vector<double> x(m), grad, tmp;
+  for (double& v : x) v = uniform01(g) - 0.5;
+  obj(ctx, x, grad);
+  for (int i = 0; i < m; ++i) {
+    const double h = 1e-6;
+    std::vector<double> xp = x, xm = x;
+    xp[i] += h;
+    xm[i] -= h;
+    const double fd = (obj(ctx, xp, tmp) - obj(ctx, xm, tmp)) / (2 * h);
+    EXPECT_NEAR(grad[i], fd, 1e-6 * (1 + std::abs(fd))) << "variable " << i;
+  }
+}
+
+struct DenoiseCase {
+  ts::Sampled data;
+  std::vector<Vec3> points, normals;
+  std::vector<int> segment, is_feature;
+  std::vector<double> rms;
+};
+
+// Noisy samples + primitive normals + stage-3 feature points, as the pipeline hands them over.
+DenoiseCase make_case(const ts::Shape& s, std::size_t n, double noise) {
+  Context ctx;
+  DenoiseCase c;
+  c.data = ts::sample(s, n, noise, 21);
+  const auto prims = ts::refit_all(s, c.data, c.rms);
+  const auto nrm = ts::primitive_normals(c.data, prims);
+  const auto edges = ts::knn_graph(ctx, c.data.points);
+  const FeatureResult f = detect_features(ctx, {c.data.points, nrm, c.data.segment, prims, c.rms, edges});
+  c.points = c.data.points;
+  c.normals = nrm;
+  c.segment = c.data.segment;
+  c.is_feature.assign(n, 0);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    c.points.push_back(f.positions[i]);
+    c.normals.push_back(f.normal[i]);
+    c.segment.push_back(f.segment_a[i]);
+    c.is_feature.push_back(1);
+  }
+  return c;
+}
+
+TEST(Denoise, HalfPercentNoiseEndsWithinTauOfTheSurface) {
+  for (const ts::Shape& s : {ts::box(), ts::cone_on_cylinder()}) {
+    Context ctx;
+    const DenoiseCase c = make_case(s, 20000, 0.005);
+    const ts::SurfaceDistance dist(s);
+    const double before = precision(dist, c.points, 0.005);
+    const DenoiseResult r = denoise(ctx, {c.points, c.normals, c.segment, c.rms, {}, c.is_feature});
+    const double after = precision(dist, r.points, 0.005);
+    EXPECT_LT(before, 0.6) << s.name;
+    EXPECT_GT(after, 0.99) << s.name << " (noisy input: " << before << ")";
+    EXPECT_GT(r.diagnostics.iterations, 0) << s.name;
+    EXPECT_LT(r.diagnostics.objective_after, 0.5 * r.diagnostics.objective_before) << s.name;
+    // Feature points keep their positions.
+    for (std::size_t k = 0; k < r.index.size(); ++k)
+      if (c.is_feature[r.index[k]]) {
+        ASSERT_EQ(r.points[k], c.points[r.index[k]]);
+      }
+  }
+}
+
+TEST(Denoise, WellFittedPatchesMoveLeast) {
+  // One noisy plane split into two patches; patch 0 reports a 10x smaller fitting error.
+  Context ctx;
+  Rng g = make_rng(8, 0);
+  std::vector<Vec3> pts, nrm;
+  std::vector<int> seg;
+  for (int i = 0; i < 6000; ++i) {
+    const double x = uniform01(g) - 0.5, y = uniform01(g) - 0.5;
+    pts.push_back(Vec3(x, y, 0.004 * standard_normal(g)));
+    nrm.push_back(Vec3::UnitZ());
+    seg.push_back(x < 0 ? 0 : 1);
+  }
+  const std::vector<double> rms{0.0004, 0.004};
+  DenoiseParams p;
+  p.xi = 1.0;
+  const DenoiseResult r = denoise(ctx, {pts, nrm, seg, rms, {}, {}}, p);
+  double move[2] = {0, 0}, cnt[2] = {0, 0};
+  for (std::size_t k = 0; k < r.index.size(); ++k) {
+    const int s = seg[r.index[k]];
+    if (std::abs(pts[r.index[k]].x()) < 0.05) continue;  // away from the shared border
+    move[s] += std::abs(r.displacement[k]);
+    cnt[s] += 1;
+  }
+  EXPECT_LT(move[0] / cnt[0], 0.7 * move[1] / cnt[1]);
+}
+
+TEST(Denoise, OutliersAreRemoved) {
+  Context ctx;
+  const ts::Shape s = ts::capped_cylinder();
+  ts::Sampled d = ts::sample(s, 10000, 0.002, 3);
+  std::vector<Vec3> pts = d.points, nrm = d.normals;
+  Rng g = make_rng(5, 0);
+  for (int i = 0; i < 100; ++i) {  // 1% outliers in the bounding box, a shell off the surface
+    Vec3 p(uniform01(g) - 0.5, uniform01(g) - 0.5, uniform01(g) - 0.5);
+    p = p.normalized() * (0.8 + 0.2 * uniform01(g));
+    pts.push_back(p);
+    nrm.push_back(Vec3::UnitZ());
+  }
+  const DenoiseResult r = denoise(ctx, {pts, nrm, {}, {}, {}, {}});
+  std::size_t caught = 0;
+  for (int i : r.removed) caught += i >= 10000;
+  EXPECT_GE(caught, 95u);
+  EXPECT_LE(r.removed.size() - caught, 20u);
+  EXPECT_EQ(r.points.size() + r.removed.size(), pts.size());
+}
+
+TEST(Denoise, SecondStageImprovesPerturbedNormals) {
+  Context ctx;
+  const ts::Shape s = ts::sphere_zone();
+  ts::Sampled d = ts::sample(s, 15000, 0.002, 6);
+  Rng g = make_rng(6, 1);
+  std::vector<Vec3> nrm;
+  for (const Vec3& n : d.normals)
+    nrm.push_back((n + 0.15 * Vec3(standard_normal(g), standard_normal(g), standard_normal(g))).normalized());
+  auto mean_error = [&](const std::vector<Vec3>& ns, const std::vector<int>& idx) {
+    double e = 0;
+    for (std::size_t k = 0; k < idx.size(); ++k) e += std::acos(std::min(1.0, ns[k].dot(d.normals[idx[k]])));
+    return e / double(idx.size());
+  };
+  std::vector<int> all(d.points.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = int(i);
+  const DenoiseResult r = denoise(ctx, {d.points, nrm, d.segment, {}, {}, {}});
+  const double before = mean_error(nrm, all), after = mean_error(r.normals, r.index);
+  EXPECT_LT(after, 0.5 * before) << before << " -> " << after;
+  EXPECT_GT(r.diagnostics.normals_updated, d.points.size() / 2);
+}
+
+TEST(Denoise, SameOutputWhateverTheThreadCount) {
+  const DenoiseCase c = make_case(ts::box(), 5000, 0.005);
+  Context c1, c2;
+  c1.set_threads(1);
+  c2.set_threads(2);
+  const DenoiseInput in{c.points, c.normals, c.segment, c.rms, {}, c.is_feature};
+  const DenoiseResult a = denoise(c1, in), b = denoise(c2, in);
+  ASSERT_EQ(a.points.size(), b.points.size());
+  for (std::size_t i = 0; i < a.points.size(); ++i) ASSERT_EQ(a.points[i], b.points[i]);
+}
+
+TEST(Denoise, BadInputIsAnInputError) {
+  Context ctx;
+  std::vector<Vec3> pts(5, Vec3::Zero()), nrm(4, Vec3::UnitZ());
+  EXPECT_THROW(denoise(ctx, {pts, nrm, {}, {}, {}, {}}), InputError);
+  std::vector<Vec3> nrm5(5, Vec3::UnitZ());
+  pts[2].x() = std::nan("");
+  EXPECT_THROW(denoise(ctx, {pts, nrm5, {}, {}, {}, {}}), InputError);
+}

@@ -1,0 +1,227 @@
+// Stage 3: intersection curves of primitive pairs, corners, and whole feature networks on parts
+// built in code with known sharp edges.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "features/features.hpp"
+#include "features/intersection.hpp"
+
+#include "core/context.hpp"
+#include "core/errors.hpp"
+#include "spatial/kdtree.hpp"
+#include "test_features_shapes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace primrecon;
+namespace ts = primrecon::testshapes;
+
+namespace {
+
+void expect_on_both(const Primitive& a, const Primitive& b, const Vec3& y) {
+  EXPECT_NEAR(signed_distance(a, y), 0, 1e-10);
+  EXPECT_NEAR(signed_distance(b, y), 0, 1e-10);
+}
+
+// Fraction of `a` within tau of `b`.
+double within(const std::vector<Vec3>& a, const std::vector<Vec3>& b, double tau) {
+  if (a.empty() || b.empty()) return 0;
+  const KdTree tree(b);
+  std::size_t ok = 0;
+  for (const Vec3& p : a) {
+    double d2;
+    tree.nearest(p, &d2);
+    ok += std::sqrt(d2) <= tau;
+  }
+  return double(ok) / double(a.size());
+}
+
+struct FeatureRun {
+  ts::Sampled data;
+  std::vector<Primitive> prims;
+  std::vector<double> rms;
+  std::vector<Vec3> normals;
+  std::vector<Edge> edges;
+  FeatureResult res;
+};
+
+FeatureRun run(const ts::Shape& s, std::size_t n, double noise, FeatureParams params = {}) {
+  Context ctx;
+  FeatureRun r;
+  r.data = ts::sample(s, n, noise, 5);
+  r.prims = ts::refit_all(s, r.data, r.rms);
+  r.normals = ts::primitive_normals(r.data, r.prims);
+  r.edges = ts::knn_graph(ctx, r.data.points);
+  FeatureInput in{r.data.points, r.normals, r.data.segment, r.prims, r.rms, r.edges};
+  r.res = detect_features(ctx, in, params);
+  return r;
+}
+
+}  // namespace
+
+TEST(Intersection, PlanePlaneIsTheClosestPointOnTheLine) {
+  const Primitive a = ts::make_plane(Vec3(0, 0, 0.3), Vec3::UnitZ());
+  const Primitive b = ts::make_plane(Vec3(0.5, 0, 0), Vec3::UnitX());
+  const auto y = project_to_intersection(a, b, Vec3(0.45, 0.1, 0.27));
+  ASSERT_TRUE(y);
+  EXPECT_NEAR((*y - Vec3(0.5, 0.1, 0.3)).norm(), 0, 1e-12);
+}
+
+TEST(Intersection, PlaneSphereCircle) {
+  const Primitive s{PrimitiveType::sphere, Vec3(0.1, 0, 0), Vec3::UnitZ(), 0.5, 0};
+  const Primitive p = ts::make_plane(Vec3(0, 0, 0.3), Vec3(0, 0, 1));
+  const auto y = project_to_intersection(p, s, Vec3(0.6, 0.05, 0.2));
+  ASSERT_TRUE(y);
+  expect_on_both(p, s, *y);
+  EXPECT_NEAR(std::atan2(y->y(), y->x() - 0.1), std::atan2(0.05, 0.5), 1e-12);  // closest point of the circle
+}
+
+TEST(Intersection, ObliquePlaneCylinderNewtonReachesBothSurfaces) {
+  const Primitive c{PrimitiveType::cylinder, Vec3::Zero(), Vec3::UnitZ(), 0.3, 0};
+  const Primitive p = ts::make_plane(Vec3(0, 0, 0.1), Vec3(0.3, 0, 1));  // an ellipse
+  const Vec3 x(0.32, 0.05, 0.0);
+  const auto y = project_to_intersection(c, p, x);
+  ASSERT_TRUE(y);
+  expect_on_both(c, p, *y);
+  EXPECT_LT((*y - x).norm(), 0.15);
+}
+
+TEST(Intersection, CylinderConeMeetOnTheCircleBetweenThem) {
+  const ts::Shape s = ts::cone_on_cylinder();
+  const Primitive& cyl = s.faces[0].prim;
+  const Primitive& cone = s.faces[1].prim;
+  const auto y = project_to_intersection(cyl, cone, Vec3(0.48, 0.02, 0.03));
+  ASSERT_TRUE(y);
+  expect_on_both(cyl, cone, *y);
+  EXPECT_NEAR(y->z(), 0.0, 1e-10);
+  EXPECT_NEAR(std::hypot(y->x(), y->y()), 0.5, 1e-10);
+  // The tangent is horizontal (the circle), the normals differ by the cone's half-angle.
+  EXPECT_NEAR(intersection_tangent(cyl, cone, *y).z(), 0, 1e-10);
+}
+
+TEST(Intersection, ParallelPlanesGiveNothing) {
+  const Primitive a = ts::make_plane(Vec3(0, 0, 0), Vec3::UnitZ());
+  const Primitive b = ts::make_plane(Vec3(0, 0, 1), Vec3::UnitZ());
+  EXPECT_FALSE(project_to_intersection(a, b, Vec3(0, 0, 0.5)));
+}
+
+TEST(Intersection, CornerOfThreePlanes) {
+  const ts::Shape b = ts::box();
+  // faces: -x, +x, -y, +y, -z, +z
+  const auto y = project_to_corner(b.faces[1].prim, b.faces[3].prim, b.faces[5].prim, Vec3(0.45, 0.35, 0.31));
+  ASSERT_TRUE(y);
+  EXPECT_NEAR((*y - Vec3(0.5, 0.4, 0.3)).norm(), 0, 1e-12);
+}
+
+TEST(Features, BoxGivesTwelveEdgesAndEightCornersOnTheTrueEdges) {
+  const ts::Shape s = ts::box();
+  const FeatureRun r = run(s, 20000, 0.005);
+  EXPECT_EQ(r.res.diagnostics.corner_count, 8u);
+  EXPECT_EQ(r.res.diagnostics.curve_count, 12u);
+  EXPECT_EQ(r.res.diagnostics.pairs_rejected, 0u);
+  const auto gt = ts::sample_edges(s, 10000);
+  EXPECT_GT(within(r.res.positions, gt, 0.005), 0.99);  // precision
+  EXPECT_GT(within(gt, r.res.positions, 0.005), 0.99);  // recall: continuous up to the corners
+  // Corners are on the box's corners.
+  for (int c : r.res.corners) EXPECT_NEAR(r.res.positions[c].cwiseAbs().x(), 0.5, 0.01);
+  // Two normals per point, each on its own primitive, differing by ~90°.
+  for (std::size_t i = 0; i < r.res.size(); ++i)
+    if (r.res.segment_c[i] < 0) {
+      EXPECT_NEAR(r.res.normal_a[i].dot(r.res.normal_b[i]), 0.0, 0.05);
+    }
+  // The curve network's edges are short (resampled at 0.5 δ).
+  const double delta = r.res.diagnostics.delta;
+  for (const Edge& e : r.res.curves.edges)
+    EXPECT_LT((r.res.curves.vertices[e[0]] - r.res.curves.vertices[e[1]]).norm(), 1.01 * delta);
+}
+
+TEST(Features, RoundPartsGiveClosedCircles) {
+  for (const ts::Shape& s : {ts::capped_cylinder(), ts::cone_on_cylinder(), ts::sphere_zone()}) {
+    const FeatureRun r = run(s, 20000, 0.005);
+    EXPECT_EQ(r.res.diagnostics.curve_count, s.edges.size()) << s.name;
+    EXPECT_EQ(r.res.diagnostics.corner_count, 0u) << s.name;
+    EXPECT_EQ(r.res.curves.edges.size(), r.res.size()) << s.name << ": closed loops have as many edges as points";
+    const auto gt = ts::sample_edges(s, 10000);
+    EXPECT_GT(within(r.res.positions, gt, 0.005), 0.99) << s.name;
+    EXPECT_GT(within(gt, r.res.positions, 0.005), 0.99) << s.name;
+  }
+}
+
+TEST(Features, SparseInputStillGetsContinuousEdges) {
+  // 1,500 points: δ is ~0.05, so the edge points come from marching, not from neighbours.
+  const ts::Shape s = ts::box();
+  const FeatureRun r = run(s, 1500, 0.002);
+  EXPECT_EQ(r.res.diagnostics.curve_count, 12u);
+  const auto gt = ts::sample_edges(s, 10000);
+  EXPECT_GT(within(gt, r.res.positions, 0.5 * r.res.diagnostics.delta), 0.98);
+}
+
+TEST(Features, SmoothSurfaceSplitIntoPlanesIsNotAFeature) {
+  // A half cylinder cut into two patches, each approximated by a plane (§3.8, Fig. 16): the
+  // planes' normals differ by 60°, but the data is smooth across the boundary.
+  Context ctx;
+  ts::Sampled d;
+  Rng g = make_rng(2, 0);
+  const double R = 0.5;
+  for (int i = 0; i < 8000; ++i) {
+    const double t = ts::kPi * (uniform01(g) - 0.5) * 2.0 / 3.0;  // ±60°
+    const double z = uniform01(g) - 0.5;
+    const Vec3 p(R * std::sin(t), z, R * std::cos(t));
+    d.points.push_back(p);
+    d.segment.push_back(t < 0 ? 0 : 1);
+  }
+  std::vector<Primitive> prims{ts::make_plane(Vec3(0, 0, R), Vec3(-std::sin(ts::kPi / 6), 0, std::cos(ts::kPi / 6))),
+                               ts::make_plane(Vec3(0, 0, R), Vec3(std::sin(ts::kPi / 6), 0, std::cos(ts::kPi / 6)))};
+  std::vector<Vec3> normals;
+  for (std::size_t i = 0; i < d.points.size(); ++i) normals.push_back(prims[d.segment[i]].axis);
+  const std::vector<double> rms{0.02, 0.02};
+  const auto edges = ts::knn_graph(ctx, d.points);
+  FeatureInput in{d.points, normals, d.segment, prims, rms, edges};
+  const FeatureResult res = detect_features(ctx, in);
+  EXPECT_GT(res.diagnostics.candidate_edges, 0u);
+  EXPECT_EQ(res.diagnostics.pairs_rejected, 1u);
+  EXPECT_EQ(res.size(), 0u);
+}
+
+TEST(Features, SameOutputWhateverTheThreadCount) {
+  const ts::Shape s = ts::cone_on_cylinder();
+  Context c1, c2;
+  c1.set_threads(1);
+  c2.set_threads(2);
+  const ts::Sampled d = ts::sample(s, 8000, 0.005, 9);
+  std::vector<double> rms;
+  const auto prims = ts::refit_all(s, d, rms);
+  const auto normals = ts::primitive_normals(d, prims);
+  const auto edges = ts::knn_graph(c1, d.points);
+  FeatureInput in{d.points, normals, d.segment, prims, rms, edges};
+  const FeatureResult a = detect_features(c1, in), b = detect_features(c2, in);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a.positions[i], b.positions[i]);
+}
+
+TEST(Features, AugmentedCloudFlagsTheNewPoints) {
+  const FeatureRun r = run(ts::capped_cylinder(), 5000, 0.002);
+  PointCloud cloud;
+  cloud.positions = r.data.points;
+  cloud.normals = r.normals;
+  cloud.labels["segment"] = r.data.segment;
+  const PointCloud out = augment_with_features(cloud, r.res);
+  ASSERT_EQ(out.size(), cloud.size() + r.res.size());
+  EXPECT_EQ(out.labels.at("is_feature")[0], 0);
+  EXPECT_EQ(out.labels.at("is_feature").back(), 1);
+  EXPECT_EQ(out.labels.at("segment").back(), r.res.segment_a.back());
+  out.check_consistent();
+}
+
+TEST(Features, BadInputIsAnInputError) {
+  Context ctx;
+  std::vector<Vec3> pts(3, Vec3::Zero()), normals(2, Vec3::UnitZ());
+  std::vector<int> seg(3, 0);
+  std::vector<Primitive> prims(1);
+  FeatureInput in{pts, normals, seg, prims, {}, {}};
+  EXPECT_THROW(detect_features(ctx, in), InputError);
+  std::vector<Vec3> normals3(3, Vec3::UnitZ());
+  std::vector<int> seg_bad{0, 1, 0};
+  FeatureInput in2{pts, normals3, seg_bad, prims, {}, {}};
+  EXPECT_THROW(detect_features(ctx, in2), InputError);
+}
