@@ -35,6 +35,7 @@ add_subdirectory(src/primitives)
 add_subdirectory(src/features)
 add_subdirectory(src/denoise)
 add_subdirectory(src/rpd)
+add_subdirectory(src/eval)
 
 add_subdirectory(apps/primrecon)
 

@@ -1,0 +1,43 @@
+// Mesh validity: the combinatorial counts of core/mesh_topology.hpp plus zero-area faces,
+// orientation and self-intersecting face pairs.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/mesh_topology.hpp"
+#include "core/types.hpp"
+
+#include <utility>
+#include <vector>
+
+namespace primrecon {
+
+struct SelfIntersections {
+  std::size_t pairs = 0;                       // face pairs that intersect beyond their shared vertices/edge
+  std::vector<std::pair<int, int>> examples;   // the first few pairs (i < j), sorted
+};
+
+// Face pairs whose triangles intersect other than along what they share. Vertices are matched
+// by exact position, so an unwelded copy of a vertex does not make its fan intersect. Faces
+// with a repeated index or zero area are skipped (they are counted as degenerate). Exact
+// predicates (CGAL Epick). At most `max_examples` pairs are listed.
+SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std::size_t max_examples = 20);
+
+// Faces with three distinct indices whose corners are collinear (exact predicate).
+std::size_t count_zero_area_faces(const TriangleMesh& mesh);
+
+struct MeshValidity {
+  MeshTopology topology;
+  std::size_t faces = 0, vertices = 0;
+  std::size_t zero_area_faces = 0;  // distinct indices but collinear corners (exact orientation test)
+  SelfIntersections self_intersections;
+  double signed_volume = 0.0;       // > 0 for a closed mesh whose faces wind outwards
+  bool closed_manifold = false;     // topology.closed_manifold()
+  // Closed, manifold, consistently oriented, no degenerate faces and no self-intersections.
+  bool valid = false;
+};
+
+// Throws InputError for face indices out of range.
+MeshValidity mesh_validity(Context& ctx, const TriangleMesh& mesh);
+
+}  // namespace primrecon
