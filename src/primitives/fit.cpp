@@ -48,11 +48,13 @@ Fit evaluate(const Patch& patch, const Primitive& prim) {
   Fit f;
   f.primitive = prim;
   double sd = 0, sa = 0;
+  const PreparedPrimitive pp(prim);
   for (std::size_t i = 0; i < patch.p.size(); ++i) {
-    const double d = signed_distance(prim, patch.p[i]);
+    Vec3 m;
+    const double d = pp.distance(patch.p[i], &m);
     sd += d * d;
     if (!patch.n.empty()) {
-      const double c = std::min(1.0, std::abs(patch.n[i].dot(normal_at(prim, patch.p[i]))));
+      const double c = std::min(1.0, std::abs(patch.n[i].dot(m)));
       const double a = std::acos(c);
       sa += a * a;
     }
@@ -113,8 +115,9 @@ bool is_length_parameter(PrimitiveType t, int j) {
 
 double cost_of(const Patch& patch, const Primitive& prim, Eigen::VectorXd* r = nullptr) {
   double c = 0;
+  const PreparedPrimitive pp(prim);
   for (std::size_t i = 0; i < patch.p.size(); ++i) {
-    const double d = signed_distance(prim, patch.p[i]);
+    const double d = pp.distance(patch.p[i]);
     if (r) (*r)[Eigen::Index(i)] = d;
     c += d * d;
   }
@@ -162,7 +165,7 @@ Fit levenberg_marquardt(const Patch& patch, Primitive cur, int max_iterations) {
     if (!accepted) break;
     const double gain = cost - new_cost;
     cost = cost_of(patch, cur, &r);
-    if (gain <= 1e-12 * cost + 1e-300) break;
+    if (gain <= 1e-8 * cost + 1e-300) break;  // further gains are far below the noise
   }
   Fit f = evaluate(patch, cur);
   f.iterations = it;

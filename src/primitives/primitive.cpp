@@ -105,4 +105,37 @@ Vec3 project(const Primitive& p, const Vec3& x) {
   return x;
 }
 
+PreparedPrimitive::PreparedPrimitive(const Primitive& p) : p_(p), cos_(std::cos(p.angle)), sin_(std::sin(p.angle)) {
+  perp_ = any_perpendicular(p.axis);
+}
+
+double PreparedPrimitive::distance(const Vec3& x, Vec3* normal) const {
+  const Vec3 d = x - p_.origin;
+  switch (p_.type) {
+    case PrimitiveType::plane:
+      if (normal) *normal = p_.axis;
+      return d.dot(p_.axis);
+    case PrimitiveType::sphere: {
+      const double len = d.norm();
+      if (normal) *normal = len > 0 ? Vec3(d / len) : any_perpendicular(Vec3::UnitZ());
+      return len - p_.radius;
+    }
+    case PrimitiveType::cylinder:
+    case PrimitiveType::cone: {
+      const double h = d.dot(p_.axis);
+      const Vec3 r = d - h * p_.axis;
+      const double rho = r.norm();
+      const Vec3 u = rho > 0 ? Vec3(r / rho) : perp_;
+      if (p_.type == PrimitiveType::cylinder) {
+        if (normal) *normal = u;
+        return rho - p_.radius;
+      }
+      if (normal) *normal = (cos_ * u - sin_ * p_.axis).normalized();
+      if (h * cos_ + rho * sin_ < 0) return -d.norm();
+      return rho * cos_ - h * sin_;
+    }
+  }
+  return 0.0;
+}
+
 }  // namespace primrecon

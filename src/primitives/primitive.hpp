@@ -36,4 +36,19 @@ Vec3 project(const Primitive& p, const Vec3& x);
 // Unit normal of the surface at the point closest to x (outward for sphere/cylinder/cone).
 Vec3 normal_at(const Primitive& p, const Vec3& x);
 
+// The same signed distance and normal with the cone's trigonometry computed once, for loops over
+// many points (fitting, segmentation). Agrees with signed_distance / normal_at.
+class PreparedPrimitive {
+ public:
+  explicit PreparedPrimitive(const Primitive& p);
+  const Primitive& primitive() const { return p_; }
+  // Signed distance; `normal` (if given) receives normal_at(p, x).
+  double distance(const Vec3& x, Vec3* normal = nullptr) const;
+
+ private:
+  Primitive p_;
+  double cos_ = 1, sin_ = 0;
+  Vec3 perp_ = Vec3::UnitX();  // radial direction for points on the axis
+};
+
 }  // namespace primrecon

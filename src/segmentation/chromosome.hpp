@@ -1,0 +1,98 @@
+// Internal to the segmentation module: the problem the GA solves, one chromosome (a labelling of
+// the graph with a fitted primitive per patch), its energy E_fit, and the operators on it.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/random.hpp"
+#include "primitives/fit.hpp"
+#include "segmentation/graph.hpp"
+#include "segmentation/segmentation.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <vector>
+
+namespace primrecon::seg {
+
+struct Problem {
+  Problem(const std::vector<Vec3>& p, const std::vector<Vec3>& n, const PointGraph& g) : points(p), normals(n), graph(g) {}
+  const std::vector<Vec3>& points;
+  const std::vector<Vec3>& normals;
+  const PointGraph& graph;
+  double sigma = 1;        // distance noise (length)
+  double sigma_a = 0.1;    // normal noise (radians)
+  double truncation = 9;   // T
+  double patch_cost = 12, edge_cost = 0.15, w_error = 1, w_prior = 1;
+  int min_size = 12;
+  FitParams fit;
+  std::vector<double> flatness;  // per point: local PCA residual (length), for seed order
+
+  std::size_t size() const { return points.size(); }
+
+  // Truncated residual of point i on primitive p: (d/σ)² + (θ/σ_a)², θ the unsigned normal angle
+  // (θ² ≈ 2(1 − |cos θ|), exact to O(θ⁴) and free of acos).
+  double rho(int i, const PreparedPrimitive& p) const {
+    const Vec3& x = points[std::size_t(i)];
+    Vec3 m;
+    const double d = p.distance(x, &m) / sigma;
+    const double c = std::abs(normals[std::size_t(i)].dot(m));
+    // The normal term is capped at T/2: stage-1 normals are least reliable exactly where patches
+    // meet, so a bad normal alone must not turn a point on the surface into noise.
+    const double a = std::min(2.0 * (1.0 - c) / (sigma_a * sigma_a), 0.5 * truncation);
+    return std::min(d * d + a, truncation);
+  }
+  // E_size contribution of a patch of n points (noise-point units).
+  double size_term(std::size_t n) const { return n < std::size_t(min_size) ? double(std::size_t(min_size) - n) : 0.0; }
+};
+
+struct Patch {
+  PreparedPrimitive prim{Primitive{}};
+  std::vector<int> members;
+  double cost = 0;              // Σ ρ over members
+  std::size_t fitted_size = 0;  // member count at the last full type selection
+  bool dirty = true;
+};
+
+struct Chromosome {
+  std::vector<int> label;       // per point, -1 = noise
+  std::vector<Patch> patches;   // indexed by label
+  double energy = std::numeric_limits<double>::infinity();
+  std::size_t noise = 0, cut_edges = 0;
+
+  void set(int point, int l) {
+    int& cur = label[std::size_t(point)];
+    if (cur == l) return;
+    if (cur >= 0) patches[std::size_t(cur)].dirty = true;
+    if (l >= 0) patches[std::size_t(l)].dirty = true;
+    cur = l;
+  }
+};
+
+// Robust fit of a point set: fit_best (or the same type refined from `previous` when given), then,
+// when some points are beyond the truncation, once more on the inliers only.
+Fit fit_patch(const Problem& pb, const std::vector<int>& members, const Primitive* previous = nullptr);
+
+// Rebuilds member lists, refits dirty patches, dissolves patches too small to fit (< 3 points)
+// into noise, drops empty ones (relabelling), and recomputes the energy.
+void refresh(const Problem& pb, Chromosome& ch);
+// E_fit for the cached patch costs (docs/method.md, "Stage 2").
+double energy(const Problem& pb, const Chromosome& ch);
+
+// Initialisation.
+Chromosome greedy_expansion(const Problem& pb, const std::vector<int>& seed_order);
+Chromosome average_initialisation(const Problem& pb, Rng& rng);
+std::vector<int> seed_order(const Problem& pb, Rng* perturb);
+
+// Mutation operators. Those on one patch (merge_adjacent, expand_patch, contract_patch) leave the
+// refresh() to the caller, so patch indices stay valid; the others end with refresh().
+bool merge_adjacent(const Problem& pb, Chromosome& ch, int patch);  // greedy: only if E drops
+void merge_sweep(const Problem& pb, Chromosome& ch);
+void dissolve_small(const Problem& pb, Chromosome& ch);
+void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
+void contract_patch(const Problem& pb, Chromosome& ch, int patch);
+void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps);
+void absorb_noise(const Problem& pb, Chromosome& ch);
+// Crossover: `child` (a copy of one parent) takes `other`'s boundary between two adjacent patches.
+void crossover(const Problem& pb, Chromosome& child, const Chromosome& other, Rng& rng);
+
+}  // namespace primrecon::seg

@@ -1,0 +1,270 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// detect_primitives: noise estimation, the initial population, the generations of the GA
+// (crossover, mutation, family-elitism selection), and the output.
+#include "segmentation/chromosome.hpp"
+
+#include "core/errors.hpp"
+#include "core/parallel.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace primrecon {
+
+void DetectionParams::visit(ParamVisitor& v) {
+  v.field("noise", noise, "distance noise sigma (length; 0 = estimated from the data)");
+  v.field("normal_noise", normal_noise, "normal noise sigma_a (degrees; 0 = estimated from the data)");
+  v.field("truncation", truncation, "residual (d/sigma)^2 + (theta/sigma_a)^2 above which a point is noise");
+  v.field("patch_cost", patch_cost, "cost of one patch (E_number), in noise points");
+  v.field("min_size", min_size, "smallest patch in points (E_size); 0 = max(12, N/5000)");
+  v.field("edge_cost", edge_cost, "cost of one graph edge between patches (E_edge), in noise points");
+  v.field("w_error", w_error, "omega_1, weight of E_error");
+  v.field("w_prior", w_prior, "omega_2, weight of E_number + E_size + E_edge");
+  v.field("population", population, "individuals of the genetic algorithm");
+  v.field("offspring", offspring, "offspring per family and generation");
+  v.field("generations", generations, "generation cap");
+  v.field("stagnation", stagnation, "stop after this many generations without improvement");
+  v.field("crossover", crossover, "probability that an offspring starts from a crossover");
+  v.field("average_individuals", average_individuals, "individuals from the average initialisation");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+void validate(const std::vector<Vec3>& points, const std::vector<Vec3>& normals, const PointGraph& graph,
+              const DetectionParams& p) {
+  if (points.size() < 10)
+    throw InputError("primitive detection needs at least 10 points (got " + std::to_string(points.size()) + ")");
+  if (normals.size() != points.size())
+    throw InputError("primitive detection needs one normal per point (" + std::to_string(normals.size()) +
+                     " normals for " + std::to_string(points.size()) + " points); run stage 1 first");
+  if (graph.size() != points.size())
+    throw InputError("the point graph has " + std::to_string(graph.size()) + " vertices for " +
+                     std::to_string(points.size()) + " points");
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!points[i].allFinite() || !normals[i].allFinite() || !(normals[i].norm() > 0.5))
+      throw InputError("point " + std::to_string(i) + " has a non-finite coordinate or an invalid normal");
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0)) throw UsageError(std::string("segmentation: ") + name + " must be positive");
+  };
+  positive(p.truncation, "truncation");
+  positive(p.w_error, "w_error");
+  if (p.noise < 0 || p.normal_noise < 0 || p.patch_cost < 0 || p.edge_cost < 0 || p.w_prior < 0 || p.min_size < 0)
+    throw UsageError("segmentation: noise, normal_noise, patch_cost, edge_cost, w_prior and min_size must be >= 0");
+  if (p.population < 1 || p.offspring < 1 || p.generations < 0 || p.stagnation < 1 || p.average_individuals < 0)
+    throw UsageError("segmentation: population and offspring >= 1, generations >= 0, stagnation >= 1");
+  if (!(p.crossover >= 0 && p.crossover <= 1)) throw UsageError("segmentation: crossover must be in [0, 1]");
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// Per-point RMS distance of the 16 nearest neighbours to their PCA plane: the flatness that
+// orders seeds, and (its median, bias-corrected) the noise level.
+std::vector<double> local_plane_residual(Context& ctx, const std::vector<Vec3>& points) {
+  const int k = int(std::min<std::size_t>(15, points.size() - 1));
+  const KdTree tree(points);
+  const KnnTable t = tree.knn_self(ctx, k);
+  std::vector<double> out(points.size());
+  parallel_for(ctx, points.size(), [&](std::size_t i) {
+    Vec3 c = points[i];
+    int m = 1;
+    for (int j = 0; j < k; ++j)
+      if (t.row(i)[j] >= 0) c += points[std::size_t(t.row(i)[j])], ++m;
+    c /= m;
+    Eigen::Matrix3d C = (points[i] - c) * (points[i] - c).transpose();
+    for (int j = 0; j < k; ++j)
+      if (t.row(i)[j] >= 0) {
+        const Vec3 d = points[std::size_t(t.row(i)[j])] - c;
+        C += d * d.transpose();
+      }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C, Eigen::EigenvaluesOnly);
+    out[i] = std::sqrt(std::max(0.0, es.eigenvalues()[0]) / m);
+  });
+  return out;
+}
+
+// Linear ranking (selection pressure 1.8): the best of P has probability 1.8/P, the worst 0.2/P.
+std::size_t rank_select(const std::vector<std::size_t>& by_rank, Rng& rng) {
+  const std::size_t P = by_rank.size();
+  if (P == 1) return by_rank[0];
+  const double s = 1.8;
+  double u = uniform01(rng), acc = 0;
+  for (std::size_t r = 0; r < P; ++r) {
+    acc += (s - (2 * s - 2) * double(r) / double(P - 1)) / double(P);
+    if (u < acc) return by_rank[r];
+  }
+  return by_rank.back();
+}
+
+seg::Chromosome offspring_of(const seg::Problem& pb, const std::vector<seg::Chromosome>& pop,
+                             const std::vector<std::size_t>& by_rank, std::size_t parent, double p_cross, Rng& rng) {
+  seg::Chromosome child = pop[parent];
+  if (pop.size() > 1 && uniform01(rng) < p_cross) {
+    std::size_t other = rank_select(by_rank, rng);
+    if (other == parent) other = by_rank[other == by_rank[0] ? 1 : 0];
+    seg::crossover(pb, child, pop[other], rng);
+  }
+  if (child.patches.empty()) return child;
+  const int patch = int(std::min(child.patches.size() - 1, std::size_t(uniform01(rng) * double(child.patches.size()))));
+  switch (int(uniform01(rng) * 5)) {
+    case 0:
+      seg::merge_adjacent(pb, child, patch);
+      seg::refresh(pb, child);
+      break;
+    case 1: seg::dissolve_small(pb, child); break;
+    case 2:
+      seg::expand_patch(pb, child, patch, 3);
+      seg::refresh(pb, child);
+      break;
+    case 3:
+      seg::contract_patch(pb, child, patch);
+      seg::refresh(pb, child);
+      seg::absorb_noise(pb, child);
+      break;
+    default: seg::fine_tune_boundaries(pb, child, 1); break;
+  }
+  return child;
+}
+
+}  // namespace
+
+SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
+                                     const PointGraph& graph, const DetectionParams& params) {
+  const auto t0 = Clock::now();
+  validate(points, normals, graph, params);
+  ctx.report("segment", 0.0);
+  SegmentationResult result;
+  SegmentationDiagnostics& diag = result.diagnostics;
+
+  std::vector<Vec3> unit(normals.size());
+  for (std::size_t i = 0; i < normals.size(); ++i) unit[i] = normals[i].normalized();
+  seg::Problem pb{points, unit, graph};
+  diag.spacing = average_spacing(ctx, points);
+  pb.flatness = local_plane_residual(ctx, points);
+  const double sigma_hat = median(pb.flatness) * std::sqrt(16.0 / 13.0);
+  pb.sigma = params.noise > 0 ? params.noise : std::max(sigma_hat, 0.05 * diag.spacing);
+  pb.sigma_a = params.normal_noise > 0 ? params.normal_noise * std::numbers::pi / 180 : 15 * std::numbers::pi / 180;
+  pb.truncation = params.truncation;
+  pb.patch_cost = params.patch_cost;
+  pb.edge_cost = params.edge_cost;
+  pb.w_error = params.w_error;
+  pb.w_prior = params.w_prior;
+  pb.min_size = params.min_size > 0 ? params.min_size : std::max(12, int(points.size() / 5000));
+  pb.fit.noise = pb.sigma;
+  pb.fit.normal_noise = pb.sigma_a;
+  pb.fit.max_points = 400;
+  pb.fit.max_iterations = 15;
+  if (!(params.normal_noise > 0)) {
+    // Neighbouring normals share most of their PCA neighbourhoods, so their differences
+    // underestimate the noise: measure it against the primitives of a provisional greedy
+    // segmentation grown with a generous σ_a instead. The angle error is Rayleigh-like, whose
+    // median is 1.18 σ.
+    const seg::Chromosome probe = seg::greedy_expansion(pb, seg::seed_order(pb, nullptr));
+    std::vector<double> angles;
+    for (const seg::Patch& p : probe.patches)
+      for (int i : p.members) {
+        Vec3 m;
+        p.prim.distance(points[std::size_t(i)], &m);
+        angles.push_back(std::acos(std::min(1.0, std::abs(m.dot(unit[std::size_t(i)])))));
+      }
+    pb.sigma_a = std::max(median(std::move(angles)) / 1.18, std::numbers::pi / 180);
+    pb.fit.normal_noise = pb.sigma_a;
+  }
+  diag.noise = pb.sigma;
+  diag.normal_noise = pb.sigma_a * 180 / std::numbers::pi;
+  ctx.report("segment", 0.05);
+
+  // Initial population: greedy expansion (individual 0 with the flatness order itself, the others
+  // with perturbed orders) and the average scheme.
+  const std::size_t P = std::size_t(params.population);
+  const std::size_t n_average = std::min<std::size_t>(std::size_t(params.average_individuals), P - 1);
+  std::vector<seg::Chromosome> pop(P);
+  parallel_for(ctx, P, [&](std::size_t i) {
+    Rng rng = make_rng(ctx.seed, i);
+    if (i >= P - n_average) pop[i] = seg::average_initialisation(pb, rng);
+    else pop[i] = seg::greedy_expansion(pb, seg::seed_order(pb, i == 0 ? nullptr : &rng));
+  }, 1);
+  diag.init_seconds = seconds_since(t0);
+  auto best_of = [&] {
+    std::size_t b = 0;
+    for (std::size_t i = 1; i < pop.size(); ++i)
+      if (pop[i].energy < pop[b].energy) b = i;
+    return b;
+  };
+  diag.initial_energy = pop[best_of()].energy;
+  diag.best_energy.push_back(diag.initial_energy);
+  ctx.report("segment", 0.3);
+
+  const auto t_ga = Clock::now();
+  int stagnant = 0;
+  const std::size_t O = std::size_t(params.offspring);
+  for (int g = 1; g <= params.generations && stagnant < params.stagnation; ++g) {
+    std::vector<std::size_t> by_rank(P);
+    for (std::size_t i = 0; i < P; ++i) by_rank[i] = i;
+    std::stable_sort(by_rank.begin(), by_rank.end(), [&](std::size_t a, std::size_t b) { return pop[a].energy < pop[b].energy; });
+    // Every family (a parent and its offspring) is independent: parallel and deterministic.
+    std::vector<seg::Chromosome> children(P * O);
+    parallel_for(ctx, P * O, [&](std::size_t k) {
+      Rng rng = make_rng(ctx.seed, 0x10000 + std::uint64_t(g) * P * O + k);
+      children[k] = offspring_of(pb, pop, by_rank, k / O, params.crossover, rng);
+    }, 1);
+    // Family elitism: the best of each family survives.
+    const double before = pop[best_of()].energy;
+    for (std::size_t i = 0; i < P; ++i)
+      for (std::size_t j = 0; j < O; ++j)
+        if (children[i * O + j].energy < pop[i].energy) pop[i] = std::move(children[i * O + j]);
+    const double after = pop[best_of()].energy;
+    stagnant = after < before - 1e-9 * std::abs(before) ? 0 : stagnant + 1;
+    diag.best_energy.push_back(after);
+    diag.generations = g;
+    ctx.report("segment", 0.3 + 0.65 * double(g) / double(std::max(1, params.generations)));
+  }
+  diag.ga_seconds = seconds_since(t_ga);
+
+  seg::Chromosome& best = pop[best_of()];
+  seg::dissolve_small(pb, best);
+  seg::fine_tune_boundaries(pb, best, 2);
+  diag.final_energy = best.energy;
+
+  result.segment = best.label;
+  const std::size_t K = best.patches.size();
+  result.primitives.resize(K);
+  result.segment_size.resize(K);
+  result.segment_rms.resize(K);
+  for (std::size_t k = 0; k < K; ++k) {
+    const seg::Patch& p = best.patches[k];
+    result.primitives[k] = p.prim.primitive();
+    result.segment_size[k] = int(p.members.size());
+    double s = 0;
+    for (int i : p.members) {
+      const double d = p.prim.distance(points[std::size_t(i)]);
+      s += d * d;
+    }
+    result.segment_rms[k] = p.members.empty() ? 0.0 : std::sqrt(s / double(p.members.size()));
+  }
+  result.normals = unit;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const int l = result.segment[i];
+    if (l < 0) continue;
+    Vec3 n = normal_at(result.primitives[std::size_t(l)], points[i]);
+    if (n.dot(unit[i]) < 0) n = -n;
+    result.normals[i] = n;
+  }
+  diag.total_seconds = seconds_since(t0);
+  ctx.report("segment", 1.0);
+  return result;
+}
+
+}  // namespace primrecon

@@ -1,0 +1,252 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The GA's operators (paper §2.5): five mutations and the boundary-exchange crossover. Each works
+// locally on the graph and refits only the patches it touches.
+#include "segmentation/chromosome.hpp"
+
+#include <map>
+
+namespace primrecon::seg {
+
+namespace {
+
+std::vector<int> current_members(const Chromosome& ch, int patch) {
+  std::vector<int> m;
+  const Patch& p = ch.patches[std::size_t(patch)];
+  m.reserve(p.members.size());
+  for (int i : p.members)
+    if (ch.label[std::size_t(i)] == patch) m.push_back(i);
+  return m;
+}
+
+// Adjacent patches of `patch` with the number of graph edges they share, most shared first.
+std::vector<std::pair<int, int>> adjacent_patches(const Problem& pb, const Chromosome& ch, const std::vector<int>& members,
+                                                  int patch) {
+  std::map<int, int> shared;
+  for (int i : members)
+    for (int j : pb.graph.neighbors(std::size_t(i))) {
+      const int l = ch.label[std::size_t(j)];
+      if (l >= 0 && l != patch) ++shared[l];
+    }
+  std::vector<std::pair<int, int>> out(shared.begin(), shared.end());
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  return out;
+}
+
+double cost_on(const Problem& pb, const std::vector<int>& members, const PreparedPrimitive& prim) {
+  double c = 0;
+  for (int i : members) c += pb.rho(i, prim);
+  return c;
+}
+
+// Best patch among the point's graph neighbours (and its own when `own` >= 0), by ρ.
+int best_neighbour_patch(const Problem& pb, const Chromosome& ch, int i, double& best_rho, int exclude = -2) {
+  int best = -1;
+  best_rho = std::numeric_limits<double>::infinity();
+  for (int j : pb.graph.neighbors(std::size_t(i))) {
+    const int l = ch.label[std::size_t(j)];
+    if (l < 0 || l == exclude || l == best) continue;
+    const double r = pb.rho(i, ch.patches[std::size_t(l)].prim);
+    if (r < best_rho) {
+      best_rho = r;
+      best = l;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+bool merge_adjacent(const Problem& pb, Chromosome& ch, int a) {
+  const std::vector<int> ma = current_members(ch, a);
+  if (ma.empty()) return false;
+  const double T = pb.truncation;
+  const double cost_a = cost_on(pb, ma, ch.patches[std::size_t(a)].prim);
+  double best_delta = 0;
+  int best_b = -1;
+  Fit best_fit;
+  std::vector<int> best_union;
+  const auto adj = adjacent_patches(pb, ch, ma, a);
+  for (std::size_t c = 0; c < adj.size() && c < 4; ++c) {
+    const int b = adj[c].first;
+    const std::vector<int> mb = current_members(ch, b);
+    std::vector<int> uni = ma;
+    uni.insert(uni.end(), mb.begin(), mb.end());
+    // Cheap screen on an even sample of the union before the full robust fit.
+    if (uni.size() > 400) {
+      std::vector<int> sample;
+      const double stride = double(uni.size()) / 200.0;
+      for (int k = 0; k < 200; ++k) sample.push_back(uni[std::size_t(double(k) * stride)]);
+      const Fit quick = fit_best(FitData{pb.points, pb.normals, &sample}, pb.fit);
+      if (!quick.valid || cost_on(pb, sample, PreparedPrimitive(quick.primitive)) > 0.5 * T * double(sample.size())) continue;
+    }
+    const Fit f = fit_patch(pb, uni);
+    if (!f.valid) continue;
+    const double cost_b = cost_on(pb, mb, ch.patches[std::size_t(b)].prim);
+    const double delta = pb.w_error * (cost_on(pb, uni, PreparedPrimitive(f.primitive)) - cost_a - cost_b) / T +
+                         pb.w_prior * (-pb.patch_cost + pb.size_term(uni.size()) - pb.size_term(ma.size()) -
+                                       pb.size_term(mb.size()) - pb.edge_cost * adj[c].second);
+    if (delta < best_delta) {
+      best_delta = delta;
+      best_b = b;
+      best_fit = f;
+      best_union = std::move(uni);
+    }
+  }
+  if (best_b < 0) return false;
+  for (int i : best_union) ch.label[std::size_t(i)] = a;
+  Patch& pa = ch.patches[std::size_t(a)];
+  pa.prim = PreparedPrimitive(best_fit.primitive);
+  pa.members = std::move(best_union);
+  pa.cost = cost_on(pb, pa.members, pa.prim);
+  pa.fitted_size = pa.members.size();
+  pa.dirty = false;
+  Patch& pbb = ch.patches[std::size_t(best_b)];
+  pbb.members.clear();
+  pbb.dirty = false;
+  return true;
+}
+
+void merge_sweep(const Problem& pb, Chromosome& ch) {
+  // Largest patches first: they have the most reliable primitives to absorb their neighbours into.
+  std::vector<int> order(ch.patches.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = int(k);
+  std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
+    return ch.patches[std::size_t(x)].members.size() > ch.patches[std::size_t(y)].members.size();
+  });
+  for (int k : order)
+    for (int guard = 0; guard < 16 && merge_adjacent(pb, ch, k); ++guard) {
+    }
+  refresh(pb, ch);
+}
+
+void absorb_noise(const Problem& pb, Chromosome& ch) {
+  for (int sweep = 0; sweep < 8; ++sweep) {
+    bool changed = false;
+    for (std::size_t i = 0; i < pb.size(); ++i) {
+      if (ch.label[i] >= 0) continue;
+      double r;
+      const int b = best_neighbour_patch(pb, ch, int(i), r);
+      if (b >= 0 && r < pb.truncation) {
+        ch.set(int(i), b);
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  refresh(pb, ch);
+}
+
+void dissolve_small(const Problem& pb, Chromosome& ch) {
+  bool any = false;
+  for (std::size_t k = 0; k < ch.patches.size(); ++k) {
+    const std::vector<int> m = current_members(ch, int(k));
+    if (m.empty() || m.size() >= std::size_t(std::max(4, pb.min_size))) continue;
+    for (int i : m) ch.set(i, -1);
+    any = true;
+  }
+  if (any) absorb_noise(pb, ch);
+}
+
+void expand_patch(const Problem& pb, Chromosome& ch, int a, int rings) {
+  const std::vector<int> ma = current_members(ch, a);
+  if (ma.empty()) return;
+  const PreparedPrimitive prim = ch.patches[std::size_t(a)].prim;
+  std::vector<int> frontier;
+  for (int i : ma)
+    for (int j : pb.graph.neighbors(std::size_t(i)))
+      if (ch.label[std::size_t(j)] != a) frontier.push_back(j);
+  for (int ring = 0; ring < rings && !frontier.empty(); ++ring) {
+    std::vector<int> next;
+    for (int q : frontier) {
+      const int own = ch.label[std::size_t(q)];
+      if (own == a) continue;
+      const double ra = pb.rho(q, prim);
+      const double ro = own >= 0 ? pb.rho(q, ch.patches[std::size_t(own)].prim) : pb.truncation;
+      if (ra < pb.truncation && ra < ro - 0.25) {
+        ch.set(q, a);
+        for (int j : pb.graph.neighbors(std::size_t(q)))
+          if (ch.label[std::size_t(j)] != a) next.push_back(j);
+      }
+    }
+    frontier.swap(next);
+  }
+}
+
+void contract_patch(const Problem& pb, Chromosome& ch, int a) {
+  const std::vector<int> ma = current_members(ch, a);
+  const PreparedPrimitive prim = ch.patches[std::size_t(a)].prim;
+  for (int i : ma) {
+    const double r = pb.rho(i, prim);
+    double rb;
+    const int b = best_neighbour_patch(pb, ch, i, rb, a);
+    if (b >= 0 && rb < pb.truncation && rb < r - 1.0) ch.set(i, b);
+    else if (r >= pb.truncation) ch.set(i, -1);
+  }
+}
+
+void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps) {
+  std::vector<std::pair<int, int>> moves;
+  for (int s = 0; s < sweeps; ++s) {
+    moves.clear();
+    // Jacobi sweep: decide every boundary point on the same primitives, then move.
+    for (std::size_t i = 0; i < pb.size(); ++i) {
+      const int own = ch.label[i];
+      if (own < 0) continue;
+      bool boundary = false;
+      for (int j : pb.graph.neighbors(i)) boundary |= ch.label[std::size_t(j)] != own;
+      if (!boundary) continue;
+      double rb;
+      const int b = best_neighbour_patch(pb, ch, int(i), rb, own);
+      if (b >= 0 && rb < pb.rho(int(i), ch.patches[std::size_t(own)].prim) - 0.5) moves.emplace_back(int(i), b);
+    }
+    for (const auto& [i, b] : moves) ch.set(i, b);
+    refresh(pb, ch);
+    if (moves.empty()) break;
+  }
+}
+
+void crossover(const Problem& pb, Chromosome& child, const Chromosome& other, Rng& rng) {
+  if (child.patches.size() < 2) return;
+  const int a = int(std::min(child.patches.size() - 1, std::size_t(uniform01(rng) * double(child.patches.size()))));
+  const std::vector<int> ma = current_members(child, a);
+  const auto adj = adjacent_patches(pb, child, ma, a);
+  if (adj.empty()) return;
+  const int b = adj[std::min(adj.size() - 1, std::size_t(uniform01(rng) * double(adj.size())))].first;
+  // The boundary region: points of a and b within three rings of their common boundary.
+  std::vector<int> region;
+  std::vector<char> in(pb.size(), 0);
+  for (int i : ma)
+    for (int j : pb.graph.neighbors(std::size_t(i)))
+      if (child.label[std::size_t(j)] == b) {
+        if (!in[std::size_t(i)]) in[std::size_t(i)] = 1, region.push_back(i);
+        if (!in[std::size_t(j)]) in[std::size_t(j)] = 1, region.push_back(j);
+      }
+  for (int ring = 0, begin = 0; ring < 3; ++ring) {
+    const int end = int(region.size());
+    for (int k = begin; k < end; ++k)
+      for (int j : pb.graph.neighbors(std::size_t(region[std::size_t(k)]))) {
+        const int l = child.label[std::size_t(j)];
+        if ((l == a || l == b) && !in[std::size_t(j)]) in[std::size_t(j)] = 1, region.push_back(j);
+      }
+    begin = end;
+  }
+  // Which of the other parent's patches play a and b there: the majority labels.
+  std::map<int, int> votes_a, votes_b;
+  for (int i : region) ++(child.label[std::size_t(i)] == a ? votes_a : votes_b)[other.label[std::size_t(i)]];
+  auto majority = [](const std::map<int, int>& v) {
+    int best = -1, count = 0;
+    for (const auto& [l, c] : v)
+      if (c > count) best = l, count = c;
+    return best;
+  };
+  const int oa = majority(votes_a), ob = majority(votes_b);
+  if (oa < 0 || ob < 0 || oa == ob) return;
+  for (int i : region) {
+    const int l = other.label[std::size_t(i)];
+    if (l == oa) child.set(i, a);
+    else if (l == ob) child.set(i, b);
+  }
+  refresh(pb, child);
+}
+
+}  // namespace primrecon::seg

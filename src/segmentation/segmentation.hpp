@@ -1,0 +1,75 @@
+// Stage 2 (paper §2.5): primitive detection by a genetic algorithm over segmentations of the
+// point graph into planes, spheres, cylinders and cones. Energy, operators and departures from
+// the paper: docs/method.md, "Stage 2".
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/params.hpp"
+#include "core/types.hpp"
+#include "primitives/primitive.hpp"
+#include "segmentation/graph.hpp"
+
+#include <vector>
+
+namespace primrecon {
+
+struct DetectionParams {
+  // Distance noise σ (length); 0 = estimated from the data (robust PCA residual), floored at
+  // 0.05 δ (default 0).
+  double noise = 0.0;
+  // Normal noise σ_a (degrees); 0 = estimated from the greedy initial segmentation (default 0).
+  double normal_noise = 0.0;
+  // A point's residual ρ = (d/σ)² + (θ/σ_a)² is truncated here; points beyond it do not belong to
+  // the patch and cost as much as noise (dimensionless, default 9, i.e. "3 sigma").
+  double truncation = 9.0;
+  // Cost of one patch, in noise points (E_number) (default 12).
+  double patch_cost = 12.0;
+  // Patches smaller than this pay the missing points as noise (E_size) and are dissolved at the
+  // end; 0 = max(12, N/5000) points (default 0).
+  int min_size = 0;
+  // Cost of one graph edge between two patches, in noise points (E_edge) (default 0.15).
+  double edge_cost = 0.15;
+  double w_error = 1.0;  // ω1, weight of E_error (default 1)
+  double w_prior = 1.0;  // ω2, weight of E_number + E_size + E_edge (default 1)
+  int population = 8;    // individuals (default 8)
+  int offspring = 2;     // offspring per family and generation (default 2)
+  int generations = 12;  // generation cap (default 12)
+  int stagnation = 4;    // stop after this many generations without improvement of the best (default 4)
+  double crossover = 0.3;  // probability that an offspring starts from a crossover (default 0.3)
+  // Individuals initialised by the "average" scheme (graph Voronoi cells of farthest-point seeds)
+  // instead of greedy primitive expansion (default 1).
+  int average_individuals = 1;
+
+  void visit(ParamVisitor& v);
+};
+
+struct SegmentationDiagnostics {
+  double noise = 0;              // σ used (length)
+  double normal_noise = 0;       // σ_a used (degrees)
+  double spacing = 0;            // δ (length)
+  int generations = 0;
+  std::vector<double> best_energy;  // best E_fit of the initial population, then per generation
+  double initial_energy = 0;     // best of the initial population
+  double final_energy = 0;
+  double init_seconds = 0, ga_seconds = 0, total_seconds = 0;
+};
+
+struct SegmentationResult {
+  std::vector<int> segment;                   // per point; -1 = unassigned (noise)
+  std::vector<Primitive> primitives;          // per segment
+  std::vector<int> segment_size;              // per segment: points
+  std::vector<double> segment_rms;            // per segment: RMS distance of its points (length)
+  // Per point: the normal of its primitive at its projection, flipped to agree with the input
+  // normal; the input normal for unassigned points.
+  std::vector<Vec3> normals;
+  SegmentationDiagnostics diagnostics;
+};
+
+// `normals` (stage 1, any orientation) are as many as `points`, as is `graph.size()`. Throws
+// InputError for mismatched sizes or non-finite data, UsageError for invalid parameters.
+SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& points,
+                                     const std::vector<Vec3>& normals, const PointGraph& graph,
+                                     const DetectionParams& params = {});
+
+}  // namespace primrecon
