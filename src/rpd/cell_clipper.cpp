@@ -53,7 +53,7 @@ CellClipper::Cut CellClipper::clip_by(const ClipInput& in, int i, int l, Predica
   return Cut::some;
 }
 
-void CellClipper::clip(const ClipInput& in, int i, const SeedSet& seeds, ClipStats& stats) {
+void CellClipper::clip(const ClipInput& in, const Vec3& face_normal, int i, const SeedSet& seeds, ClipStats& stats) {
   poly_.resize(3);
   for (int t = 0; t < 3; ++t) {
     poly_[t].prev = -1 - ((t + 2) % 3);
@@ -75,6 +75,7 @@ void CellClipper::clip(const ClipInput& in, int i, const SeedSet& seeds, ClipSta
     if (j < 0) return;  // every other seed was a candidate
     const double dist = std::sqrt(row_sq[t]);
     if (dist > bound * (1.0 + 1e-9)) return;
+    if (!seeds.competes(j, face_normal)) continue;
     const Cut cut = clip_by(in, i, j, stats.predicates);
     if (cut == Cut::all) return;
     if (cut == Cut::some) bound = security(radius(in, i));
@@ -84,7 +85,7 @@ void CellClipper::clip(const ClipInput& in, int i, const SeedSet& seeds, ClipSta
   ++stats.refetches;
   seeds.tree->radius(pi, bound * (1.0 + 1e-9), extra_, &extra_sq_);
   for (const int j : extra_) {
-    if (j != i && clip_by(in, i, j, stats.predicates) == Cut::all) return;
+    if (j != i && seeds.competes(j, face_normal) && clip_by(in, i, j, stats.predicates) == Cut::all) return;
   }
 }
 

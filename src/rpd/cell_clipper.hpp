@@ -17,6 +17,13 @@ struct SeedSet {
   double max_weight = 0.0;
   const KdTree* tree = nullptr;
   const KnnTable* knn = nullptr;  // seed neighbours, self excluded, nearest first
+  // Sheet test: seed j competes on a surface triangle only when normal[j] . triangle normal >=
+  // min_dot (normal[j]: unit normal of the face the seed projects to). nullptr: every seed competes.
+  const Vec3* normals = nullptr;
+  double min_dot = -2.0;
+  bool competes(int j, const Vec3& face_normal) const {
+    return !normals || normals[j].dot(face_normal) >= min_dot;
+  }
 };
 
 struct ClipStats {
@@ -27,7 +34,8 @@ struct ClipStats {
 class CellClipper {
  public:
   // Clips `in`'s triangle to seed i's power cell; the result (possibly empty) is polygon().
-  void clip(const ClipInput& in, int i, const SeedSet& seeds, ClipStats& stats);
+  // Only seeds that compete on the triangle (unit normal `face_normal`) cut.
+  void clip(const ClipInput& in, const Vec3& face_normal, int i, const SeedSet& seeds, ClipStats& stats);
   const std::vector<PolyVertex>& polygon() const { return poly_; }
 
  private:

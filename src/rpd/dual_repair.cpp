@@ -10,6 +10,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include <tbb/parallel_sort.h>
+
 namespace primrecon::rpd_detail {
 namespace {
 
@@ -24,14 +26,14 @@ struct EdgeRec {
   bool operator<(const EdgeRec& o) const { return key != o.key ? key < o.key : face < o.face; }
 };
 
-std::vector<EdgeRec> edge_records(const std::vector<Triangle>& faces, const std::vector<char>& alive) {
+std::vector<EdgeRec> edge_records(Context& ctx, const std::vector<Triangle>& faces, const std::vector<char>& alive) {
   std::vector<EdgeRec> recs;
   recs.reserve(faces.size() * 3);
   for (std::size_t f = 0; f < faces.size(); ++f) {
     if (!alive[f]) continue;
     for (int e = 0; e < 3; ++e) recs.push_back({edge_key(faces[f][e], faces[f][(e + 1) % 3]), int(f)});
   }
-  std::sort(recs.begin(), recs.end());
+  ctx.arena().execute([&] { tbb::parallel_sort(recs.begin(), recs.end()); });  // keys are unique
   return recs;
 }
 
@@ -63,10 +65,9 @@ bool traverses(const Triangle& t, int a, int b) {
   return false;
 }
 
-std::size_t remove_nonmanifold_edges(std::vector<Triangle>& faces, std::vector<char>& alive,
-                                     const std::vector<Vec3>& p) {
+std::size_t remove_nonmanifold_edges(const std::vector<EdgeRec>& recs, const std::vector<Triangle>& faces,
+                                     std::vector<char>& alive, const std::vector<Vec3>& p) {
   std::size_t removed = 0;
-  const auto recs = edge_records(faces, alive);
   for_each_edge(recs, [&](std::size_t b, std::size_t e) {
     if (e - b <= 2) return;
     std::vector<std::pair<double, int>> inc;
@@ -145,9 +146,8 @@ std::size_t split_nonmanifold_vertices(const std::vector<Triangle>& faces, std::
   return removed;
 }
 
-// Orients each component consistently, keeping the orientation most of its faces already had.
-std::size_t orient(std::vector<Triangle>& faces, const std::vector<char>& alive) {
-  const auto recs = edge_records(faces, alive);
+// Re-orients the faces that disagree with most of their neighbours.
+std::size_t orient(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, const std::vector<char>& alive) {
   std::vector<std::array<int, 3>> nbr(faces.size(), {-1, -1, -1});
   std::vector<std::array<char, 3>> same(faces.size(), {0, 0, 0});
   auto add = [&](int f, int g, bool s) {
@@ -174,44 +174,41 @@ std::size_t orient(std::vector<Triangle>& faces, const std::vector<char>& alive)
     add(f, g, s);
     add(g, f, s);
   });
-  std::vector<signed char> flip(faces.size(), -1);
+  // The faces come oriented by the surface's normals, which is right almost everywhere; a
+  // global propagation would carry one wrong face's orientation across a whole component (and
+  // cannot be consistent on a non-orientable piece), so each face only follows its neighbours'
+  // majority, a few sweeps long.
   std::size_t flips = 0;
-  std::vector<int> comp;
-  for (std::size_t s = 0; s < faces.size(); ++s) {
-    if (!alive[s] || flip[s] >= 0) continue;
-    comp.clear();
-    flip[s] = 0;
-    std::queue<int> q;
-    q.push(int(s));
-    while (!q.empty()) {
-      const int f = q.front();
-      q.pop();
-      comp.push_back(f);
+  for (int sweep = 0; sweep < 4; ++sweep) {
+    std::size_t changed = 0;
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      if (!alive[f]) continue;
+      int agree = 0, disagree = 0;
       for (int k = 0; k < 3; ++k) {
-        const int g = nbr[std::size_t(f)][k];
-        if (g < 0 || flip[std::size_t(g)] >= 0) continue;
-        flip[std::size_t(g)] = static_cast<signed char>(flip[std::size_t(f)] ^ (same[std::size_t(f)][k] ? 1 : 0));
-        q.push(g);
+        if (nbr[f][k] < 0) continue;
+        (same[f][k] ? disagree : agree) += 1;
+      }
+      if (disagree <= agree) continue;
+      std::swap(faces[f][1], faces[f][2]);
+      ++changed;
+      for (int k = 0; k < 3; ++k) {
+        const int g = nbr[f][k];
+        if (g < 0) continue;
+        same[f][k] ^= 1;
+        for (int m = 0; m < 3; ++m)
+          if (nbr[std::size_t(g)][m] == int(f)) same[std::size_t(g)][m] ^= 1;
       }
     }
-    std::size_t flipped = 0;
-    for (int f : comp) flipped += std::size_t(flip[std::size_t(f)]);
-    const bool invert = 2 * flipped > comp.size();
-    for (int f : comp) {
-      if ((flip[std::size_t(f)] != 0) != invert) {
-        std::swap(faces[std::size_t(f)][1], faces[std::size_t(f)][2]);
-        ++flips;
-      }
-    }
+    flips += changed;
+    if (changed == 0) break;
   }
   return flips;
 }
 
 // Fills boundary loops of at most max_edges edges by ear clipping (shortest new diagonal first),
 // never creating an edge that already exists.
-void fill_holes(std::vector<Triangle>& faces, std::vector<char>& alive, const std::vector<Vec3>& p,
-                int max_edges, RepairCounts& counts) {
-  const auto recs = edge_records(faces, alive);
+void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, std::vector<char>& alive,
+                const std::vector<Vec3>& p, int max_edges, RepairCounts& counts) {
   std::unordered_map<int, int> hole_next;  // hole edge start -> end (reverse of a boundary edge)
   std::unordered_set<int> ambiguous;
   std::size_t boundary = 0;
@@ -243,7 +240,7 @@ void fill_holes(std::vector<Triangle>& faces, std::vector<char>& alive, const st
     bool ok = true;
     int v = s0;
     do {
-      if (ambiguous.count(v) || used.count(v) || int(loop.size()) > max_edges) {
+      if (ambiguous.count(v) || used.count(v)) {
         ok = false;
         break;
       }
@@ -256,7 +253,8 @@ void fill_holes(std::vector<Triangle>& faces, std::vector<char>& alive, const st
       }
       v = it->second;
     } while (v != s0);
-    if (!ok || loop.size() < 3) {
+    // The whole loop is marked used even when it is too large, so it is counted once.
+    if (!ok || loop.size() < 3 || int(loop.size()) > max_edges) {
       ++counts.holes_left;
       continue;
     }
@@ -296,18 +294,21 @@ void fill_holes(std::vector<Triangle>& faces, std::vector<char>& alive, const st
 
 }  // namespace
 
-void repair_dual(std::vector<Triangle>& faces, const std::vector<Vec3>& positions, int max_hole_edges,
+void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<Vec3>& positions, int max_hole_edges,
                  RepairCounts& counts) {
   std::vector<char> alive(faces.size(), 1);
   for (int round = 0; round < 4; ++round) {
     const std::size_t before_faces = faces.size();
-    const std::size_t e = remove_nonmanifold_edges(faces, alive, positions);
+    auto recs = edge_records(ctx, faces, alive);
+    const std::size_t e = remove_nonmanifold_edges(recs, faces, alive, positions);
     const std::size_t v = split_nonmanifold_vertices(faces, alive, positions.size());
     counts.nonmanifold_removed += e;
     counts.nonmanifold_vertex_removed += v;
-    counts.orientation_flips += orient(faces, alive);
+    if (e != 0 || v != 0) recs = edge_records(ctx, faces, alive);
+    // Flips keep every edge's key and faces, so the records stay valid for the hole search.
+    counts.orientation_flips += orient(recs, faces, alive);
     const std::size_t left_before = counts.holes_left;
-    fill_holes(faces, alive, positions, max_hole_edges, counts);
+    fill_holes(recs, faces, alive, positions, max_hole_edges, counts);
     if (e == 0 && v == 0 && faces.size() == before_faces) break;
     if (round < 3) counts.holes_left = left_before;  // recounted by the next round
   }

@@ -3,6 +3,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include "core/context.hpp"
 #include "core/types.hpp"
 
 #include <cstddef>
@@ -21,7 +22,7 @@ struct RepairCounts {
 
 // `faces` index `positions`; the initial orientation of each face is its preferred one (it came
 // from the surface's normal). Deterministic: the result depends only on the input order.
-void repair_dual(std::vector<Triangle>& faces, const std::vector<Vec3>& positions, int max_hole_edges,
+void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<Vec3>& positions, int max_hole_edges,
                  RepairCounts& counts);
 
 }  // namespace primrecon::rpd_detail

@@ -57,24 +57,14 @@ bool clipped_by(const ClipInput& in, int i, int l, const PolyVertex& v, Predicat
 }
 
 bool triangle_degenerate(const ClipInput& in) {
-  FNum fa[3], fb[3], fc[3], fab[3], fac[3], fn[3];
-  load<FNum>(in.corner[0], fa);
-  load<FNum>(in.corner[1], fb);
-  load<FNum>(in.corner[2], fc);
-  for (int k = 0; k < 3; ++k) {
-    fab[k] = fb[k] - fa[k];
-    fac[k] = fc[k] - fa[k];
-  }
+  FNum fab[3], fac[3], fn[3];
+  rel<FNum>(in.corner[1], in.corner[0], fab);
+  rel<FNum>(in.corner[2], in.corner[0], fac);
   cross3(fab, fac, fn);
   if (fn[0].certain_sign() != 0 || fn[1].certain_sign() != 0 || fn[2].certain_sign() != 0) return false;
-  Exact a[3], b[3], c[3], ab[3], ac[3], n[3];
-  load<Exact>(in.corner[0], a);
-  load<Exact>(in.corner[1], b);
-  load<Exact>(in.corner[2], c);
-  for (int k = 0; k < 3; ++k) {
-    ab[k] = b[k] - a[k];
-    ac[k] = c[k] - a[k];
-  }
+  Exact ab[3], ac[3], n[3];
+  rel<Exact>(in.corner[1], in.corner[0], ab);
+  rel<Exact>(in.corner[2], in.corner[0], ac);
   cross3(ab, ac, n);
   return n[0].is_zero() && n[1].is_zero() && n[2].is_zero();
 }
@@ -82,7 +72,7 @@ bool triangle_degenerate(const ClipInput& in) {
 void make_vertex(const ClipInput& in, int i, PolyVertex& v) {
   vertex_hom<FNum>(in, i, v.prev, v.next, WeightMode::actual, v.n, v.d);
   const double inv = 1.0 / v.d.v;
-  v.x = Vec3(v.n[0].v * inv, v.n[1].v * inv, v.n[2].v * inv);
+  v.x = in.seeds[i] + Vec3(v.n[0].v * inv, v.n[1].v * inv, v.n[2].v * inv);
   // Relative accuracy of x is about err(D)/|D| + err(N)/|N|; ask for ~1e-6 before trusting it.
   const double ed = v.d.err_bound();
   v.well_conditioned = std::isfinite(inv) && std::fabs(v.d.v) > 1e6 * ed;

@@ -46,6 +46,19 @@ inline FNum operator-(const FNum& a, const FNum& b) {
 inline FNum operator-(const FNum& a) { return {-a.v, a.mag, a.depth}; }
 inline FNum operator*(const FNum& a, const FNum& b) { return {a.v * b.v, a.mag * b.mag, a.depth + b.depth + 1}; }
 
+// a - b for exact inputs a, b: one rounding, relative error <= u, so the bound is relative to the
+// (small) result rather than to |a| + |b|. This is what keeps the filter sharp once every
+// expression is written in differences of inputs.
+template <class NT>
+NT diff(double a, double b) {
+  return NT(a) - NT(b);
+}
+template <>
+inline FNum diff<FNum>(double a, double b) {
+  const double v = a - b;
+  return {v, std::fabs(v), 1};
+}
+
 // The exact data the predicates read: one surface triangle and the seeds.
 struct ClipInput {
   Vec3 corner[3];                   // the surface triangle, counter-clockwise about its normal
@@ -72,15 +85,14 @@ struct PolyVertex {
   bool well_conditioned = true;  // x is accurate to many digits
 };
 
-template <class NT>
-NT weight_of(const ClipInput& in, int m, WeightMode mode) {
+inline double weight_value(const ClipInput& in, int m, WeightMode mode) {
   switch (mode) {
-    case WeightMode::actual: return NT(in.weights ? in.weights[m] : 0.0);
-    case WeightMode::index: return NT(double(m));
-    case WeightMode::index_sq: return NT(double(m) * double(m));
+    case WeightMode::actual: return in.weights ? in.weights[m] : 0.0;
+    case WeightMode::index: return double(m);
+    case WeightMode::index_sq: return double(m) * double(m);
     case WeightMode::zero: break;
   }
-  return NT(0.0);
+  return 0.0;
 }
 
 template <class NT>
@@ -93,73 +105,77 @@ void cross3(const NT a[3], const NT b[3], NT out[3]) {
   out[1] = a[2] * b[0] - a[0] * b[2];
   out[2] = a[0] * b[1] - a[1] * b[0];
 }
+// p - o, coordinate-wise, as leaf differences.
 template <class NT>
-void load(const Vec3& p, NT out[3]) {
-  out[0] = NT(p.x());
-  out[1] = NT(p.y());
-  out[2] = NT(p.z());
+void rel(const Vec3& p, const Vec3& o, NT out[3]) {
+  for (int k = 0; k < 3; ++k) out[k] = diff<NT>(p[k], o[k]);
 }
 
-// f_ij(x) = pow_i(x) - pow_j(x) = -2 x.(p_i - p_j) + c_ij; this returns the 2 (p_i - p_j) and c_ij.
+// Everything below is written in the frame centred on seed i (an exact input), so that the
+// large common parts of the coordinates cancel in the leaves. With x' = x - p_i and
+// q = p_l - p_i, f_il(x) = pow_i(x) - pow_l(x) = 2 q.x' - |q|^2 + (w_l - w_i); positive when l is
+// closer. This returns q and h = |q|^2 - (w_l - w_i), so that f_il(x) = 2 q.x' - h.
 template <class NT>
-void bisector(const ClipInput& in, int i, int j, WeightMode mode, NT g[3], NT& c) {
-  NT pi[3], pj[3];
-  load<NT>(in.seeds[i], pi);
-  load<NT>(in.seeds[j], pj);
-  for (int a = 0; a < 3; ++a) g[a] = NT(2.0) * (pi[a] - pj[a]);
-  c = dot3(pi, pi) - dot3(pj, pj) - weight_of<NT>(in, i, mode) + weight_of<NT>(in, j, mode);
+void bisector(const ClipInput& in, int i, int l, WeightMode mode, NT q[3], NT& h) {
+  rel<NT>(in.seeds[l], in.seeds[i], q);
+  h = dot3(q, q) - diff<NT>(weight_value(in, l, mode), weight_value(in, i, mode));
 }
 
-// Homogeneous coordinates (N, D), x = N / D, of the vertex (prev, next) of seed i's polygon.
+// Homogeneous coordinates (N, D), x' = N / D, of the vertex (prev, next) of seed i's polygon.
 template <class NT>
 void vertex_hom(const ClipInput& in, int i, int prev, int next, WeightMode mode, NT n[3], NT& d) {
+  const Vec3& o = in.seeds[i];
   if (!is_bisector(prev) && !is_bisector(next)) {
-    load<NT>(in.corner[edge_of(next)], n);  // the outgoing edge starts at the shared corner
+    rel<NT>(in.corner[edge_of(next)], o, n);  // the outgoing edge starts at the shared corner
     d = NT(1.0);
     return;
   }
   if (is_bisector(prev) != is_bisector(next)) {
     const int e = edge_of(is_bisector(prev) ? next : prev);
     const int j = is_bisector(prev) ? prev : next;
-    NT a[3], b[3], g[3], c;
-    load<NT>(in.corner[e], a);
-    load<NT>(in.corner[(e + 1) % 3], b);
-    bisector<NT>(in, i, j, mode, g, c);
-    const NT fa = c - dot3(g, a);
-    const NT fb = c - dot3(g, b);
+    const Vec3& ca = in.corner[e];
+    const Vec3& cb = in.corner[(e + 1) % 3];
+    NT a[3], b[3], ab[3], q[3], h;
+    rel<NT>(ca, o, a);
+    rel<NT>(cb, o, b);
+    rel<NT>(ca, cb, ab);
+    bisector<NT>(in, i, j, mode, q, h);
+    const NT two(2.0);
+    const NT fa = two * dot3(q, a) - h;
+    const NT fb = two * dot3(q, b) - h;
     for (int k = 0; k < 3; ++k) n[k] = fa * b[k] - fb * a[k];
-    d = fa - fb;
+    d = two * dot3(q, ab);  // = fa - fb
     return;
   }
-  // Two bisectors and the triangle's plane: Cramer's rule on rows (normal, g_j, g_k).
-  NT a[3], b[3], c3[3], ab[3], ac[3], nrm[3];
-  load<NT>(in.corner[0], a);
-  load<NT>(in.corner[1], b);
-  load<NT>(in.corner[2], c3);
-  for (int k = 0; k < 3; ++k) {
-    ab[k] = b[k] - a[k];
-    ac[k] = c3[k] - a[k];
-  }
+  // Two bisectors and the triangle's plane: Cramer's rule on rows (normal, 2 q_j, 2 q_k).
+  NT a[3], ab[3], ac[3], nrm[3];
+  rel<NT>(in.corner[0], o, a);
+  rel<NT>(in.corner[1], in.corner[0], ab);
+  rel<NT>(in.corner[2], in.corner[0], ac);
   cross3(ab, ac, nrm);
-  NT gj[3], gk[3], cj, ck;
-  bisector<NT>(in, i, prev, mode, gj, cj);
-  bisector<NT>(in, i, next, mode, gk, ck);
+  NT gj[3], gk[3], hj, hk;
+  bisector<NT>(in, i, prev, mode, gj, hj);
+  bisector<NT>(in, i, next, mode, gk, hk);
+  for (int k = 0; k < 3; ++k) {
+    gj[k] = NT(2.0) * gj[k];
+    gk[k] = NT(2.0) * gk[k];
+  }
   const NT r0 = dot3(nrm, a);
   NT c_jk[3], c_kn[3], c_nj[3];
   cross3(gj, gk, c_jk);
   cross3(gk, nrm, c_kn);
   cross3(nrm, gj, c_nj);
   d = dot3(nrm, c_jk);
-  // rows satisfy nrm.x = r0, gj.x = cj, gk.x = ck
-  for (int k = 0; k < 3; ++k) n[k] = r0 * c_jk[k] + cj * c_kn[k] + ck * c_nj[k];
+  // rows: nrm.x' = r0, 2 q_j.x' = h_j, 2 q_k.x' = h_k
+  for (int k = 0; k < 3; ++k) n[k] = r0 * c_jk[k] + hj * c_kn[k] + hk * c_nj[k];
 }
 
-// D * f_il(x) for the vertex x = N / D: its sign times sign(D) says whether seed l is closer.
+// D * f_il(x) for the vertex x' = N / D: its sign times sign(D) says whether seed l is closer.
 template <class NT>
 NT side_numerator(const ClipInput& in, int i, int l, const NT n[3], const NT& d, WeightMode mode) {
-  NT g[3], c;
-  bisector<NT>(in, i, l, mode, g, c);
-  return c * d - dot3(g, n);
+  NT q[3], h;
+  bisector<NT>(in, i, l, mode, q, h);
+  return NT(2.0) * dot3(q, n) - h * d;
 }
 
 struct PredicateStats {

@@ -2,47 +2,96 @@
 #include "rpd/projection.hpp"
 
 #include "core/parallel.hpp"
+#include "spatial/kdtree.hpp"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace primrecon::rpd_detail {
 namespace {
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Tri = K::Triangle_3;
-using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Tri>::const_iterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 
-K::Point_3 point(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
+// Closest point of triangle (a, b, c) to p, by the Voronoi regions of its features.
+Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const double denom = va + vb + vc;
+  if (!(std::fabs(denom) > 0)) return a;  // zero-area triangle: any corner is as good
+  return a + ab * (vb / denom) + ac * (vc / denom);
+}
+
 }  // namespace
 
 std::vector<Vec3> closest_points(Context& ctx, const TriangleMesh& surface, const std::vector<Vec3>& queries,
-                                 std::vector<double>& distance) {
-  std::vector<Tri> tris;
-  tris.reserve(surface.faces.size());
-  for (const Triangle& f : surface.faces) {
-    tris.emplace_back(point(surface.vertices[std::size_t(f[0])]), point(surface.vertices[std::size_t(f[1])]),
-                      point(surface.vertices[std::size_t(f[2])]));
+                                 std::vector<double>& distance, std::vector<int>& face) {
+  // Centroids in a kd-tree; a triangle closer than the best one found so far has its centroid
+  // within (best distance + its circumscribing radius about the centroid), which bounds the search.
+  const std::size_t nf = surface.faces.size();
+  std::vector<Vec3> centroid(nf);
+  double reach = 0.0;
+  for (std::size_t f = 0; f < nf; ++f) {
+    const Vec3& a = surface.vertices[std::size_t(surface.faces[f][0])];
+    const Vec3& b = surface.vertices[std::size_t(surface.faces[f][1])];
+    const Vec3& c = surface.vertices[std::size_t(surface.faces[f][2])];
+    centroid[f] = (a + b + c) / 3.0;
+    reach = std::max({reach, (a - centroid[f]).norm(), (b - centroid[f]).norm(), (c - centroid[f]).norm()});
   }
-  Tree tree(tris.begin(), tris.end());
-  // Build everything before the parallel queries: the lazy construction is not meant for them.
-  tree.build();
-  tree.accelerate_distance_queries();
+  reach *= 1.0 + 1e-9;
+  const KdTree tree(std::move(centroid));
 
   std::vector<Vec3> out(queries.size());
   distance.assign(queries.size(), 0.0);
+  face.assign(queries.size(), -1);
   ProgressScope progress(ctx, "rpd: projecting seeds", queries.size());
-  parallel_for(ctx, queries.size(), [&](std::size_t i) {
-    const K::Point_3 q = point(queries[i]);
-    const K::Point_3 c = tree.closest_point(q);
-    out[i] = Vec3(c.x(), c.y(), c.z());
-    distance[i] = (out[i] - queries[i]).norm();
-    progress.advance();
-  }, 1024);
+  const std::size_t chunk = 512;
+  parallel_for(ctx, (queries.size() + chunk - 1) / chunk, [&](std::size_t c) {
+    std::vector<int> idx;
+    std::vector<double> sq;
+    const std::size_t end = std::min(queries.size(), (c + 1) * chunk);
+    for (std::size_t q = c * chunk; q < end; ++q) {
+      const Vec3& p = queries[q];
+      double best = std::numeric_limits<double>::infinity();
+      Vec3 best_point = p;
+      int best_face = -1;
+      auto consider = [&](int f) {
+        const Triangle& t = surface.faces[std::size_t(f)];
+        const Vec3 x = closest_on_triangle(p, surface.vertices[std::size_t(t[0])], surface.vertices[std::size_t(t[1])],
+                                           surface.vertices[std::size_t(t[2])]);
+        const double d = (x - p).squaredNorm();
+        // Ties (a point over an edge) go to the lower face index, whatever the search order.
+        if (d < best || (d == best && f < best_face)) {
+          best = d;
+          best_point = x;
+          best_face = f;
+        }
+      };
+      const int k = int(std::min<std::size_t>(6, nf));
+      tree.knn(p, k, idx, sq);
+      for (int f : idx) consider(f);
+      const double limit = std::sqrt(best) + reach;
+      if (std::size_t(k) < nf && sq.back() <= limit * limit) {
+        tree.radius(p, limit, idx, &sq);
+        for (int f : idx) consider(f);
+      }
+      out[q] = best_point;
+      face[q] = best_face;
+      distance[q] = std::sqrt(best);
+    }
+    progress.advance(end - c * chunk);
+  }, 1);
   return out;
 }
 

@@ -1,4 +1,5 @@
-// Internal to src/rpd: closest points on a triangle mesh (CGAL AABB tree underneath).
+// Internal to src/rpd: closest points on a triangle mesh (kd-tree of triangle centroids with a
+// search bound that makes the answer exact up to rounding).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
@@ -9,8 +10,9 @@
 
 namespace primrecon::rpd_detail {
 
-// The closest point of `surface` to every query, in parallel; distance[i] = |query - closest|.
+// The closest point of `surface` to every query, in parallel; distance[i] = |query - closest|,
+// face[i] the surface face it lies on.
 std::vector<Vec3> closest_points(Context& ctx, const TriangleMesh& surface, const std::vector<Vec3>& queries,
-                                 std::vector<double>& distance);
+                                 std::vector<double>& distance, std::vector<int>& face);
 
 }  // namespace primrecon::rpd_detail

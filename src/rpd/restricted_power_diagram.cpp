@@ -48,6 +48,8 @@ void validate(const TriangleMesh& surface, const std::vector<Vec3>& seeds, const
         throw InputError(fmt::format("restricted power diagram: surface face {} uses vertex {} of {}", f, v, nv));
   if (params.neighbours < 1)
     throw UsageError(fmt::format("rpd neighbours must be >= 1 (got {})", params.neighbours));
+  if (!(params.sheet_angle > 0.0 && params.sheet_angle <= 180.0))
+    throw UsageError(fmt::format("rpd sheet_angle must be in (0, 180] degrees (got {})", params.sheet_angle));
   if (params.max_hole_edges < 0)
     throw UsageError(fmt::format("rpd max_hole_edges must be >= 0 (got {})", params.max_hole_edges));
 }
@@ -61,12 +63,13 @@ struct DualTri {
 struct ChunkOut {
   std::vector<DualTri> tris;
   std::vector<RestrictedCell> cells;
-  std::size_t pieces = 0, degenerate = 0;
+  std::size_t pieces = 0, degenerate = 0, uncovered = 0;
   ClipStats stats;
 };
 
 // Seeds near point c, best power distance first, enough of them to be sure the first owns c.
-void start_candidates(const SeedSet& seeds, const Vec3& c, std::vector<int>& out, std::vector<double>& sq) {
+void start_candidates(const SeedSet& seeds, const Vec3& c, const Vec3& face_normal, std::vector<int>& out,
+                      std::vector<double>& sq) {
   const std::size_t n = seeds.positions->size();
   int k = int(std::min<std::size_t>(8, n));
   std::vector<std::pair<double, int>> order;
@@ -77,11 +80,12 @@ void start_candidates(const SeedSet& seeds, const Vec3& c, std::vector<int>& out
     for (std::size_t t = 0; t < out.size(); ++t) {
       if (out[t] < 0) continue;
       worst_sq = std::max(worst_sq, sq[t]);
+      if (!seeds.competes(out[t], face_normal)) continue;
       order.push_back({sq[t] - (seeds.weights ? seeds.weights[out[t]] : 0.0), out[t]});
     }
     std::sort(order.begin(), order.end());
     // A seed outside the k nearest has power >= worst_sq - max_weight.
-    if (std::size_t(k) >= n || order.front().first < worst_sq - seeds.max_weight) break;
+    if (std::size_t(k) >= n || (!order.empty() && order.front().first < worst_sq - seeds.max_weight)) break;
     k = int(std::min<std::size_t>(std::size_t(k) * 4, n));
   }
   out.clear();
@@ -100,22 +104,40 @@ void process_face(const TriangleMesh& surface, std::size_t f, const SeedSet& see
     return;
   }
   const Vec3 centroid = (in.corner[0] + in.corner[1] + in.corner[2]) / 3.0;
-  start_candidates(seeds, centroid, cand, sq);
+  const Vec3 normal = (in.corner[1] - in.corner[0]).cross(in.corner[2] - in.corner[0]).normalized();
+  // Any seed whose cell meets the triangle will do as a start; with equal weights the nearest
+  // seed to the centroid owns it (up to rounding), which one cheap query finds.
+  cand.clear();
+  if (!seeds.weights) {
+    const int s = seeds.tree->nearest(centroid);
+    if (seeds.competes(s, normal)) cand.push_back(s);
+  }
 
   // The cells meeting a convex triangle are connected through shared edges, so a walk from one
   // non-empty cell over the bisectors of its polygon's edges finds them all.
   queue.clear();
   std::size_t head = 0;
-  for (const int s : cand) {
-    clipper.clip(in, s, seeds, out.stats);
-    queue.push_back(s);
-    if (!clipper.polygon().empty()) break;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (attempt == 1) {
+      if (!queue.empty() && !clipper.polygon().empty()) break;
+      start_candidates(seeds, centroid, normal, cand, sq);
+    }
+    for (const int s : cand) {
+      if (std::find(queue.begin(), queue.end(), s) != queue.end()) continue;
+      clipper.clip(in, normal, s, seeds, out.stats);
+      queue.push_back(s);
+      if (!clipper.polygon().empty()) break;
+    }
+  }
+  if (queue.empty()) {
+    ++out.uncovered;
+    return;
   }
   head = queue.size() - 1;  // the last one tried is the non-empty start, or nothing was found
   bool first = true;
   while (head < queue.size()) {
     const int i = queue[head++];
-    if (!first) clipper.clip(in, i, seeds, out.stats);
+    if (!first) clipper.clip(in, normal, i, seeds, out.stats);
     first = false;
     const auto& poly = clipper.polygon();
     if (poly.empty()) continue;
@@ -150,18 +172,30 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   diag.surface_faces = surface.faces.size();
 
   auto t0 = Clock::now();
-  std::vector<Vec3> positions;
-  if (params.project_seeds) {
+  const bool sheets = params.sheet_angle < 180.0;
+  std::vector<Vec3> positions, seed_normals;
+  if (params.project_seeds || sheets) {
     std::vector<double> dist;
-    positions = closest_points(ctx, surface, seeds, dist);
-    const double tol = 1e-12 * bounding_box(surface.vertices).diagonal();
-    for (double d : dist) {
-      if (d > tol) ++diag.seeds_projected;
-      diag.max_projection_distance = std::max(diag.max_projection_distance, d);
+    std::vector<int> face;
+    std::vector<Vec3> projected = closest_points(ctx, surface, seeds, dist, face);
+    if (params.project_seeds) {
+      const double tol = 1e-12 * bounding_box(surface.vertices).diagonal();
+      for (double d : dist) {
+        if (d > tol) ++diag.seeds_projected;
+        diag.max_projection_distance = std::max(diag.max_projection_distance, d);
+      }
+      positions = std::move(projected);
     }
-  } else {
-    positions = seeds;
+    if (sheets) {
+      seed_normals.resize(seeds.size());
+      for (std::size_t i = 0; i < seeds.size(); ++i) {
+        const Triangle& f = surface.faces[std::size_t(face[i])];
+        const Vec3& a = surface.vertices[std::size_t(f[0])];
+        seed_normals[i] = (surface.vertices[std::size_t(f[1])] - a).cross(surface.vertices[std::size_t(f[2])] - a).normalized();
+      }
+    }
   }
+  if (!params.project_seeds) positions = seeds;
   diag.seconds_projection = seconds_since(t0);
 
   t0 = Clock::now();
@@ -174,6 +208,10 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   set.max_weight = weights.empty() ? 0.0 : *std::max_element(weights.begin(), weights.end());
   set.tree = &tree;
   set.knn = &knn;
+  if (sheets) {
+    set.normals = seed_normals.data();
+    set.min_dot = std::cos(params.sheet_angle * 3.14159265358979323846 / 180.0) - 1e-12;
+  }
 
   constexpr std::size_t chunk = 256;
   const std::size_t nf = surface.faces.size();
@@ -198,6 +236,7 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   for (ChunkOut& o : outs) {
     diag.cell_pieces += o.pieces;
     diag.degenerate_faces += o.degenerate;
+    diag.uncovered_faces += o.uncovered;
     diag.neighbour_refetches += o.stats.refetches;
     diag.exact_fallbacks += o.stats.predicates.exact;
     diag.perturbed_ties += o.stats.predicates.ties;
@@ -248,7 +287,7 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   result.dual.faces = result.rdt;
   if (params.repair) {
     RepairCounts rc;
-    rpd_detail::repair_dual(result.dual.faces, positions, params.max_hole_edges, rc);
+    rpd_detail::repair_dual(ctx, result.dual.faces, positions, params.max_hole_edges, rc);
     diag.nonmanifold_removed = rc.nonmanifold_removed;
     diag.nonmanifold_vertex_removed = rc.nonmanifold_vertex_removed;
     diag.holes_filled = rc.holes_filled;

@@ -23,6 +23,11 @@ struct RpdParams {
   // Project the seeds onto the surface (closest point) before computing the cells (default
   // true, as in the paper's §2.7). The dual keeps the seeds' original positions as vertices.
   bool project_seeds = true;
+  // Sheet separation (default 120 degrees; 180 turns it off): a seed takes no part in the
+  // diagram on surface triangles whose normal makes a larger angle with the normal at the seed's
+  // projection. Without it the cells of seeds on one sheet of a thin wall spill onto the other
+  // sheet and the dual connects the two; 120 keeps every convex sharp edge down to 60 degrees.
+  double sheet_angle = 120.0;
   // Keep the clipped cell polygons in RpdResult::cells, for export or inspection (default false;
   // costs memory proportional to the number of cell pieces).
   bool keep_cells = false;
@@ -36,6 +41,7 @@ struct RpdParams {
   void visit(ParamVisitor& v) {
     v.field("neighbours", neighbours, "candidate neighbour seeds per seed (count; more fetched when needed)");
     v.field("project_seeds", project_seeds, "project seeds onto the surface before building cells");
+    v.field("sheet_angle", sheet_angle, "max angle between a seed's surface normal and a triangle it competes on (degrees; 180 = off)");
     v.field("keep_cells", keep_cells, "keep the restricted cell polygons in the result");
     v.field("repair", repair, "repair the dual into a closed, oriented 2-manifold");
     v.field("max_hole_edges", max_hole_edges, "largest hole filled by the repair (boundary edges)");
@@ -58,6 +64,7 @@ struct RpdDiagnostics {
   std::size_t cell_pieces = 0;              // (seed, surface triangle) pairs with a non-empty polygon
   std::size_t neighbour_refetches = 0;      // cells whose candidate list had to be enlarged
   std::size_t degenerate_faces = 0;         // surface triangles of zero area, skipped
+  std::size_t uncovered_faces = 0;          // surface triangles on which no seed competes (sheet test)
   std::size_t exact_fallbacks = 0;          // predicate evaluations the floating-point filter could not decide
   std::size_t perturbed_ties = 0;           // exact ties decided by the symbolic perturbation
 

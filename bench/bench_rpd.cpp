@@ -1,0 +1,115 @@
+// Restricted Voronoi diagram + dual on a fine torus mesh (about two triangles per seed, like a
+// Poisson surface) with seeds sampled near it: time per step, peak RSS, dual topology.
+// Usage: bench_rpd [sizes...] [--threads N] [--weights]   (default sizes: 10000 50000 100000 1000000)
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "core/mesh_topology.hpp"
+#include "core/random.hpp"
+#include "rpd/restricted_power_diagram.hpp"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+using namespace primrecon;
+
+namespace {
+
+constexpr double kR = 1.0, kr = 0.35, kPi = 3.14159265358979323846;
+
+Vec3 torus_point(double u, double v, double offset = 0.0) {
+  const double rr = kr + offset;
+  return {(kR + rr * std::cos(v)) * std::cos(u), (kR + rr * std::cos(v)) * std::sin(u), rr * std::sin(v)};
+}
+
+// nu x nv grid, nu/nv ~ R/r so triangles are near-isotropic; 2 nu nv triangles, outward.
+TriangleMesh torus_mesh(std::size_t triangles) {
+  const double ratio = kR / kr;
+  const int nv = std::max(8, int(std::sqrt(double(triangles) / (2.0 * ratio))));
+  const int nu = std::max(8, int(double(triangles) / (2.0 * nv)));
+  TriangleMesh m;
+  for (int a = 0; a < nu; ++a)
+    for (int b = 0; b < nv; ++b) m.vertices.push_back(torus_point(2 * kPi * a / nu, 2 * kPi * b / nv));
+  auto id = [&](int a, int b) { return (a % nu) * nv + (b % nv); };
+  for (int a = 0; a < nu; ++a)
+    for (int b = 0; b < nv; ++b) {
+      m.faces.push_back({id(a, b), id(a + 1, b), id(a + 1, b + 1)});
+      m.faces.push_back({id(a, b), id(a + 1, b + 1), id(a, b + 1)});
+    }
+  return m;
+}
+
+std::vector<Vec3> torus_seeds(std::size_t n, std::uint64_t seed) {
+  Rng rng = make_rng(seed);
+  const double area = 4 * kPi * kPi * kR * kr;
+  const double spacing = std::sqrt(area / double(n));
+  std::vector<Vec3> s;
+  s.reserve(n);
+  while (s.size() < n) {
+    const double u = 2 * kPi * uniform01(rng), v = 2 * kPi * uniform01(rng);
+    if (uniform01(rng) * (kR + kr) > kR + kr * std::cos(v)) continue;  // area-uniform
+    s.push_back(torus_point(u, v, 0.1 * spacing * standard_normal(rng)));
+  }
+  return s;
+}
+
+double peak_rss_mb() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return double(ru.ru_maxrss) / 1024.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::size_t> sizes;
+  int threads = 0;
+  bool weighted = false;
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    if (arg == "--threads" && a + 1 < argc) {
+      threads = std::atoi(argv[++a]);
+    } else if (arg == "--weights") {
+      weighted = true;
+    } else {
+      sizes.push_back(std::size_t(std::atoll(arg.c_str())));
+    }
+  }
+  if (sizes.empty()) sizes = {10000, 50000, 100000, 1000000};
+  Context ctx;
+  ctx.set_threads(threads);
+  std::printf("# bench_rpd: torus R=1 r=0.35, surface = 2x seeds triangles, seeds with 0.1 spacing normal noise,"
+              " threads=%d%s\n", ctx.threads(), weighted ? ", random weights in [0, spacing^2]" : "");
+  std::printf("%9s %9s %8s %8s %8s %8s %9s %8s %8s %6s %6s %6s %6s %7s\n", "seeds", "faces", "proj_s", "cells_s",
+              "repair_s", "total_s", "peakMB", "raw", "dual", "nmrem", "holes", "added", "left", "closed");
+  for (std::size_t n : sizes) {
+    const TriangleMesh surface = torus_mesh(2 * n);
+    const std::vector<Vec3> seeds = torus_seeds(n, 42);
+    std::vector<double> w;
+    if (weighted) {
+      const double sp2 = 4 * kPi * kPi * kR * kr / double(n);
+      Rng rng = make_rng(7);
+      for (std::size_t i = 0; i < n; ++i) w.push_back(uniform01(rng) * sp2);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const RpdResult res = restricted_power_diagram(ctx, surface, seeds, w, RpdParams{});
+    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const MeshTopology topo = mesh_topology(res.dual);
+    const RpdDiagnostics& d = res.diagnostics;
+    std::printf("%9zu %9zu %8.3f %8.3f %8.3f %8.3f %9.0f %8zu %8zu %6zu %6zu %6zu %6zu %7s\n", n,
+                surface.faces.size(), d.seconds_projection, d.seconds_cells, d.seconds_repair, total, peak_rss_mb(),
+                d.dual_raw, res.dual.faces.size(), d.nonmanifold_removed + d.nonmanifold_vertex_removed,
+                d.holes_filled, d.hole_triangles_added, d.holes_left, topo.closed_manifold() ? "yes" : "NO");
+    std::printf("#   exact fallbacks %zu, ties %zu, refetches %zu, hidden %zu, isolated %zu, flips %zu, "
+                "boundary %zu, nm edges %zu, nm vertices %zu, euler %ld\n",
+                d.exact_fallbacks, d.perturbed_ties, d.neighbour_refetches, res.hidden_seeds.size(), d.isolated_seeds,
+                d.orientation_flips, topo.boundary_edges, topo.non_manifold_edges, topo.non_manifold_vertices,
+                long(res.dual.vertices.size()) - long(topo.edges) + long(res.dual.faces.size()));
+    std::fflush(stdout);
+  }
+  return 0;
+}

@@ -1,0 +1,157 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "core/mesh_topology.hpp"
+#include "core/random.hpp"
+#include "rpd/dual_repair.hpp"
+#include "rpd/restricted_power_diagram.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace primrecon;
+using rpd_detail::repair_dual;
+using rpd_detail::RepairCounts;
+
+namespace {
+
+// A closed, outward UV sphere: poles 0 and 1, rings of `seg` vertices.
+TriangleMesh uv_sphere(int rings, int seg) {
+  TriangleMesh m;
+  m.vertices = {{0, 0, 1}, {0, 0, -1}};
+  const double pi = 3.14159265358979323846;
+  for (int r = 1; r < rings; ++r)
+    for (int s = 0; s < seg; ++s) {
+      const double th = pi * r / rings, ph = 2 * pi * s / seg;
+      m.vertices.emplace_back(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+    }
+  auto id = [&](int r, int s) { return 2 + (r - 1) * seg + (s % seg); };
+  for (int s = 0; s < seg; ++s) m.faces.push_back({0, id(1, s), id(1, s + 1)});
+  for (int r = 1; r + 1 < rings; ++r)
+    for (int s = 0; s < seg; ++s) {
+      m.faces.push_back({id(r, s), id(r + 1, s), id(r + 1, s + 1)});
+      m.faces.push_back({id(r, s), id(r + 1, s + 1), id(r, s + 1)});
+    }
+  for (int s = 0; s < seg; ++s) m.faces.push_back({1, id(rings - 1, s + 1), id(rings - 1, s)});
+  return m;
+}
+
+TEST(RpdRepair, ClosedMeshIsLeftAlone) {
+  TriangleMesh m = uv_sphere(8, 12);
+  ASSERT_TRUE(mesh_topology(m).closed_manifold());
+  const auto faces = m.faces;
+  Context ctx;
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, 32, c);
+  EXPECT_EQ(m.faces, faces);
+  EXPECT_EQ(c.holes_filled + c.nonmanifold_removed + c.orientation_flips + c.nonmanifold_vertex_removed, 0u);
+}
+
+TEST(RpdRepair, HolesAreFilledFlippedFacesReorientedExtraFacesRemoved) {
+  TriangleMesh m = uv_sphere(8, 12);
+  const std::size_t original = m.faces.size();
+  // A hole of 3 edges (one face), a hole of 12 edges (the north cap), a reversed face, and a
+  // fin: a third face on an existing edge, towards the sphere's centre-ish vertex.
+  m.faces.erase(m.faces.begin() + 40);
+  m.faces.erase(m.faces.begin(), m.faces.begin() + 12);
+  std::swap(m.faces[60][1], m.faces[60][2]);
+  const Triangle fin = {m.faces[70][0], m.faces[70][1], 1};
+  m.faces.push_back(fin);
+  Context ctx;
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, 32, c);
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges << " " << t.non_manifold_edges << " "
+                                   << t.non_manifold_vertices << " " << t.inconsistent_edges;
+  EXPECT_EQ(c.holes_filled, 2u);
+  EXPECT_EQ(c.hole_triangles_added, 1u + 10u);  // vertex 0 is gone: the cap hole is a 12-gon
+  EXPECT_EQ(c.orientation_flips, 1u);
+  EXPECT_GE(c.nonmanifold_removed + c.nonmanifold_vertex_removed, 1u);
+  EXPECT_EQ(c.holes_left, 0u);
+  // The north pole vertex 0 lost all its faces.
+  EXPECT_EQ(m.faces.size(), original - 1 - 12 + 11);
+  double vol = 0;
+  for (const Triangle& f : m.faces)
+    vol += m.vertices[std::size_t(f[0])].dot(m.vertices[std::size_t(f[1])].cross(m.vertices[std::size_t(f[2])]));
+  EXPECT_GT(vol, 0.0);
+}
+
+TEST(RpdRepair, LargeHolesAreLeftAndCounted) {
+  TriangleMesh m = uv_sphere(8, 12);
+  m.faces.erase(m.faces.begin(), m.faces.begin() + 12);  // 12-edge hole
+  Context ctx;
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, 8, c);
+  EXPECT_EQ(c.holes_filled, 0u);
+  EXPECT_EQ(c.holes_left, 1u);
+  EXPECT_EQ(mesh_topology(m).boundary_edges, 12u);
+}
+
+// Sparse random seeds on a cube's 12 triangles: the restricted Delaunay triangulation near the
+// sharp edges needs real repairs, and must still come out closed.
+TEST(RpdRepair, SparseSeedsOnACubeGiveAClosedDual) {
+  TriangleMesh cube;
+  for (int i = 0; i < 8; ++i) cube.vertices.emplace_back(i & 1 ? 0.5 : -0.5, i & 2 ? 0.5 : -0.5, i & 4 ? 0.5 : -0.5);
+  cube.faces = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    Rng r = make_rng(seed);
+    std::vector<Vec3> seeds;
+    for (int i = 0; i < 300; ++i) {
+      Vec3 p(uniform01(r) - 0.5, uniform01(r) - 0.5, uniform01(r) - 0.5);
+      const int axis = int(r() % 3);
+      p[axis] = p[axis] < 0 ? -0.5 : 0.5;
+      seeds.push_back(p + 0.01 * Vec3(standard_normal(r), standard_normal(r), standard_normal(r)));
+    }
+    Context ctx;
+    const RpdResult res = restricted_voronoi_diagram(ctx, cube, seeds, {});
+    const MeshTopology t = mesh_topology(res.dual);
+    EXPECT_TRUE(t.closed_manifold()) << "seed " << seed << ": boundary " << t.boundary_edges << " nm "
+                                     << t.non_manifold_edges << " nmv " << t.non_manifold_vertices;
+    EXPECT_EQ(t.components, 1u);
+  }
+}
+
+// A plate 0.7 seed spacings thick, sampled on all its faces: without the sheet test each
+// sheet's cells spill onto the other and the raw dual is badly non-manifold; with it (default)
+// the dual is a closed 2-manifold after small repairs at the rim.
+TEST(RpdRepair, ThinPlate) {
+  const double th = 0.04;
+  TriangleMesh plate;
+  for (int i = 0; i < 8; ++i) plate.vertices.emplace_back(i & 1 ? 0.5 : -0.5, i & 2 ? 0.5 : -0.5, i & 4 ? th / 2 : -th / 2);
+  plate.faces = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                 {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+  Rng r = make_rng(1, 5);
+  std::vector<Vec3> seeds;
+  while (seeds.size() < 600) {  // area-uniform: big faces weigh 1, sides th
+    const double u = uniform01(r) * (2 + 4 * th);
+    Vec3 p(uniform01(r) - 0.5, uniform01(r) - 0.5, (uniform01(r) - 0.5) * th);
+    if (u < 1) p.z() = th / 2;
+    else if (u < 2) p.z() = -th / 2;
+    else if (u < 2 + th) p.x() = 0.5;
+    else if (u < 2 + 2 * th) p.x() = -0.5;
+    else if (u < 2 + 3 * th) p.y() = 0.5;
+    else p.y() = -0.5;
+    seeds.push_back(p);
+  }
+  Context ctx;
+  const RpdResult res = restricted_voronoi_diagram(ctx, plate, seeds, {});
+  const MeshTopology t = mesh_topology(res.dual);
+  EXPECT_TRUE(t.closed_manifold()) << "boundary " << t.boundary_edges << " nm " << t.non_manifold_edges
+                                   << " nmv " << t.non_manifold_vertices << " inconsistent " << t.inconsistent_edges;
+  EXPECT_EQ(res.diagnostics.isolated_seeds, 0u);
+  EXPECT_EQ(res.diagnostics.dual_duplicates, 0u);
+  EXPECT_EQ(res.diagnostics.nonmanifold_removed, 0u);
+
+  RpdParams off;
+  off.sheet_angle = 180.0;
+  const RpdResult raw = restricted_voronoi_diagram(ctx, plate, seeds, off);
+  const MeshTopology rt = mesh_topology(raw.dual);
+  EXPECT_GT(raw.diagnostics.dual_duplicates, 50u);   // the same three seeds meet on both sheets
+  EXPECT_GT(raw.diagnostics.nonmanifold_removed, 100u);
+  EXPECT_EQ(rt.non_manifold_edges, 0u);  // the repair still removes every non-manifold edge
+  EXPECT_EQ(rt.non_manifold_vertices, 0u);
+  EXPECT_GT(rt.boundary_edges, 0u);      // but cannot close what the cross-sheet cells tore
+}
+
+}  // namespace
