@@ -36,6 +36,7 @@ add_subdirectory(src/segmentation)
 add_subdirectory(src/features)
 add_subdirectory(src/denoise)
 add_subdirectory(src/rpd)
+add_subdirectory(src/synth)
 add_subdirectory(src/eval)
 
 add_subdirectory(apps/primrecon)

@@ -5,4 +5,6 @@ target_compile_definitions(primrecon PRIVATE PRIMRECON_VERSION="${PROJECT_VERSIO
 primrecon_warnings(primrecon)
 target_sources(primrecon PRIVATE cmd_info.cpp cmd_convert.cpp cmd_normalize.cpp)
 target_link_libraries(primrecon PRIVATE primrecon::io)
+target_sources(primrecon PRIVATE cmd_synth.cpp)
+target_link_libraries(primrecon PRIVATE primrecon::synth)
 set_target_properties(primrecon PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

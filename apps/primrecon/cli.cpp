@@ -57,7 +57,7 @@ class Binder final : public ParamVisitor {
     out_.emplace_back(std::string(n), o);
   }
   CLI::App* cmd_;
-  const std::string& group_;
+  const std::string group_;  // by value: callers pass a temporary
   const std::string& prefix_;
   std::vector<std::pair<std::string, CLI::Option*>>& out_;
 };

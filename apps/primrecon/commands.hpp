@@ -10,5 +10,6 @@ namespace primrecon::cli {
 void register_info(CLI::App& app);
 void register_convert(CLI::App& app);
 void register_normalize(CLI::App& app);
+void register_synth(CLI::App& app);
 
 }  // namespace primrecon::cli

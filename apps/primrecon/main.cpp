@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   cli::register_info(app);
   cli::register_convert(app);
   cli::register_normalize(app);
+  cli::register_synth(app);
 
   try {
     app.parse(argc, argv);
