@@ -151,6 +151,13 @@ TEST(Segmentation, LabelsTransferredWhenCountsDiffer) {
   EXPECT_DOUBLE_EQ(m.miou, 1.0);
   EXPECT_EQ(m.points, 300u);
   EXPECT_FALSE(m.has_types);
+
+  // With source indices, positions do not matter: every kept point names its GT index.
+  std::vector<int> source;
+  for (std::size_t i = 0; i < gt.size(); i += 2) source.push_back(int(i));
+  for (Vec3& p : out.positions) p = Vec3::Zero();
+  out.labels["source_index"] = source;
+  EXPECT_DOUBLE_EQ(segmentation_metrics(ctx, {&out, &gt}).miou, 1.0);
 }
 
 TEST(Segmentation, MissingLabelsAreInputErrors) {

@@ -11,5 +11,6 @@ void register_info(CLI::App& app);
 void register_convert(CLI::App& app);
 void register_normalize(CLI::App& app);
 void register_synth(CLI::App& app);
+void register_eval(CLI::App& app);
 
 }  // namespace primrecon::cli

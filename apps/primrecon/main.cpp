@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   cli::register_convert(app);
   cli::register_normalize(app);
   cli::register_synth(app);
+  cli::register_eval(app);
 
   try {
     app.parse(argc, argv);

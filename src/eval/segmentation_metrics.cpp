@@ -93,9 +93,19 @@ SegmentationMetrics segmentation_metrics(Context& ctx, const SegmentationInput& 
   SegmentationMetrics m;
   const std::size_t n = out.size();
   std::vector<int> patch(n), type(n);
+  const auto source = out.labels.find("source_index");
+  const bool has_source = source != out.labels.end() && source->second.size() == n &&
+                          std::all_of(source->second.begin(), source->second.end(),
+                                      [&](int j) { return j >= 0 && std::size_t(j) < gt.size(); });
   if (n == gt.size()) {
     patch = gt_patch;
     type = gt_type;
+  } else if (has_source) {
+    // Subset copies written by synth name their points.ply index: an exact transfer.
+    for (std::size_t i = 0; i < n; ++i) {
+      patch[i] = gt_patch[std::size_t(source->second[i])];
+      type[i] = gt_type[std::size_t(source->second[i])];
+    }
   } else {
     m.labels_transferred = true;
     const KdTree tree(gt.positions);

@@ -48,7 +48,9 @@ struct SegmentationMetrics {
   std::size_t points = 0;              // output points evaluated (GT patch >= 0)
   std::size_t unassigned = 0;          // of those, with segment -1
   std::size_t gt_segments = 0, predicted_segments = 0;
-  bool labels_transferred = false;     // point counts differed: GT labels taken from the nearest GT point
+  // Point counts differed: GT labels taken by the output's "source_index" label when present and
+  // valid (synth's subset copies), else from the nearest GT point.
+  bool labels_transferred = false;
   double miou = 0.0;
   std::vector<SegmentMatch> matches;   // one per GT segment, by GT id
   bool has_types = false;              // predicted types known (primitives or "primitive_type")
@@ -63,7 +65,7 @@ struct SegmentationMetrics {
 };
 
 struct SegmentationInput {
-  const PointCloud* output = nullptr;                         // needs label "segment"; "primitive_type" optional
+  const PointCloud* output = nullptr;  // needs label "segment"; "primitive_type", "source_index" optional
   const PointCloud* gt = nullptr;                             // needs label "patch"; "surface_type" optional
   const std::map<int, Primitive>* predicted_primitives = nullptr;  // by segment id, optional
   const std::map<int, Primitive>* gt_primitives = nullptr;         // by patch id, optional
