@@ -1,5 +1,5 @@
 // Restricted Voronoi diagram + dual on a fine torus mesh (about two triangles per seed, like a
-// Poisson surface) with seeds sampled near it: time per step, peak RSS, dual topology.
+// Poisson surface) with seeds sampled near it: wall time per step, CPU time, peak RSS, dual topology.
 // Usage: bench_rpd [sizes...] [--threads N] [--weights]   (default sizes: 10000 50000 100000 1000000)
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "core/mesh_topology.hpp"
@@ -57,6 +57,14 @@ std::vector<Vec3> torus_seeds(std::size_t n, std::uint64_t seed) {
   return s;
 }
 
+// User + system CPU seconds of the whole process: on a loaded shared machine wall time says more
+// about the neighbours than about us.
+double cpu_seconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
 double peak_rss_mb() {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
@@ -84,8 +92,8 @@ int main(int argc, char** argv) {
   ctx.set_threads(threads);
   std::printf("# bench_rpd: torus R=1 r=0.35, surface = 2x seeds triangles, seeds with 0.1 spacing normal noise,"
               " threads=%d%s\n", ctx.threads(), weighted ? ", random weights in [0, spacing^2]" : "");
-  std::printf("%9s %9s %8s %8s %8s %8s %9s %8s %8s %6s %6s %6s %6s %7s\n", "seeds", "faces", "proj_s", "cells_s",
-              "repair_s", "total_s", "peakMB", "raw", "dual", "nmrem", "holes", "added", "left", "closed");
+  std::printf("%9s %9s %8s %8s %8s %8s %8s %9s %8s %8s %6s %6s %6s %6s %7s\n", "seeds", "faces", "proj_s", "cells_s",
+              "repair_s", "total_s", "cpu_s", "peakMB", "raw", "dual", "nmrem", "holes", "added", "left", "closed");
   for (std::size_t n : sizes) {
     const TriangleMesh surface = torus_mesh(2 * n);
     const std::vector<Vec3> seeds = torus_seeds(n, 42);
@@ -95,13 +103,15 @@ int main(int argc, char** argv) {
       Rng rng = make_rng(7);
       for (std::size_t i = 0; i < n; ++i) w.push_back(uniform01(rng) * sp2);
     }
+    const double cpu0 = cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
     const RpdResult res = restricted_power_diagram(ctx, surface, seeds, w, RpdParams{});
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cpu = cpu_seconds() - cpu0;
     const MeshTopology topo = mesh_topology(res.dual);
     const RpdDiagnostics& d = res.diagnostics;
-    std::printf("%9zu %9zu %8.3f %8.3f %8.3f %8.3f %9.0f %8zu %8zu %6zu %6zu %6zu %6zu %7s\n", n,
-                surface.faces.size(), d.seconds_projection, d.seconds_cells, d.seconds_repair, total, peak_rss_mb(),
+    std::printf("%9zu %9zu %8.3f %8.3f %8.3f %8.3f %8.3f %9.0f %8zu %8zu %6zu %6zu %6zu %6zu %7s\n", n,
+                surface.faces.size(), d.seconds_projection, d.seconds_cells, d.seconds_repair, total, cpu, peak_rss_mb(),
                 d.dual_raw, res.dual.faces.size(), d.nonmanifold_removed + d.nonmanifold_vertex_removed,
                 d.holes_filled, d.hole_triangles_added, d.holes_left, topo.closed_manifold() ? "yes" : "NO");
     std::printf("#   exact fallbacks %zu, ties %zu, refetches %zu, hidden %zu, isolated %zu, flips %zu, "
