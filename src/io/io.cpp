@@ -192,7 +192,7 @@ TriangleMesh read_mesh(const std::string& path, const ReadOptions& options, Read
 }
 
 PointCloud read_point_cloud(const std::string& path, const ReadOptions& options, ReadReport* report) {
-  return to_point_cloud(read_mesh(path, options, report));
+  return to_point_cloud(read_mesh(path, options, report));  // moves: no copy of big clouds
 }
 
 CurveNetwork read_curves(const std::string& path, const ReadOptions& options, ReadReport* report) {
@@ -214,6 +214,16 @@ PointCloud to_point_cloud(const TriangleMesh& mesh) {
   c.colors = mesh.vertex_colors;
   c.labels = mesh.vertex_labels;
   c.scalars = mesh.vertex_scalars;
+  return c;
+}
+
+PointCloud to_point_cloud(TriangleMesh&& mesh) {
+  PointCloud c;
+  c.positions = std::move(mesh.vertices);
+  c.normals = std::move(mesh.vertex_normals);
+  c.colors = std::move(mesh.vertex_colors);
+  c.labels = std::move(mesh.vertex_labels);
+  c.scalars = std::move(mesh.vertex_scalars);
   return c;
 }
 

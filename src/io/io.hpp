@@ -69,5 +69,6 @@ void write_curves(const std::string& path, const CurveNetwork& curves, const Wri
 void write_text(const std::string& path, std::string_view text);
 
 PointCloud to_point_cloud(const TriangleMesh& mesh);
+PointCloud to_point_cloud(TriangleMesh&& mesh);
 
 }  // namespace primrecon::io

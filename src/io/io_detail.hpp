@@ -146,7 +146,8 @@ inline std::string_view strip_comment(std::string_view line) {
 }
 
 // The whole token must be a number; "nan"/"inf" parse (and are rejected later as invalid points).
-inline bool parse_number(std::string_view t, double& v) {
+template <class Real>
+bool parse_number(std::string_view t, Real& v) {
   if (!t.empty() && t.front() == '+') t.remove_prefix(1);
   if (t.empty()) return false;
   const auto r = std::from_chars(t.data(), t.data() + t.size(), v);

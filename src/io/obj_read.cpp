@@ -16,7 +16,8 @@ int resolve(const Source& src, std::size_t line, std::string_view tok, std::size
   const std::int64_t n = std::int64_t(count);
   const std::int64_t r = i > 0 ? i - 1 : n + i;
   if (i == 0 || r < 0 || r >= n)
-    src.fail_line(line, fmt::format("{} index {} is out of range ({} {}s defined before this line)", what, i, count, what));
+    src.fail_line(line, fmt::format("{} index {} is out of range ({} {} defined before this line)", what, i, count,
+                                    std::string_view(what) == "vertex" ? "vertices" : "normals"));
   return int(r);
 }
 

@@ -133,7 +133,12 @@ class Body {
     if (ascii()) {
       const std::string_view tok = token(what);
       double v;
-      if (!parse_number(tok, v)) fail(fmt::format("{} is not a number (in {})", quote(tok), what));
+      float f;
+      // A float property's text is the shortest form of a float: parsing it as a double would
+      // give a different value.
+      const bool ok = t == Type::f32 ? parse_number(tok, f) : parse_number(tok, v);
+      if (!ok) fail(fmt::format("{} is not a number (in {})", quote(tok), what));
+      if (t == Type::f32) v = f;
       if (is_integer(t) && v != std::floor(v)) fail(fmt::format("{} is not an integer (in {})", quote(tok), what));
       return v;
     }
