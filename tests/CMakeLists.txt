@@ -28,3 +28,5 @@ primrecon_test(test_eval_segmentation SOURCES test_eval_segmentation.cpp LIBS pr
 primrecon_test(test_rpd_repair SOURCES test_rpd_repair.cpp LIBS primrecon::rpd)
 primrecon_test(test_synth SOURCES test_synth.cpp LIBS primrecon::synth)
 primrecon_test(test_synth_copies SOURCES test_synth_copies.cpp LIBS primrecon::synth)
+primrecon_test(test_eval_cli SOURCES test_eval_cli.cpp LIBS primrecon::eval primrecon::io)
+add_dependencies(test_eval_cli primrecon)
