@@ -165,6 +165,15 @@ void run_eval(EvalOptions& o) {
   const TriangleMesh gt_mesh = io::read_mesh(gt_file(o.gt_dir, "mesh.ply", is_mesh ? "mesh metrics" : "point metrics"));
   if (gt_mesh.faces.empty()) throw InputError(fmt::format("{}/mesh.ply has no faces", o.gt_dir));
 
+  // Every distance assumes both are in the GT's (normalised) frame; a file written in the input's
+  // original frame would score nonsense without an error.
+  const Box3 out_box = bounding_box(output.vertices), gt_box = bounding_box(gt_mesh.vertices);
+  const double ratio = out_box.diagonal() / gt_box.diagonal();
+  if (ratio < 0.5 || ratio > 2.0 || (out_box.center() - gt_box.center()).norm() > 0.25 * gt_box.diagonal())
+    ctx.warn("{} does not overlap the ground truth's frame (bbox diagonal {:.4g} vs {:.4g}, centres {:.4g} apart); "
+             "metrics are computed in the GT's normalised frame (part.json \"normalization\")",
+             o.output, out_box.diagonal(), gt_box.diagonal(), (out_box.center() - gt_box.center()).norm());
+
   nlohmann::json j;
   j["output"] = o.output;
   j["gt"] = o.gt_dir;
@@ -189,9 +198,15 @@ void run_eval(EvalOptions& o) {
   if (feature_file) {
     const CurveNetwork edges = io::read_curves(gt_file(o.gt_dir, "sharp_edges.ply", "feature metrics"));
     const PointCloud gt_sharp = io::read_point_cloud(gt_file(o.gt_dir, "sharp_points.ply", "feature metrics"));
-    const double unit = bounding_box(gt_mesh.vertices).longest_side();
-    j["features"] = to_json(feature_metrics(ctx, feature_points(*feature_file), edges, gt_sharp.positions, unit, o.points));
-    features_table(table, j["features"]);
+    if (edges.edges.empty() || gt_sharp.empty()) {
+      // A part without sharp edges (a sphere, a smooth free-form) has nothing to compare with.
+      ctx.warn("feature metrics skipped: the ground truth has no sharp edges");
+      j["features"] = nullptr;
+    } else {
+      const double unit = bounding_box(gt_mesh.vertices).longest_side();
+      j["features"] = to_json(feature_metrics(ctx, feature_points(*feature_file), edges, gt_sharp.positions, unit, o.points));
+      features_table(table, j["features"]);
+    }
   }
 
   if (!is_mesh && cloud.labels.count("segment")) {
