@@ -1,4 +1,15 @@
 # Benchmarks: speed and memory figures live here, never in unit tests. See bench/README.md.
+# Stage 1: normal orientation vs. CGAL's mst_orient_normals (CGAL only in bench_normals_cgal.cpp).
+find_package(CGAL QUIET)
+if(CGAL_FOUND)
+  add_executable(bench_normals bench_normals.cpp bench_normals_cgal.cpp)
+  target_link_libraries(bench_normals PRIVATE primrecon::connectivity CGAL::CGAL)
+  primrecon_warnings(bench_normals)
+endif()
+# Stage 1: screened Poisson time / memory / thread pinning, and build_connectivity end to end.
+add_executable(bench_poisson bench_poisson.cpp)
+target_link_libraries(bench_poisson PRIVATE primrecon::connectivity)
+primrecon_warnings(bench_poisson)
 # Restricted Voronoi / power diagram + dual: 10k / 50k / 100k / 1M seeds on a torus.
 add_executable(bench_rpd bench_rpd.cpp)
 target_link_libraries(bench_rpd PRIVATE primrecon::rpd)

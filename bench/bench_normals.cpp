@@ -1,0 +1,93 @@
+// Normal orientation against exact ground truth on analytic parts, side by side with CGAL's
+// mst_orient_normals. Prints one row per (part, noise, method): share of normals whose sign
+// agrees with the truth, mean unsigned angle error, time.
+//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=16]
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "analytic_shapes.hpp"
+#include "bench_normals_cgal.hpp"
+
+#include "connectivity/normals.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+using namespace primrecon;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(item);
+  return out;
+}
+bool has(const std::vector<std::string>& v, const std::string& x) {
+  return v.empty() || std::find(v.begin(), v.end(), x) != v.end();
+}
+
+struct Score {
+  double correct = 0, angle_deg = 0;
+};
+Score score(const std::vector<Vec3>& n, const std::vector<Vec3>& truth) {
+  std::size_t good = 0;
+  double angle = 0;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const double d = n[i].dot(truth[i]);
+    good += d > 0;
+    angle += std::acos(std::min(1.0, std::abs(d)));
+  }
+  return {100.0 * double(good) / double(n.size()), angle / double(n.size()) * 180 / std::numbers::pi};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::size_t n = argc > 1 ? std::size_t(std::atol(argv[1])) : 50000;
+  const auto methods = argc > 2 ? split(argv[2]) : split("mst,bfs,hoppe,cgal,cgal_ourpca");
+  const auto parts = argc > 3 && std::string(argv[3]) != "all" ? split(argv[3]) : std::vector<std::string>{};
+  const int k = argc > 4 ? std::atoi(argv[4]) : 16;
+  Context ctx;
+  std::printf("%zu points per part, PCA k=%d, noise sigma = fraction of the bbox diagonal\n", n, k);
+  std::printf("%-11s %6s %-12s %9s %9s %8s\n", "part", "noise", "method", "correct%", "angle_deg", "time_s");
+  for (const auto& shape : shapes::builtin_shapes()) {
+    if (!has(parts, shape.name)) continue;
+    const double diag = shapes::bbox_diagonal(shapes::sample(shape.patches, 20000, 0, 1).points);
+    for (double noise : {0.0, 0.005, 0.01}) {
+      const auto s = shapes::sample(shape.patches, n, noise * diag, 42);
+      for (const auto& m : methods) {
+        if (!has(methods, m)) continue;
+        const auto t0 = std::chrono::steady_clock::now();
+        std::vector<Vec3> normals;
+        std::string detail;
+        if (m == "cgal") {
+          normals = bench::cgal_normals(s.points, nullptr, k);
+        } else if (m == "cgal_ourpca") {
+          NormalParams p;
+          p.k = k;
+          const auto pca = pca_normals(ctx, s.points, p, 0);
+          normals = bench::cgal_normals(s.points, &pca, k);
+        } else {
+          NormalParams p;
+          p.k = k;
+          p.orientation = m;
+          auto r = estimate_normals(ctx, s.points, p);
+          normals = std::move(r.normals);
+          detail = " pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
+                   std::to_string(r.diagnostics.orient_seconds) + " s";
+        }
+        const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const Score sc = score(normals, s.normals);
+        std::printf("%-11s %5.1f%% %-12s %9.3f %9.2f %8.3f%s\n", shape.name.c_str(), noise * 100, m.c_str(),
+                    sc.correct, sc.angle_deg, t, detail.c_str());
+        std::fflush(stdout);
+      }
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,54 @@
+// Stage 1 (paper §2.4, T1): oriented normals -> screened Poisson base surface -> restricted
+// Voronoi diagram of the points on it -> its dual, the point graph stage 2 segments.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "connectivity/normals.hpp"
+#include "core/context.hpp"
+#include "core/mesh_topology.hpp"
+#include "core/types.hpp"
+#include "poisson/screened_poisson.hpp"
+#include "rpd/restricted_power_diagram.hpp"
+
+#include <cstddef>
+#include <vector>
+
+namespace primrecon {
+
+// The three steps' parameters; each group has its own visit() (CLI groups "normals",
+// "poisson", "rvd").
+struct ConnectivityParams {
+  NormalParams normals;
+  PoissonParams poisson;
+  RpdParams rvd;
+  // Use the input's normals instead of estimating them, when it has some (default false: the
+  // paper estimates them; input normals are trusted only for their sign and consistency).
+  bool use_input_normals = false;
+};
+
+struct ConnectivityDiagnostics {
+  NormalsDiagnostics normals;
+  PoissonDiagnostics poisson;
+  RpdDiagnostics rvd;
+  MeshTopology graph_topology;        // of the returned graph
+  std::size_t hidden_points = 0;      // points in no face of the graph (cell missed, or removed by the repair)
+  std::size_t faces_against_normals = 0;  // graph faces whose normal opposes their vertices' mean normal
+  double seconds_normals = 0, seconds_poisson = 0, seconds_rvd = 0, seconds_total = 0;
+};
+
+struct ConnectivityResult {
+  std::vector<Vec3> normals;          // oriented outward, one per input point
+  TriangleMesh base_surface;          // screened Poisson surface, input frame
+  // Vertices = the input points in input order (vertex_normals = `normals`); faces = the
+  // restricted Delaunay triangles, repaired into a closed, outward-oriented 2-manifold.
+  TriangleMesh graph;
+  std::vector<int> hidden_points;     // increasing indices, in no face of the graph
+  ConnectivityDiagnostics diagnostics;
+};
+
+// Works in the normalised frame (core/normalize.hpp) and returns everything in the input's.
+// Throws InputError for fewer than 4 points or non-finite coordinates; Cancelled through the
+// Context's progress callback.
+ConnectivityResult build_connectivity(Context& ctx, const PointCloud& raw, const ConnectivityParams& params);
+
+}  // namespace primrecon

@@ -1,0 +1,416 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "connectivity/normals.hpp"
+
+#include "core/errors.hpp"
+#include "core/parallel.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <queue>
+#include <tuple>
+
+namespace primrecon {
+
+void NormalParams::visit(ParamVisitor& v) {
+  v.field("k", k, "PCA neighbourhood size: the k nearest points, itself included (default 32)");
+  v.field("radius", radius, "PCA neighbourhood radius in multiples of the average spacing δ; 0 = use k (default 0)");
+  v.field("orientation", orientation,
+          "orientation method: mst (spanning tree over mirrored-normal confidence, default), bfs (paper), "
+          "hoppe (spanning tree over 1-|ni.nj|), none");
+  v.field("orient_k", orient_k, "neighbours per point in the orientation graph (default 12)");
+}
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void check_points(const std::vector<Vec3>& points) {
+  if (points.size() < 3)
+    throw InputError(fmt::format("normal estimation needs at least 3 points, got {}", points.size()));
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!points[i].allFinite())
+      throw InputError(fmt::format("point {} has NaN or infinite coordinates", i));
+}
+
+void check_params(const NormalParams& p) {
+  if (p.k < 3) throw UsageError(fmt::format("normals: k must be at least 3 (got {})", p.k));
+  if (p.radius < 0) throw UsageError(fmt::format("normals: radius must be >= 0 (got {})", p.radius));
+  if (p.orient_k < 1) throw UsageError(fmt::format("normals: orient_k must be at least 1 (got {})", p.orient_k));
+  if (p.orientation != "mst" && p.orientation != "bfs" && p.orientation != "hoppe" && p.orientation != "none")
+    throw UsageError(fmt::format("normals: unknown orientation '{}' (use mst, bfs, hoppe or none)", p.orientation));
+}
+
+// Plane of a (weighted) neighbourhood: smallest-eigenvalue eigenvector of the covariance.
+struct PlaneFit {
+  Vec3 normal = Vec3::UnitZ();
+  Vec3 centre = Vec3::Zero();
+  double residual = 0;   // rms offset from the plane (sqrt of the smallest eigenvalue / weight)
+  double planarity = 1;  // λ_min / (λ0 + λ1 + λ2)
+};
+
+// weight(j) < 0 skips entry j. The sign is made deterministic (largest component positive) so
+// that orientation "none" is reproducible.
+template <class Weight>
+PlaneFit fit_plane(const std::vector<Vec3>& pts, const int* idx, std::size_t n, const Weight& weight) {
+  PlaneFit f;
+  Vec3 mean = Vec3::Zero();
+  double wsum = 0;
+  std::size_t used = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (idx[j] < 0) continue;
+    const double w = weight(j);
+    if (w <= 0) continue;
+    mean += w * pts[std::size_t(idx[j])], wsum += w, ++used;
+  }
+  if (used < 3 || !(wsum > 0)) return f;
+  mean /= wsum;
+  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+  for (std::size_t j = 0; j < n; ++j) {
+    if (idx[j] < 0) continue;
+    const double w = weight(j);
+    if (w <= 0) continue;
+    const Vec3 d = pts[std::size_t(idx[j])] - mean;
+    c += w * d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c);
+  Vec3 nrm = es.eigenvectors().col(0);  // eigenvalues ascending
+  const double sum = es.eigenvalues().sum();
+  f.centre = mean;
+  f.planarity = sum > 0 ? std::max(0.0, es.eigenvalues()(0)) / sum : 1.0;
+  f.residual = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / wsum);
+  if (!nrm.allFinite() || nrm.norm() < 0.5) return f;
+  nrm.normalize();
+  Eigen::Index m;
+  nrm.cwiseAbs().maxCoeff(&m);
+  f.normal = nrm(m) < 0 ? Vec3(-nrm) : nrm;
+  return f;
+}
+
+PlaneFit fit_plane(const std::vector<Vec3>& pts, const int* idx, std::size_t n) {
+  return fit_plane(pts, idx, n, [](std::size_t) { return 1.0; });
+}
+
+// Symmetric kNN graph in CSR form, neighbours sorted by index (deterministic).
+struct Graph {
+  std::vector<std::size_t> start;
+  std::vector<int> adj;
+  std::size_t degree(std::size_t i) const { return start[i + 1] - start[i]; }
+};
+
+Graph symmetric_knn_graph(Context& ctx, const std::vector<Vec3>& points, int k) {
+  k = std::min<int>(k, int(points.size()) - 1);
+  KdTree tree(points);
+  const KnnTable t = tree.knn_self(ctx, k);
+  const std::size_t n = points.size();
+  std::vector<std::size_t> deg(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < k; ++c) {
+      const int j = t.row(i)[c];
+      if (j < 0 || std::size_t(j) == i) continue;
+      ++deg[i], ++deg[std::size_t(j)];
+    }
+  Graph g;
+  g.start.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) g.start[i + 1] = g.start[i] + deg[i];
+  g.adj.resize(g.start[n]);
+  std::vector<std::size_t> fill(g.start.begin(), g.start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < k; ++c) {
+      const int j = t.row(i)[c];
+      if (j < 0 || std::size_t(j) == i) continue;
+      g.adj[fill[i]++] = j;
+      g.adj[fill[std::size_t(j)]++] = int(i);
+    }
+  // Sort and deduplicate each row (mutual neighbours appear twice), then compact.
+  std::vector<std::size_t> new_end(n);
+  parallel_for(ctx, n, [&](std::size_t i) {
+    auto b = g.adj.begin() + long(g.start[i]), e = g.adj.begin() + long(g.start[i + 1]);
+    std::sort(b, e);
+    new_end[i] = std::size_t(std::unique(b, e) - g.adj.begin());
+  });
+  std::size_t out = 0;
+  std::vector<std::size_t> start(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    start[i] = out;
+    for (std::size_t a = g.start[i]; a < new_end[i]; ++a) g.adj[out++] = g.adj[a];
+  }
+  start[n] = out;
+  g.adj.resize(out);
+  g.start = std::move(start);
+  return g;
+}
+
+// Agreement of n_j with n_i carried across the edge i->j: n_i mirrored through the edge's
+// perpendicular bisector plane. For two points of a circle (a smooth bend, a sharp edge seen
+// from symmetric points, or the two sheets of a thin plate) the mirrored normal equals n_j, so
+// the sign of this product decides the relative orientation and its magnitude the confidence.
+// For tangent edges it reduces to n_i·n_j (Hoppe's rule). Symmetric in i and j.
+// Under noise the edge direction itself is noisy; the mirror term is damped by how far the
+// edge leaves the tangent planes compared with the noise level `noise` (same length unit).
+double mirrored_agreement(const Vec3& pi, const Vec3& ni, const Vec3& pj, const Vec3& nj, double noise) {
+  const Vec3 d = pj - pi;
+  const double len2 = d.squaredNorm();
+  if (len2 <= 0) return ni.dot(nj);
+  const double off2 = 0.5 * (std::pow(ni.dot(d), 2) + std::pow(nj.dot(d), 2));
+  const double damp = off2 > 0 ? off2 / (off2 + noise * noise) : 0.0;
+  return ni.dot(nj) - 2.0 * damp * ni.dot(d) * nj.dot(d) / len2;
+}
+
+// Seed of a component: among its extreme points along ±x, ±y, ±z, the one whose normal is the
+// most aligned with that axis; outward there means pointing along the axis.
+std::size_t choose_seed(const std::vector<Vec3>& points, std::vector<Vec3>& normals, const std::vector<int>& members) {
+  std::array<std::size_t, 6> ext;
+  ext.fill(std::size_t(members[0]));
+  for (int m : members) {
+    const auto i = std::size_t(m);
+    for (int a = 0; a < 3; ++a) {
+      if (points[i][a] > points[ext[std::size_t(2 * a)]][a]) ext[std::size_t(2 * a)] = i;
+      if (points[i][a] < points[ext[std::size_t(2 * a + 1)]][a]) ext[std::size_t(2 * a + 1)] = i;
+    }
+  }
+  std::size_t best = ext[0];
+  double best_align = -1, best_sign = 1;
+  for (int d = 0; d < 6; ++d) {
+    const std::size_t i = ext[std::size_t(d)];
+    const double sign = d % 2 == 0 ? 1.0 : -1.0;
+    const double align = std::abs(normals[i][d / 2]);
+    if (align > best_align) best_align = align, best = i, best_sign = sign * (normals[i][d / 2] < 0 ? -1 : 1);
+  }
+  if (best_sign < 0) normals[best] = -normals[best];
+  return best;
+}
+
+std::vector<std::vector<int>> components(const Graph& g) {
+  const std::size_t n = g.start.size() - 1;
+  std::vector<int> comp(n, -1);
+  std::vector<std::vector<int>> out;
+  std::vector<int> stack;
+  for (std::size_t s = 0; s < n; ++s) {
+    if (comp[s] >= 0) continue;
+    const int id = int(out.size());
+    out.emplace_back();
+    comp[s] = id;
+    stack.assign(1, int(s));
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      out.back().push_back(i);
+      for (std::size_t a = g.start[std::size_t(i)]; a < g.start[std::size_t(i) + 1]; ++a) {
+        const int j = g.adj[a];
+        if (comp[std::size_t(j)] < 0) comp[std::size_t(j)] = id, stack.push_back(j);
+      }
+    }
+  }
+  return out;
+}
+
+enum class Method { mst, hoppe, bfs };
+
+// Orients the component of `seed` (already oriented). Decisions use only already visited
+// neighbours (the paper's "visited points weigh more", taken to the limit).
+void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, const Graph& g, std::size_t seed,
+               Method method, double noise, std::vector<char>& visited, NormalsDiagnostics& diag, ProgressScope& progress) {
+  auto agreement = [&](std::size_t i, std::size_t j) {
+    return method == Method::mst ? mirrored_agreement(points[i], normals[i], points[j], normals[j], noise)
+                                 : normals[i].dot(normals[j]);
+  };
+  // Sign vote of the visited neighbours of j, each weighted by its confidence |a|.
+  auto settle = [&](std::size_t j, double tree_agreement) {
+    double vote = 0;
+    for (std::size_t a = g.start[j]; a < g.start[j + 1]; ++a) {
+      const auto i = std::size_t(g.adj[a]);
+      if (!visited[i]) continue;
+      const double s = agreement(i, j);
+      vote += method == Method::bfs ? s : s * std::abs(s);
+    }
+    if (std::abs(tree_agreement) < 0.5) ++diag.low_confidence;
+    if (vote < 0) {
+      normals[j] = -normals[j];
+      ++diag.flipped;
+    }
+    visited[j] = 1;
+    progress.advance();
+  };
+  visited[seed] = 1;
+  progress.advance();
+  if (method == Method::bfs) {
+    std::deque<std::size_t> queue{seed};
+    while (!queue.empty()) {
+      const std::size_t i = queue.front();
+      queue.pop_front();
+      for (std::size_t a = g.start[i]; a < g.start[i + 1]; ++a) {
+        const auto j = std::size_t(g.adj[a]);
+        if (visited[j]) continue;
+        settle(j, agreement(i, j));
+        queue.push_back(j);
+      }
+    }
+    return;
+  }
+  // Prim's algorithm: always settle next the unvisited point with the most confident edge to
+  // the visited set. Ties break by index so the order is deterministic.
+  using Item = std::tuple<double, int, int>;  // (1 - |agreement|, point, parent)
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  auto push_neighbours = [&](std::size_t i) {
+    for (std::size_t a = g.start[i]; a < g.start[i + 1]; ++a) {
+      const auto j = std::size_t(g.adj[a]);
+      if (!visited[j]) heap.emplace(1.0 - std::abs(agreement(i, j)), int(j), int(i));
+    }
+  };
+  push_neighbours(seed);
+  while (!heap.empty()) {
+    const auto [w, j, parent] = heap.top();
+    heap.pop();
+    if (visited[std::size_t(j)]) continue;
+    settle(std::size_t(j), 1.0 - w);
+    push_neighbours(std::size_t(j));
+  }
+}
+
+}  // namespace
+
+std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params,
+                              double spacing, std::vector<double>* planarity) {
+  check_params(params);
+  check_points(points);
+  const std::size_t n = points.size();
+  std::vector<Vec3> normals(n);
+  if (planarity) planarity->assign(n, 0.0);
+  KdTree tree(points);
+  ProgressScope progress(ctx, "normals: PCA", n);
+  if (params.radius > 0) {
+    if (!(spacing > 0)) throw InternalError("pca_normals: radius neighbourhoods need the average spacing");
+    const double r = params.radius * spacing;
+    parallel_for(ctx, n, [&](std::size_t i) {
+      thread_local std::vector<int> idx;
+      tree.radius(points[i], r, idx);
+      if (idx.size() < 3) {  // too sparse here: fall back to the k nearest
+        thread_local std::vector<double> d;
+        tree.knn(points[i], params.k, idx, d);
+      }
+      const PlaneFit f = fit_plane(points, idx.data(), idx.size());
+      normals[i] = f.normal;
+      if (planarity) (*planarity)[i] = f.planarity;
+      progress.advance();
+    });
+    progress.done();
+    return normals;
+  }
+  // Two candidate planes, each refined by weighting the k nearest points by their offset from
+  // it (tolerance h): one from the few nearest points, one from all k; the one that keeps the
+  // larger total weight wins. Points of another sheet (thin walls) or another face (sharp edges)
+  // then stop pulling the plane; under noise (h = 3 sigma) the k-point fit wins and the result
+  // stays an ordinary PCA of the k nearest.
+  const int k = std::min<int>(params.k, int(n));
+  const int k0 = std::min(k, 10);
+  const KnnTable t = tree.knn_all(ctx, points, k);
+  std::vector<double> res(n);
+  parallel_for(ctx, n, [&](std::size_t i) { res[i] = fit_plane(points, t.row(i), std::size_t(k0)).residual; });
+  std::nth_element(res.begin(), res.begin() + long(n / 2), res.end());
+  const double sigma = res[n / 2] * std::sqrt(double(k0) / double(std::max(k0 - 3, 1)));
+  parallel_for(ctx, n, [&](std::size_t i) {
+    const int* row = t.row(i);
+    const double reach = std::sqrt(t.row_sq_distance(i)[k - 1]);
+    const double h = std::max(3.0 * sigma, 0.1 * (std::isfinite(reach) ? reach : 0.0));
+    PlaneFit best;
+    double best_support = -1;
+    for (int start : {k, k0}) {
+      PlaneFit f = fit_plane(points, row, std::size_t(start));
+      double support = 0;
+      for (int iter = 0; iter < 2 && h > 0; ++iter) {
+        const Vec3 nn = f.normal, c = f.centre;
+        support = 0;
+        auto weight = [&](std::size_t j) {
+          const double off = nn.dot(points[std::size_t(row[j])] - c) / h;
+          return std::exp(-off * off);
+        };
+        for (int j = 0; j < k; ++j)
+          if (row[j] >= 0) support += weight(std::size_t(j));
+        f = fit_plane(points, row, std::size_t(k), weight);
+      }
+      if (support > best_support + 1e-9) best_support = support, best = f;
+      if (start == k0) break;
+    }
+    normals[i] = best.normal;
+    if (planarity) (*planarity)[i] = best.planarity;
+    progress.advance();
+  });
+  progress.done();
+  return normals;
+}
+
+void orient_normals(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
+                    const NormalParams& params, NormalsDiagnostics* diag_out) {
+  check_params(params);
+  check_points(points);
+  if (normals.size() != points.size())
+    throw InternalError(fmt::format("orient_normals: {} normals for {} points", normals.size(), points.size()));
+  NormalsDiagnostics local;
+  NormalsDiagnostics& diag = diag_out ? *diag_out : local;
+  diag.flipped = diag.low_confidence = diag.components = 0;
+  if (params.orientation == "none") return;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Method method = params.orientation == "bfs" ? Method::bfs
+                        : params.orientation == "hoppe" ? Method::hoppe
+                                                        : Method::mst;
+  const Graph g = symmetric_knn_graph(ctx, points, params.orient_k);
+  const auto comps = components(g);
+  diag.components = comps.size();
+  // The mirrored rule needs edge directions that noise does not dominate: use the centroids of
+  // the graph neighbourhoods, whose offset across the surface is about sigma / sqrt(degree).
+  std::vector<Vec3> centres(points.size());
+  parallel_for(ctx, points.size(), [&](std::size_t i) {
+    Vec3 c = points[i];
+    for (std::size_t a = g.start[i]; a < g.start[i + 1]; ++a) c += points[std::size_t(g.adj[a])];
+    centres[i] = c / double(g.degree(i) + 1);
+  });
+  // Noise level: median over the points of the rms offset of their neighbours from their
+  // tangent plane (flat regions dominate the median), scaled to the centroids' noise.
+  std::vector<double> offset(points.size());
+  parallel_for(ctx, points.size(), [&](std::size_t i) {
+    // Median, not mean: neighbours on another sheet (thin parts) must not count as noise.
+    thread_local std::vector<double> off;
+    off.clear();
+    for (std::size_t a = g.start[i]; a < g.start[i + 1]; ++a)
+      off.push_back(std::abs(normals[i].dot(points[std::size_t(g.adj[a])] - centres[i])));
+    if (off.empty()) return void(offset[i] = 0);
+    std::nth_element(off.begin(), off.begin() + long(off.size() / 2), off.end());
+    offset[i] = 1.4826 * off[off.size() / 2];  // median absolute offset -> standard deviation
+  });
+  std::nth_element(offset.begin(), offset.begin() + long(offset.size() / 2), offset.end());
+  const double mean_degree = double(g.adj.size()) / double(points.size());
+  const double noise = 3.0 * offset[offset.size() / 2] / std::sqrt(mean_degree + 1);
+  diag.noise = offset[offset.size() / 2];
+  std::vector<char> visited(points.size(), 0);
+  ProgressScope progress(ctx, "normals: orientation", points.size());
+  for (const auto& members : comps) {
+    const std::size_t seed = choose_seed(points, normals, members);
+    propagate(centres, normals, g, seed, method, noise, visited, diag, progress);
+  }
+  progress.done();
+  diag.orient_seconds = seconds_since(t0);
+}
+
+NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params) {
+  check_params(params);
+  check_points(points);
+  NormalsResult r;
+  r.diagnostics.points = points.size();
+  const auto t0 = std::chrono::steady_clock::now();
+  if (params.radius > 0) r.diagnostics.spacing = average_spacing(ctx, points);
+  r.normals = pca_normals(ctx, points, params, r.diagnostics.spacing, &r.planarity);
+  r.diagnostics.pca_seconds = seconds_since(t0);
+  orient_normals(ctx, points, r.normals, params, &r.diagnostics);
+  return r;
+}
+
+}  // namespace primrecon

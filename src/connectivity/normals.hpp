@@ -1,0 +1,62 @@
+// Unoriented PCA normals and their consistent orientation (paper §2.4, stage T1).
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/params.hpp"
+#include "core/types.hpp"
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace primrecon {
+
+struct NormalParams {
+  // PCA neighbourhood: the k nearest points, the point itself included (default 32: at 0.5%
+  // noise k = 16 leaves 25 degrees of mean error on 50k points; see docs/method.md).
+  int k = 32;
+  // PCA neighbourhood by radius instead, in multiples of the average spacing δ (default 0 = use k).
+  double radius = 0.0;
+  // Orientation method (default "mst"): "mst" = minimum spanning tree over the kNN graph with the
+  // mirrored-normal confidence as weight, plus the paper's visited-neighbour vote; "bfs" = the
+  // paper's breadth-first propagation; "none" = leave the PCA signs.
+  std::string orientation = "mst";
+  // Neighbours per point of the orientation graph (default 12; the graph is made symmetric).
+  int orient_k = 12;
+
+  void visit(ParamVisitor& v);
+};
+
+struct NormalsDiagnostics {
+  double spacing = 0;             // average spacing δ of the input, input units
+  std::size_t points = 0;
+  std::size_t components = 0;     // connected components of the orientation graph (one seed each)
+  std::size_t flipped = 0;        // normals whose PCA sign was flipped by the orientation
+  std::size_t low_confidence = 0; // tree edges whose sign decision had confidence < 0.5
+  double noise = 0;               // median rms offset of neighbours from the tangent plane, input units
+  double pca_seconds = 0;
+  double orient_seconds = 0;
+};
+
+struct NormalsResult {
+  std::vector<Vec3> normals;      // unit, one per input point, in input order
+  std::vector<double> planarity;  // λ_min / (λ0+λ1+λ2) of the PCA covariance (0 = flat)
+  NormalsDiagnostics diagnostics;
+};
+
+// PCA normals, then orientation. Throws InputError for fewer than 3 points or non-finite
+// coordinates, UsageError for invalid parameters.
+NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params);
+
+// Unoriented PCA normals only (sign arbitrary but deterministic). `spacing` = δ, needed only
+// when params.radius > 0.
+std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params,
+                              double spacing, std::vector<double>* planarity = nullptr);
+
+// Orients `normals` in place (any initial signs) with params.orientation; fills the
+// orientation fields of `diag`.
+void orient_normals(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
+                    const NormalParams& params, NormalsDiagnostics* diag = nullptr);
+
+}  // namespace primrecon

@@ -1,0 +1,122 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "../bench/analytic_shapes.hpp"
+
+#include "connectivity/normals.hpp"
+#include "core/errors.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace primrecon;
+
+namespace {
+
+double correct_share(const std::vector<Vec3>& n, const std::vector<Vec3>& truth) {
+  std::size_t good = 0;
+  for (std::size_t i = 0; i < n.size(); ++i) good += n[i].dot(truth[i]) > 0;
+  return double(good) / double(n.size());
+}
+
+double mean_angle_deg(const std::vector<Vec3>& n, const std::vector<Vec3>& truth) {
+  double s = 0;
+  for (std::size_t i = 0; i < n.size(); ++i) s += std::acos(std::min(1.0, std::abs(n[i].dot(truth[i]))));
+  return s / double(n.size()) * 180.0 / M_PI;
+}
+
+}  // namespace
+
+TEST(Normals, PcaOfAPlaneIsItsNormal) {
+  Context ctx;
+  auto s = shapes::sample({shapes::rectangle(Vec3(0, 0, 0), Vec3(1, 0, 0.5), Vec3(0, 1, 0), Vec3(-0.5, 0, 1))}, 2000,
+                          0, 1);
+  NormalParams p;
+  p.orientation = "none";
+  const auto r = estimate_normals(ctx, s.points, p);
+  const Vec3 truth = Vec3(-0.5, 0, 1).normalized();
+  for (std::size_t i = 0; i < r.normals.size(); ++i) {
+    ASSERT_NEAR(std::abs(r.normals[i].dot(truth)), 1.0, 1e-9) << i;
+    ASSERT_NEAR(r.normals[i].norm(), 1.0, 1e-12);
+    ASSERT_LT(r.planarity[i], 1e-12);
+  }
+}
+
+TEST(Normals, OrientsClosedPartsOutward) {
+  Context ctx;
+  for (const auto& shape : shapes::builtin_shapes()) {
+    if (shape.name == "thin_plate") continue;  // needs more points than this: its own test below
+    const auto s = shapes::sample(shape.patches, 12000, 0, 11);
+    for (const char* method : {"mst", "bfs", "hoppe"}) {
+      NormalParams p;
+      p.orientation = method;
+      const auto r = estimate_normals(ctx, s.points, p);
+      EXPECT_GT(correct_share(r.normals, s.normals), 0.995) << shape.name << " " << method;
+      EXPECT_EQ(r.diagnostics.components, 1u) << shape.name;
+    }
+  }
+}
+
+// Two sheets closer than the PCA neighbourhood's reach along the graph: the paper's BFS and
+// Hoppe's rule carry the top sheet's sign to the bottom one; the mirrored rule must not.
+TEST(Normals, ThinPlateKeepsBothSheetsOutward) {
+  Context ctx;
+  const auto s = shapes::sample(shapes::box(Vec3(-0.5, -0.4, -0.01), Vec3(0.5, 0.4, 0.01)), 30000, 0, 12);
+  NormalParams p;
+  const auto mst = estimate_normals(ctx, s.points, p);
+  EXPECT_GT(correct_share(mst.normals, s.normals), 0.995);
+  p.orientation = "hoppe";
+  const auto hoppe = estimate_normals(ctx, s.points, p);
+  EXPECT_LT(correct_share(hoppe.normals, s.normals), 0.9);  // the failure the mirrored rule fixes
+}
+
+TEST(Normals, NoisySphereIsOrientedAndAccurate) {
+  Context ctx;
+  const auto s = shapes::sample(shapes::sphere(0.5), 20000, 0.005 * std::sqrt(3.0), 13);
+  const auto r = estimate_normals(ctx, s.points, NormalParams{});
+  EXPECT_GT(correct_share(r.normals, s.normals), 0.995);
+  EXPECT_LT(mean_angle_deg(r.normals, s.normals), 15.0);
+}
+
+TEST(Normals, DisconnectedPartsGetOneSeedEach) {
+  Context ctx;
+  auto a = shapes::sample(shapes::sphere(0.3), 3000, 0, 14);
+  const auto b = shapes::sample(shapes::box(Vec3(1, 1, 1), Vec3(1.5, 1.4, 1.3)), 3000, 0, 15);
+  a.points.insert(a.points.end(), b.points.begin(), b.points.end());
+  a.normals.insert(a.normals.end(), b.normals.begin(), b.normals.end());
+  const auto r = estimate_normals(ctx, a.points, NormalParams{});
+  EXPECT_EQ(r.diagnostics.components, 2u);
+  EXPECT_GT(correct_share(r.normals, a.normals), 0.995);
+}
+
+TEST(Normals, SameResultWhateverTheThreadCount) {
+  const auto s = shapes::sample(shapes::l_shape(1, 0.4, 0.5), 8000, 0.003, 16);
+  Context one, two;
+  one.set_threads(1);
+  two.set_threads(2);
+  const auto a = estimate_normals(one, s.points, NormalParams{});
+  const auto b = estimate_normals(two, s.points, NormalParams{});
+  ASSERT_EQ(a.normals.size(), b.normals.size());
+  for (std::size_t i = 0; i < a.normals.size(); ++i) ASSERT_EQ(a.normals[i], b.normals[i]) << i;
+}
+
+TEST(Normals, RadiusNeighbourhoodWorks) {
+  Context ctx;
+  const auto s = shapes::sample(shapes::cylinder(0.3, 1.0), 10000, 0, 17);
+  NormalParams p;
+  p.radius = 2.5;
+  const auto r = estimate_normals(ctx, s.points, p);
+  EXPECT_GT(r.diagnostics.spacing, 0);
+  EXPECT_GT(correct_share(r.normals, s.normals), 0.995);
+}
+
+TEST(Normals, RejectsBadInput) {
+  Context ctx;
+  EXPECT_THROW(estimate_normals(ctx, {Vec3(0, 0, 0), Vec3(1, 0, 0)}, NormalParams{}), InputError);
+  EXPECT_THROW(estimate_normals(ctx, {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(NAN, 0, 0)}, NormalParams{}), InputError);
+  NormalParams p;
+  p.orientation = "sideways";
+  EXPECT_THROW(estimate_normals(ctx, {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)}, p), UsageError);
+  p = {};
+  p.k = 2;
+  EXPECT_THROW(estimate_normals(ctx, {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)}, p), UsageError);
+}
