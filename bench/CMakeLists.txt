@@ -12,7 +12,7 @@ target_link_libraries(bench_poisson PRIVATE primrecon::connectivity)
 primrecon_warnings(bench_poisson)
 # Restricted Voronoi / power diagram + dual: 10k / 50k / 100k / 1M seeds on a torus.
 add_executable(bench_rpd bench_rpd.cpp)
-target_link_libraries(bench_rpd PRIVATE primrecon::rpd)
+target_link_libraries(bench_rpd PRIVATE primrecon::rpd primrecon::io)
 primrecon_warnings(bench_rpd)
 # I/O: 10M-point binary PLY write/read vs a raw read of the same file.
 add_executable(bench_io bench_io.cpp)

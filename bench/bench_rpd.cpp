@@ -1,13 +1,17 @@
 // Restricted Voronoi diagram + dual on a fine torus mesh (about two triangles per seed, like a
 // Poisson surface) with seeds sampled near it: wall time per step, CPU time, peak RSS, dual topology.
-// Usage: bench_rpd [sizes...] [--threads N] [--weights]   (default sizes: 10000 50000 100000 1000000)
+// Usage: bench_rpd [sizes...] [--threads N] [--weights] [--mesh FILE] [--sheet-angle DEG] [--max-hole N]
+//   default sizes 10000 50000 100000 1000000; with --mesh, seeds are sampled area-uniformly on that
+//   mesh (no noise) and the mesh itself is the surface (a real CAD part with sharp edges).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "core/mesh_topology.hpp"
+#include "io/io.hpp"
 #include "core/random.hpp"
 #include "rpd/restricted_power_diagram.hpp"
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -65,6 +69,30 @@ double cpu_seconds() {
   return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
 
+std::vector<Vec3> mesh_seeds(const TriangleMesh& m, std::size_t n, std::uint64_t seed) {
+  std::vector<double> cum;
+  double total = 0;
+  for (const Triangle& f : m.faces) {
+    const Vec3& a = m.vertices[std::size_t(f[0])];
+    total += 0.5 * (m.vertices[std::size_t(f[1])] - a).cross(m.vertices[std::size_t(f[2])] - a).norm();
+    cum.push_back(total);
+  }
+  Rng rng = make_rng(seed);
+  std::vector<Vec3> s;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t f = std::size_t(std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
+    const Triangle& t = m.faces[std::min(f, m.faces.size() - 1)];
+    double u = uniform01(rng), v = uniform01(rng);
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
+    const Vec3& a = m.vertices[std::size_t(t[0])];
+    s.push_back(a + u * (m.vertices[std::size_t(t[1])] - a) + v * (m.vertices[std::size_t(t[2])] - a));
+  }
+  return s;
+}
+
 double peak_rss_mb() {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
@@ -77,10 +105,18 @@ int main(int argc, char** argv) {
   std::vector<std::size_t> sizes;
   int threads = 0;
   bool weighted = false;
+  std::string mesh_path;
+  RpdParams params;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     if (arg == "--threads" && a + 1 < argc) {
       threads = std::atoi(argv[++a]);
+    } else if (arg == "--mesh" && a + 1 < argc) {
+      mesh_path = argv[++a];
+    } else if (arg == "--sheet-angle" && a + 1 < argc) {
+      params.sheet_angle = std::atof(argv[++a]);
+    } else if (arg == "--max-hole" && a + 1 < argc) {
+      params.max_hole_edges = std::atoi(argv[++a]);
     } else if (arg == "--weights") {
       weighted = true;
     } else {
@@ -90,22 +126,29 @@ int main(int argc, char** argv) {
   if (sizes.empty()) sizes = {10000, 50000, 100000, 1000000};
   Context ctx;
   ctx.set_threads(threads);
-  std::printf("# bench_rpd: torus R=1 r=0.35, surface = 2x seeds triangles, seeds with 0.1 spacing normal noise,"
-              " threads=%d%s\n", ctx.threads(), weighted ? ", random weights in [0, spacing^2]" : "");
+  TriangleMesh part;
+  if (!mesh_path.empty()) {
+    part = io::read_mesh(mesh_path);
+    std::printf("# bench_rpd: %s (%zu faces), seeds sampled on it, threads=%d%s\n", mesh_path.c_str(), part.faces.size(),
+                ctx.threads(), weighted ? ", random weights in [0, spacing^2]" : "");
+  } else {
+    std::printf("# bench_rpd: torus R=1 r=0.35, surface = 2x seeds triangles, seeds with 0.1 spacing normal noise,"
+                " threads=%d%s\n", ctx.threads(), weighted ? ", random weights in [0, spacing^2]" : "");
+  }
   std::printf("%9s %9s %8s %8s %8s %8s %8s %9s %8s %8s %6s %6s %6s %6s %7s\n", "seeds", "faces", "proj_s", "cells_s",
               "repair_s", "total_s", "cpu_s", "peakMB", "raw", "dual", "nmrem", "holes", "added", "left", "closed");
   for (std::size_t n : sizes) {
-    const TriangleMesh surface = torus_mesh(2 * n);
-    const std::vector<Vec3> seeds = torus_seeds(n, 42);
+    const TriangleMesh surface = mesh_path.empty() ? torus_mesh(2 * n) : part;
+    const std::vector<Vec3> seeds = mesh_path.empty() ? torus_seeds(n, 42) : mesh_seeds(part, n, 42);
     std::vector<double> w;
     if (weighted) {
-      const double sp2 = 4 * kPi * kPi * kR * kr / double(n);
+      const double sp2 = surface_area(surface) / double(n);
       Rng rng = make_rng(7);
       for (std::size_t i = 0; i < n; ++i) w.push_back(uniform01(rng) * sp2);
     }
     const double cpu0 = cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
-    const RpdResult res = restricted_power_diagram(ctx, surface, seeds, w, RpdParams{});
+    const RpdResult res = restricted_power_diagram(ctx, surface, seeds, w, params);
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cpu = cpu_seconds() - cpu0;
     const MeshTopology topo = mesh_topology(res.dual);

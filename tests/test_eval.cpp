@@ -227,6 +227,23 @@ TEST(MeshMetrics, AgreesWithBruteForceOnSmallInputs) {
   EXPECT_GT(m.cd_l1, 0.01);
 }
 
+TEST(MeshMetrics, SameSeedSameNumbersWhateverTheThreadCount) {
+  Context all, one, other;
+  one.set_threads(1);
+  other.seed = 2;
+  const TriangleMesh gt = unit_cube(), out = icosphere(2, 0.55, Vec3(0.5, 0.5, 0.5));
+  const MeshMetrics a = compare_meshes(all, out, gt, small()), b = compare_meshes(one, out, gt, small());
+  EXPECT_EQ(a.cd_l1, b.cd_l1);
+  EXPECT_EQ(a.cd_l2, b.cd_l2);
+  EXPECT_EQ(a.hausdorff, b.hausdorff);
+  EXPECT_EQ(a.nc, b.nc);
+  EXPECT_EQ(a.f1.f1, b.f1.f1);
+  EXPECT_EQ(a.ecd, b.ecd);
+  const MeshMetrics c = compare_meshes(other, out, gt, small());
+  EXPECT_NE(a.cd_l1, c.cd_l1);
+  EXPECT_NEAR(a.cd_l1, c.cd_l1, 0.05 * a.cd_l1);  // another draw of the same quantity
+}
+
 TEST(MeshMetrics, RejectsBadInput) {
   Context ctx;
   MeshMetricsParams p = small();

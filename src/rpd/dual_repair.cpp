@@ -209,51 +209,50 @@ std::size_t orient(const std::vector<EdgeRec>& recs, std::vector<Triangle>& face
 // never creating an edge that already exists.
 void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, std::vector<char>& alive,
                 const std::vector<Vec3>& p, int max_edges, RepairCounts& counts) {
-  std::unordered_map<int, int> hole_next;  // hole edge start -> end (reverse of a boundary edge)
-  std::unordered_set<int> ambiguous;
-  std::size_t boundary = 0;
+  // Hole edges run opposite to the boundary edges; traced edge by edge so that a vertex where
+  // two holes touch (two outgoing hole edges) still decomposes into closed loops.
+  std::vector<std::pair<int, int>> hole;  // (start, end)
   for_each_edge(recs, [&](std::size_t b, std::size_t e) {
     if (e - b != 1) return;
-    ++boundary;
     const Triangle& t = faces[std::size_t(recs[b].face)];
     for (int k = 0; k < 3; ++k) {
       const int x = t[k], y = t[(k + 1) % 3];
-      if (edge_key(x, y) != recs[b].key) continue;
-      if (!hole_next.emplace(y, x).second) ambiguous.insert(y);
+      if (edge_key(x, y) == recs[b].key) hole.push_back({y, x});
     }
   });
-  if (boundary == 0) return;
+  if (hole.empty()) return;
+  std::sort(hole.begin(), hole.end());
   std::unordered_set<std::uint64_t> edges;
   edges.reserve(recs.size());
   for (const EdgeRec& r : recs) edges.insert(r.key);
-
-  // Deterministic loop order: by smallest start vertex.
-  std::vector<int> starts;
-  starts.reserve(hole_next.size());
-  for (const auto& [s, e] : hole_next) starts.push_back(s);
-  std::sort(starts.begin(), starts.end());
-  std::unordered_set<int> used;
+  std::vector<char> used(hole.size(), 0);
+  // First unused hole edge leaving v, or -1.
+  auto next_edge = [&](int v) -> long {
+    auto it = std::lower_bound(hole.begin(), hole.end(), std::make_pair(v, std::numeric_limits<int>::min()));
+    for (; it != hole.end() && it->first == v; ++it) {
+      const long id = long(it - hole.begin());
+      if (!used[std::size_t(id)]) return id;
+    }
+    return -1;
+  };
   std::vector<int> loop;
-  for (int s0 : starts) {
-    if (used.count(s0)) continue;
+  for (std::size_t e0 = 0; e0 < hole.size(); ++e0) {
+    if (used[e0]) continue;
     loop.clear();
+    used[e0] = 1;
+    loop.push_back(hole[e0].first);
+    int v = hole[e0].second;
     bool ok = true;
-    int v = s0;
-    do {
-      if (ambiguous.count(v) || used.count(v)) {
-        ok = false;
+    while (v != hole[e0].first) {
+      const long id = next_edge(v);
+      if (id < 0) {
+        ok = false;  // orientation breaks here: no way on
         break;
       }
-      used.insert(v);
+      used[std::size_t(id)] = 1;
       loop.push_back(v);
-      const auto it = hole_next.find(v);
-      if (it == hole_next.end()) {
-        ok = false;
-        break;
-      }
-      v = it->second;
-    } while (v != s0);
-    // The whole loop is marked used even when it is too large, so it is counted once.
+      v = hole[std::size_t(id)].second;
+    }
     if (!ok || loop.size() < 3 || int(loop.size()) > max_edges) {
       ++counts.holes_left;
       continue;
@@ -278,7 +277,7 @@ void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, 
       edges.insert(edge_key(a, c));
       loop.erase(loop.begin() + std::ptrdiff_t(best_t));
     }
-    if (loop.size() != 3) {
+    if (loop.size() != 3 || loop[0] == loop[1] || loop[1] == loop[2] || loop[2] == loop[0]) {
       ++counts.holes_left;
       continue;  // the diagonals already inserted only make later ears more cautious
     }
