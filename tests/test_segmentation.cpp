@@ -7,6 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 using namespace primrecon;
 using namespace primrecon::testparts;
 
@@ -53,4 +56,74 @@ TEST(Segmentation, PartsAtHalfPercentNoise) {
     EXPECT_GE(r.scores.miou, 0.9) << part.name;
     EXPECT_GE(r.scores.type_accuracy, 0.95) << part.name;
   }
+}
+
+TEST(Segmentation, SameSeedSameResultWhateverTheThreads) {
+  LabeledCloud part = cone_on_cylinder(4000, 5);
+  add_noise(part, 0.005, 6);
+  Context one, two;
+  one.set_threads(1);
+  two.set_threads(2);
+  one.seed = two.seed = 9;
+  const Outcome a = run(part, one), b = run(part, two);
+  EXPECT_EQ(a.result.segment, b.result.segment);
+  ASSERT_EQ(a.result.primitives.size(), b.result.primitives.size());
+  for (std::size_t k = 0; k < a.result.primitives.size(); ++k)
+    EXPECT_EQ(a.result.primitives[k].origin, b.result.primitives[k].origin);
+  EXPECT_EQ(a.result.diagnostics.best_energy, b.result.diagnostics.best_energy);
+}
+
+TEST(Segmentation, PrimitiveNormalsAgreeWithInputAndTruth) {
+  Context ctx;
+  LabeledCloud part = capped_cylinder(4000, 7);
+  add_noise(part, 0.002, 8);
+  std::vector<Vec3> normals = pca_normals_k(ctx, part.points, 16);
+  for (std::size_t i = 0; i < normals.size(); i += 3) normals[i] = -normals[i];  // unoriented input
+  const SegmentationResult r = detect_primitives(ctx, part.points, normals, knn_graph(ctx, part.points, 8));
+  std::size_t good = 0, assigned = 0;
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    EXPECT_GE(r.normals[i].dot(normals[i]), 0.0) << i;  // flipped to agree with the input
+    if (r.segment[i] < 0) continue;
+    ++assigned;
+    good += std::abs(r.normals[i].dot(part.normals[i])) > std::cos(2.0 * kPi / 180);
+  }
+  EXPECT_GT(double(assigned), 0.97 * double(part.points.size()));
+  EXPECT_GT(double(good), 0.95 * double(assigned));  // primitive normals are within 2° of the exact ones
+  ASSERT_EQ(r.segment_size.size(), r.primitives.size());
+  for (std::size_t k = 0; k < r.primitives.size(); ++k) EXPECT_LT(r.segment_rms[k], 0.01);
+}
+
+TEST(Segmentation, RejectsBadInput) {
+  Context ctx;
+  const LabeledCloud part = box_part(500, 1);
+  const PointGraph g = knn_graph(ctx, part.points, 8);
+  std::vector<Vec3> few(part.normals.begin(), part.normals.begin() + 10);
+  EXPECT_THROW(detect_primitives(ctx, part.points, few, g), InputError);
+  std::vector<Vec3> pts = part.points;
+  pts[3].x() = std::nan("");
+  EXPECT_THROW(detect_primitives(ctx, pts, part.normals, g), InputError);
+  DetectionParams p;
+  p.population = 0;
+  EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
+  EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, knn_graph(ctx, few, 3)), InputError);
+}
+
+TEST(PointGraph, FromMeshAndEdgesIsSymmetricAndDeduplicated) {
+  TriangleMesh m;
+  m.vertices.resize(4, Vec3::Zero());
+  m.faces = {{0, 1, 2}, {0, 2, 3}};
+  const PointGraph g = graph_from_mesh(m);
+  ASSERT_EQ(g.size(), 4u);
+  EXPECT_EQ(g.edge_count(), 5u);
+  EXPECT_EQ(std::vector<int>(g.neighbors(0).begin(), g.neighbors(0).end()), (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(std::vector<int>(g.neighbors(1).begin(), g.neighbors(1).end()), (std::vector<int>{0, 2}));
+  EXPECT_THROW(graph_from_edges(3, {{0, 3}}), InputError);
+  Context ctx;
+  const PointGraph k = knn_graph(ctx, {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(5, 0, 0)}, 1);
+  EXPECT_EQ(k.edge_count(), 2u);  // 0-1 (mutual) and 2-1 (one-sided, made symmetric)
+  for (std::size_t i = 0; i < k.size(); ++i)
+    for (int j : k.neighbors(i)) {
+      const auto nb = k.neighbors(std::size_t(j));
+      EXPECT_NE(std::find(nb.begin(), nb.end(), int(i)), nb.end());
+    }
 }

@@ -1,0 +1,255 @@
+// Stage 2 benchmark: the GA (detect_primitives) beside CGAL's Efficient RANSAC and CGAL's region
+// growing (planes) on the built-in parts made of the four primitive types and on the tessellated
+// B-rep parts (face labels), at several noise levels: mIoU (Hungarian), type accuracy,
+// P-coverage, residual, time. Usage:
+//   bench_segmentation [--points 50000] [--noise 0,0.005,0.01] [--threads 0] [--seed 1]
+//                      [--brep DIR] [--parts box,capped_cylinder,...] [--methods ga,ransac,rg]
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "bench_segmentation_cgal.hpp"
+
+#include "../tests/test_segmentation_parts.hpp"
+#include "core/context.hpp"
+#include "core/normalize.hpp"
+#include "core/random.hpp"
+#include "eval/segmentation_metrics.hpp"
+#include "io/io.hpp"
+#include "segmentation/segmentation.hpp"
+#include "segmentation/standin.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace primrecon;
+
+namespace {
+
+struct Dataset {
+  std::string name;
+  bool analytic_only = true;
+  std::vector<Vec3> points, normals;  // exact normals
+  std::vector<int> patch, surface_type;
+  std::map<int, Primitive> gt_primitives;
+};
+
+Dataset from_part(const testparts::LabeledCloud& c) {
+  Dataset d;
+  d.name = c.name;
+  d.points = c.points;
+  d.normals = c.normals;
+  d.patch = c.patch;
+  for (int p : c.patch) d.surface_type.push_back(int(c.primitives[std::size_t(p)].type));
+  for (std::size_t k = 0; k < c.primitives.size(); ++k) d.gt_primitives[int(k)] = c.primitives[k];
+  return d;
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string t; std::getline(ss, t, sep);)
+    if (!t.empty()) out.push_back(t);
+  return out;
+}
+
+// Area-uniform samples of a tessellated B-rep part; each sample keeps its face's B-rep tag.
+Dataset from_tessellation(const std::string& dir, const std::string& stem, int count, std::uint64_t seed) {
+  Dataset d;
+  d.name = stem;
+  d.analytic_only = false;
+  TriangleMesh m = io::read_mesh(dir + "/" + stem + ".off");
+  apply(normalization_for(bounding_box(m.vertices)), m);
+  std::vector<int> tag;
+  {
+    std::ifstream f(dir + "/" + stem + ".patches.txt");
+    for (std::string line; std::getline(f, line);)
+      if (!line.empty() && line[0] != '#') tag.push_back(std::stoi(line));
+  }
+  std::map<int, int> type_of;
+  {
+    std::ifstream f(dir + "/" + stem + ".patchtypes.txt");
+    const std::map<std::string, int> code{{"Plane", 0}, {"Sphere", 1}, {"Cylinder", 2}, {"Cone", 3}, {"Torus", 4},
+                                          {"BSplineSurface", 5}};
+    for (std::string line; std::getline(f, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream ls(line);
+      int t;
+      std::string name;
+      ls >> t >> name;
+      type_of[t] = code.count(name) ? code.at(name) : 6;
+      if (type_of[t] > 3) d.analytic_only = false;
+    }
+  }
+  if (tag.size() != m.faces.size()) {
+    std::fprintf(stderr, "%s: %zu face tags for %zu faces\n", stem.c_str(), tag.size(), m.faces.size());
+    std::exit(3);
+  }
+  std::vector<double> cdf;
+  double total = 0;
+  for (const Triangle& t : m.faces) {
+    total += 0.5 * (m.vertices[std::size_t(t[1])] - m.vertices[std::size_t(t[0])])
+                       .cross(m.vertices[std::size_t(t[2])] - m.vertices[std::size_t(t[0])])
+                       .norm();
+    cdf.push_back(total);
+  }
+  Rng rng = make_rng(seed, 11);
+  for (int s = 0; s < count; ++s) {
+    const std::size_t f = std::size_t(std::lower_bound(cdf.begin(), cdf.end(), uniform01(rng) * total) - cdf.begin());
+    const Triangle& t = m.faces[std::min(f, m.faces.size() - 1)];
+    double u = uniform01(rng), v = uniform01(rng);
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    const Vec3 a = m.vertices[std::size_t(t[0])], b = m.vertices[std::size_t(t[1])], c = m.vertices[std::size_t(t[2])];
+    d.points.push_back(a + u * (b - a) + v * (c - a));
+    d.normals.push_back((b - a).cross(c - a).normalized());
+    const int p = tag[std::min(f, tag.size() - 1)];
+    d.patch.push_back(p);
+    d.surface_type.push_back(type_of.count(p) ? type_of[p] : 6);
+  }
+  return d;
+}
+
+struct Row {
+  std::string part, method;
+  double noise = 0;
+  SegmentationMetrics m;
+  double seconds = 0;
+  bool analytic_only = true;
+};
+
+Row evaluate(Context& ctx, const Dataset& d, const std::vector<Vec3>& pts, const std::string& method, double noise,
+             const std::vector<int>& segment, const std::vector<Primitive>& prims, double seconds) {
+  PointCloud out, gt;
+  out.positions = pts;
+  out.labels["segment"] = segment;
+  std::vector<int> type(pts.size(), -1);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (segment[i] >= 0) type[i] = int(prims[std::size_t(segment[i])].type);
+  out.labels["primitive_type"] = type;
+  gt.positions = d.points;
+  gt.labels["patch"] = d.patch;
+  gt.labels["surface_type"] = d.surface_type;
+  std::map<int, Primitive> pred;
+  for (std::size_t k = 0; k < prims.size(); ++k) pred[int(k)] = prims[k];
+  SegmentationInput in;
+  in.output = &out;
+  in.gt = &gt;
+  in.predicted_primitives = &pred;
+  in.gt_primitives = d.gt_primitives.empty() ? nullptr : &d.gt_primitives;
+  Row r;
+  r.part = d.name;
+  r.method = method;
+  r.noise = noise;
+  r.m = segmentation_metrics(ctx, in);
+  r.seconds = seconds;
+  r.analytic_only = d.analytic_only;
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int count = 50000, threads = 0;
+  std::uint64_t seed = 1;
+  std::vector<double> noises{0.0, 0.005, 0.01};
+  std::string brep = "/work/shared/data/brep/tessellated";
+  std::vector<std::string> parts, methods{"ga", "ransac", "rg"};
+  for (int a = 1; a + 1 < argc; a += 2) {
+    const std::string k = argv[a], v = argv[a + 1];
+    if (k == "--points") count = std::stoi(v);
+    else if (k == "--threads") threads = std::stoi(v);
+    else if (k == "--seed") seed = std::stoull(v);
+    else if (k == "--brep") brep = v;
+    else if (k == "--parts") parts = split(v, ',');
+    else if (k == "--methods") methods = split(v, ',');
+    else if (k == "--noise") {
+      noises.clear();
+      for (const std::string& t : split(v, ',')) noises.push_back(std::stod(t));
+    } else {
+      std::fprintf(stderr, "unknown option %s\n", k.c_str());
+      return 2;
+    }
+  }
+  Context ctx;
+  ctx.seed = seed;
+  ctx.set_threads(threads);
+
+  std::vector<Dataset> data;
+  for (const auto& c : testparts::all_parts(count, seed)) data.push_back(from_part(c));
+  if (!brep.empty())
+    for (const char* stem : {"Pump_Nut", "screw"})
+      if (std::ifstream(brep + "/" + stem + ".off")) data.push_back(from_tessellation(brep, stem, count, seed));
+  if (!parts.empty())
+    std::erase_if(data, [&](const Dataset& d) { return std::find(parts.begin(), parts.end(), d.name) == parts.end(); });
+
+  std::vector<Row> rows;
+  std::printf("| part | noise | method | mIoU | type acc | P-cov | residual/diag | segments | unassigned | s |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const Dataset& d : data) {
+    const double diag = bounding_box(d.points).diagonal();
+    for (double noise : noises) {
+      testparts::LabeledCloud noisy;
+      noisy.points = d.points;
+      if (noise > 0) testparts::add_noise(noisy, noise, seed + 17);
+      const std::vector<Vec3>& pts = noisy.points;
+      // Stage-1 stand-in: PCA normals oriented by the exact ones (stage 1 orients them).
+      std::vector<Vec3> normals = pca_normals_standin(ctx, pts, 16);
+      for (std::size_t i = 0; i < pts.size(); ++i)
+        if (normals[i].dot(d.normals[i]) < 0) normals[i] = -normals[i];
+      const double spacing = average_spacing(ctx, pts);
+      bench::BaselineSettings bs;
+      bs.epsilon = std::max(3 * noise * diag, 0.004 * diag);
+      bs.cluster_epsilon = 3 * spacing;
+      bs.normal_degrees = noise > 0 ? 35 : 25;
+      bs.min_points = std::max(20, int(pts.size() / 1000));
+      bs.seed = seed;
+      for (const std::string& method : methods) {
+        Row r;
+        if (method == "ga") {
+          const auto t0 = std::chrono::steady_clock::now();
+          const PointGraph graph = knn_graph(ctx, pts, 8);
+          const SegmentationResult s = detect_primitives(ctx, pts, normals, graph, {});
+          const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          r = evaluate(ctx, d, pts, "GA (ours)", noise, s.segment, s.primitives, sec);
+        } else if (method == "ransac") {
+          const bench::BaselineResult b = bench::cgal_efficient_ransac(pts, normals, bs);
+          r = evaluate(ctx, d, pts, "CGAL Efficient RANSAC", noise, b.segment, b.primitives, b.seconds);
+        } else if (method == "rg") {
+          const bench::BaselineResult b = bench::cgal_region_growing_planes(pts, normals, bs);
+          r = evaluate(ctx, d, pts, "CGAL region growing (planes)", noise, b.segment, b.primitives, b.seconds);
+        } else {
+          std::fprintf(stderr, "unknown method %s\n", method.c_str());
+          return 2;
+        }
+        std::printf("| %s | %.1f%% | %s | %.3f | %.3f | %.3f | %.4f | %zu (gt %zu) | %.3f | %.2f |\n", r.part.c_str(),
+                    noise * 100, r.method.c_str(), r.m.miou, r.m.type_accuracy_analytic, r.m.coverage,
+                    r.m.residual / diag, r.m.predicted_segments, r.m.gt_segments,
+                    double(r.m.unassigned) / double(std::max<std::size_t>(1, r.m.points)), r.seconds);
+        std::fflush(stdout);
+        rows.push_back(r);
+      }
+    }
+  }
+  // Averages over the parts made only of the four types, per noise level and method.
+  std::printf("\nAverages over the parts made only of planes, spheres, cylinders and cones:\n");
+  std::printf("| noise | method | mIoU | type acc | P-cov | s/50k points |\n|---|---|---|---|---|---|\n");
+  for (double noise : noises) {
+    std::map<std::string, std::array<double, 5>> acc;
+    for (const Row& r : rows)
+      if (r.analytic_only && r.noise == noise) {
+        auto& a = acc[r.method];
+        a[0] += r.m.miou, a[1] += r.m.type_accuracy_analytic, a[2] += r.m.coverage;
+        a[3] += r.seconds * 50000.0 / double(r.m.points), a[4] += 1;
+      }
+    for (const auto& [m, a] : acc)
+      std::printf("| %.1f%% | %s | %.3f | %.3f | %.3f | %.2f |\n", noise * 100, m.c_str(), a[0] / a[4], a[1] / a[4],
+                  a[2] / a[4], a[3] / a[4]);
+  }
+  return 0;
+}
