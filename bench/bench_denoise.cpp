@@ -1,0 +1,110 @@
+// Denoising benchmark (paper Table 1 protocol: OCD, HD, precision at tau = 0.005 for noise 0.2 /
+// 0.5 / 1.0 % of the diagonal) of stage 4 against the noisy input and CGAL's jet and bilateral
+// smoothing, on the parts built in code; the xi ablation (Table 4); the time of stages 3 + 4.
+// Usage: bench_denoise [points=20000] [timing_points=50000] [cgal=1]
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "bench_denoise_cgal.hpp"
+#include "bench_denoise_pipeline.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <map>
+
+using namespace primrecon;
+using namespace primrecon::bench;
+
+int main(int argc, char** argv) {
+  const std::size_t n = argc > 1 ? std::size_t(std::atol(argv[1])) : 20000;
+  const std::size_t n_time = argc > 2 ? std::size_t(std::atol(argv[2])) : 50000;
+  const bool cgal = argc > 3 ? std::atoi(argv[3]) != 0 : true;
+  Context ctx;
+  const std::vector<double> noises{0.002, 0.005, 0.010};
+  const std::vector<std::string> methods{"noisy input", "CGAL jet (k=18)", "CGAL bilateral (k=30, 25°, 3 it.)",
+                                         "ours (stage 4)"};
+  // method -> noise -> summed metrics over the parts
+  std::map<std::string, std::map<double, DenoiseMetrics>> sum;
+  const auto shapes = ts::all_shapes();
+  fmt::print("## Denoising, {} points per part, tau = 0.005 (longest side 1)\n\n", n);
+  fmt::print("| part | noise | method | OCD x1e4 | HD x1e2 | precision |\n|---|---|---|---|---|---|\n");
+  for (const auto& s : shapes) {
+    const ts::SurfaceDistance surf(s);
+    for (double noise : noises) {
+      const Prepared p = prepare(ctx, s, n, noise);
+      std::map<std::string, std::vector<Vec3>> outs;
+      outs[methods[0]] = p.data.points;
+      if (cgal) {
+        outs[methods[1]] = cgal_jet_smooth(p.data.points, 18);
+        outs[methods[2]] = cgal_bilateral_smooth(p.data.points, p.normals, 30, 25.0, 3);
+      }
+      outs[methods[3]] = run_ours(ctx, p).points;
+      for (const auto& m : methods) {
+        if (!outs.count(m)) continue;
+        const DenoiseMetrics d = denoise_metrics(p, surf, outs[m]);
+        fmt::print("| {} | {:.1f}% | {} | {:.3f} | {:.3f} | {:.4f} |\n", s.name, 100 * noise, m, 1e4 * d.ocd,
+                   1e2 * d.hd, d.precision);
+        auto& acc = sum[m][noise];
+        acc.ocd += d.ocd / double(shapes.size());
+        acc.hd += d.hd / double(shapes.size());
+        acc.precision += d.precision / double(shapes.size());
+      }
+      std::fflush(stdout);
+    }
+  }
+  fmt::print("\n## Table 1 layout: mean over the {} parts\n\n", shapes.size());
+  fmt::print("| method | OCD 0.2% | OCD 0.5% | OCD 1.0% | HD 0.2% | HD 0.5% | HD 1.0% | P 0.2% | P 0.5% | P 1.0% |\n");
+  fmt::print("|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const auto& m : methods) {
+    if (!sum.count(m)) continue;
+    fmt::print("| {} ", m);
+    for (double z : noises) fmt::print("| {:.3f} ", 1e4 * sum[m][z].ocd);
+    for (double z : noises) fmt::print("| {:.3f} ", 1e2 * sum[m][z].hd);
+    for (double z : noises) fmt::print("| {:.4f} ", sum[m][z].precision);
+    fmt::print("|\n");
+  }
+
+  // xi ablation at 0.5% noise: positions and normals (NC = mean |n . n_true|).
+  fmt::print("\n## xi ablation, 0.5% noise, mean over the parts\n\n| xi | OCD x1e4 | HD x1e2 | precision | NC | mean normal error (deg) |\n|---|---|---|---|---|---|\n");
+  for (double xi : {1.0, 0.1, 0.01, 0.0001}) {
+    DenoiseParams dp;
+    dp.xi = xi;
+    DenoiseMetrics acc;
+    double nc = 0, err = 0;
+    for (const auto& s : shapes) {
+      const ts::SurfaceDistance surf(s);
+      const Prepared p = prepare(ctx, s, n, 0.005);
+      const Ours o = run_ours(ctx, p, dp);
+      const DenoiseMetrics d = denoise_metrics(p, surf, o.points);
+      acc.ocd += d.ocd / double(shapes.size());
+      acc.hd += d.hd / double(shapes.size());
+      acc.precision += d.precision / double(shapes.size());
+      double c = 0, e = 0;
+      for (std::size_t k = 0; k < o.points.size(); ++k) {
+        const double dot = std::min(1.0, std::abs(o.normals[k].dot(p.data.normals[o.index[k]])));
+        c += dot;
+        e += std::acos(dot) * 180 / ts::kPi;
+      }
+      nc += c / double(o.points.size()) / double(shapes.size());
+      err += e / double(o.points.size()) / double(shapes.size());
+    }
+    fmt::print("| {} | {:.3f} | {:.3f} | {:.4f} | {:.4f} | {:.2f} |\n", xi, 1e4 * acc.ocd, 1e2 * acc.hd, acc.precision,
+               nc, err);
+    std::fflush(stdout);
+  }
+
+  // Time of stages 3 + 4 (medians of 3 runs).
+  fmt::print("\n## Time of stages 3 + 4, {} points, {} threads (median of 3)\n\n| part | features (s) | denoise (s) | total (s) |\n|---|---|---|---|\n",
+             n_time, ctx.arena().max_concurrency());
+  for (const auto& s : {ts::box(), ts::cone_on_cylinder()}) {
+    const Prepared p = prepare(ctx, s, n_time, 0.005);
+    std::vector<double> tf, td, tt;
+    for (int r = 0; r < 3; ++r) {
+      const Ours o = run_ours(ctx, p);
+      tf.push_back(o.t_features), td.push_back(o.t_denoise), tt.push_back(o.t_features + o.t_denoise);
+    }
+    for (auto* v : {&tf, &td, &tt}) std::sort(v->begin(), v->end());
+    fmt::print("| {} | {:.2f} | {:.2f} | {:.2f} |\n", s.name, tf[1], td[1], tt[1]);
+  }
+  return 0;
+}
