@@ -197,6 +197,8 @@ TEST(Synth, SamplesLieOnTheMeshOfTheirFace) {
     // Test tessellation h = 0.03 diagonal: chord errors up to h^2 / (8 r) ~ 3e-3 on the smallest radii.
     EXPECT_LT(worst, 4e-3) << name;
     EXPECT_LT(gt.max_projection_distance, 4e-3) << name;
+    // Exact normals on free-form faces come from gmsh (u, v): they must agree with the mesh.
+    EXPECT_EQ(gt.normals_disagreeing, 0u) << name;
   }
 }
 

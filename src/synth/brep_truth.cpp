@@ -61,8 +61,11 @@ void project_on_face(const Face& face, const std::vector<Vec3>& xs, std::vector<
     return;
   }
   if (xs.empty()) return;
+  // gmsh 4.8's getClosestPoint returns the right point but (u, v) = (0, 0) on OCC faces, which gave
+  // wrong normals; getParametrization projects orthogonally too (agrees to 1e-16) and returns (u, v).
   std::vector<double> closest, uv, n;
-  gmsh::model::getClosestPoint(2, face.tag, flatten(xs), closest, uv);
+  gmsh::model::getParametrization(2, face.tag, flatten(xs), uv);
+  gmsh::model::getValue(2, face.tag, uv, closest);
   gmsh::model::getNormal(face.tag, uv, n);
   if (closest.size() != 3 * xs.size() || n.size() != 3 * xs.size())
     throw InputError("OpenCASCADE could not project points onto face " + std::to_string(face.tag));

@@ -12,8 +12,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <numeric>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 namespace primrecon::synth {
 
@@ -70,11 +74,42 @@ GroundTruth synthesize_part(Context& ctx, const std::string& name, const std::ma
   return gt;
 }
 
+namespace {
+
+// OpenCASCADE's STEP parser prints syntax errors on stdout itself, bypassing gmsh's logger; the
+// library must print nothing, so stdout is pointed at /dev/null while a file is imported (the
+// error still reaches the caller as an InputError).
+class SilenceStdout {
+ public:
+  SilenceStdout() {
+    std::fflush(stdout);
+    saved_ = ::dup(1);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, 1);
+    if (null >= 0) ::close(null);
+  }
+  ~SilenceStdout() {
+    std::fflush(stdout);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 1);
+      ::close(saved_);
+    }
+  }
+  SilenceStdout(const SilenceStdout&) = delete;
+  SilenceStdout& operator=(const SilenceStdout&) = delete;
+
+ private:
+  int saved_ = -1;
+};
+
+}  // namespace
+
 GroundTruth synthesize_brep(Context& ctx, const std::string& path, const SynthParams& params) {
   check(params);
   if (!std::filesystem::is_regular_file(path)) throw InputError(path + ": no such file");
   GmshSession session;
   gmsh_guard(path + ": cannot import the B-rep", [&] {
+    SilenceStdout quiet;
     gmsh::vectorpair out;
     gmsh::model::occ::importShapes(path, out, true);
     gmsh::model::occ::synchronize();
