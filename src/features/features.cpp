@@ -235,7 +235,9 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     const double need = (free_form ? params.min_angle_deg : params.min_data_angle_deg) * deg;
     if (pw.data_angle < need) return;
     pw.accepted = true;
-    const double reach = params.max_projection * delta;
+    // Noise moves side points off the curve too: allow 3 RMS on top of the δ-based reach.
+    const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
+    const double reach = params.max_projection * delta + 3 * noise;
     for (int e : pw.cand)
       for (int v : in.edges[e]) {
         const auto y = project_to_intersection(pa, pb, in.points[v]);
@@ -324,7 +326,8 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     if (pw.projected.empty()) return;
     const KdTree support(pw.projected);
     std::vector<char> visited(pw.projected.size(), 0);
-    Marcher m{in.primitives[a], in.primitives[b], support, visited, my_corners, h, params.max_gap * delta,
+    const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
+    Marcher m{in.primitives[a], in.primitives[b], support, visited, my_corners, h, params.max_gap * delta + 3 * noise,
               params.end_support * delta, std::size_t(8 * diag / h) + 16, {}, 0};
     for (std::size_t s = 0; s < pw.projected.size(); ++s) {
       if (visited[s]) continue;

@@ -16,9 +16,10 @@ namespace primrecon {
 struct FeatureParams {
   double min_angle_deg = 30.0;   // degrees, default 30: smallest primitive-normal angle across an edge (π/6)
   double max_angle_deg = 150.0;  // degrees, default 150: largest one (5π/6); beyond it the wedge is too thin
-  double max_projection = 3.0;   // × δ, default 3: a point farther than this from the curve gives no feature point
+  double max_projection = 3.0;   // × δ, default 3: a point farther than this (+ 3 × the patches' RMS) from the
+                                 // curve gives no feature point
   double spacing = 0.5;          // × δ, default 0.5: step between resampled points along a feature curve
-  double max_gap = 4.0;          // × δ, default 4: gaps between projected points bridged by marching
+  double max_gap = 4.0;          // × δ, default 4: gaps (+ 3 × the patches' RMS) bridged by marching
   double end_support = 1.0;      // × δ, default 1: curve ends are trimmed back to a projected point this close
   int min_support = 4;           // projected points, default 4: fewer on one curve piece = noise, dropped
   double pca_radius = 5.0;       // × δ, default 5: one-sided neighbourhood of the data dihedral test
