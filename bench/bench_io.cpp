@@ -8,6 +8,7 @@
 #include "io/io.hpp"
 
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -41,6 +42,13 @@ std::size_t raw_read(const std::string& path) {
   return got;
 }
 
+// User + system CPU seconds of this process: unlike wall time, barely affected by other load.
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
@@ -60,19 +68,25 @@ int main(int argc, char** argv) {
     c.normals[i] = Vec3(uniform01(rng) - 0.5, uniform01(rng) - 0.5, 1.0).normalized();
   }
   constexpr int repeats = 3;
-  std::vector<double> write_s, read_s, raw_s;
+  std::vector<double> write_s, read_s, raw_s, write_cpu, read_cpu, raw_cpu;
   double mb = 0;
   for (int r = 0; r < repeats; ++r) {
     auto t0 = std::chrono::steady_clock::now();
+    double c0 = cpu_seconds();
     io::write_point_cloud(path, c);
     write_s.push_back(seconds_since(t0));
+    write_cpu.push_back(cpu_seconds() - c0);
     mb = double(std::filesystem::file_size(path)) / 1e6;
     t0 = std::chrono::steady_clock::now();
+    c0 = cpu_seconds();
     raw_read(path);
     raw_s.push_back(seconds_since(t0));
+    raw_cpu.push_back(cpu_seconds() - c0);
     t0 = std::chrono::steady_clock::now();
+    c0 = cpu_seconds();
     const PointCloud back = io::read_point_cloud(path);
     read_s.push_back(seconds_since(t0));
+    read_cpu.push_back(cpu_seconds() - c0);
     if (back.size() != n || back.positions[n / 3] != c.positions[n / 3] || back.normals[n - 1] != c.normals[n - 1]) {
       std::fprintf(stderr, "bench_io: read back different data\n");
       return 1;
@@ -81,9 +95,11 @@ int main(int argc, char** argv) {
   std::filesystem::remove(path);
   std::printf("bench_io: %zu points + normals, binary little-endian PLY of doubles, %.1f MB, median of %d\n", n, mb,
               repeats);
-  std::printf("  write (atomic, temp + rename): %7.3f s  %8.1f MB/s\n", median(write_s), mb / median(write_s));
-  std::printf("  read_point_cloud:              %7.3f s  %8.1f MB/s\n", median(read_s), mb / median(read_s));
-  std::printf("  raw read of the same file:     %7.3f s  %8.1f MB/s (page cache)\n", median(raw_s), mb / median(raw_s));
-  std::printf("  read / raw read time ratio:    %7.2f\n", median(read_s) / median(raw_s));
+  std::printf("                                 wall s      MB/s   CPU s\n");
+  std::printf("  write (atomic, temp + rename): %7.3f  %8.1f  %6.3f\n", median(write_s), mb / median(write_s), median(write_cpu));
+  std::printf("  read_point_cloud:              %7.3f  %8.1f  %6.3f\n", median(read_s), mb / median(read_s), median(read_cpu));
+  std::printf("  raw read of the same file:     %7.3f  %8.1f  %6.3f (page cache)\n", median(raw_s), mb / median(raw_s),
+              median(raw_cpu));
+  std::printf("  read / raw read, wall: %.2f, CPU: %.2f\n", median(read_s) / median(raw_s), median(read_cpu) / median(raw_cpu));
   return 0;
 }

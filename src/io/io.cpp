@@ -46,11 +46,19 @@ FileBytes load_file(const std::string& path) {
     f.data = std::make_unique_for_overwrite<char[]>(capacity);
     for (;;) {
       if (f.size == capacity) {
-        // Pipes and files that grew: double the buffer.
+        // Full: a probe read tells whether there is more (pipes, files that grew) before paying
+        // for a bigger buffer and a copy.
+        char probe;
+        ssize_t p;
+        while ((p = ::read(fd, &probe, 1)) < 0 && errno == EINTR) {
+        }
+        if (p < 0) throw InputError(fmt::format("{}: read error at byte offset {}: {}", path, f.size, std::strerror(errno)));
+        if (p == 0) break;
         auto bigger = std::make_unique_for_overwrite<char[]>(capacity * 2);
         std::memcpy(bigger.get(), f.data.get(), f.size);
         f.data = std::move(bigger);
         capacity *= 2;
+        f.data[f.size++] = probe;
       }
       const std::size_t chunk = std::min<std::size_t>(capacity - f.size, std::size_t(1) << 30);
       const ssize_t r = ::read(fd, f.data.get() + f.size, chunk);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <bit>
 #include <limits>
+#include <type_traits>
 
 namespace primrecon::io::detail {
 
@@ -326,6 +327,22 @@ void store_vertex(const Target& t, std::size_t i, double v, Type type, TriangleM
   }
 }
 
+template <class T>
+void decode_uniform(const char* base, std::size_t n, const std::vector<Target>& targets, TriangleMesh& m) {
+  const std::size_t k = targets.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const char* rec = base + i * k * sizeof(T);
+    for (std::size_t j = 0; j < k; ++j) {
+      T v;
+      std::memcpy(&v, rec + j * sizeof(T), sizeof(T));
+      const Target& t = targets[j];
+      if (t.sink == Sink::position) m.vertices[i][t.component] = double(v);
+      else if (t.sink == Sink::normal) m.vertex_normals[i][t.component] = double(v);
+      else store_vertex(t, i, double(v), std::is_same_v<T, float> ? Type::f32 : Type::f64, m);
+    }
+  }
+}
+
 void check_vertex(Body& body, const Source& src, const TriangleMesh& m, std::size_t i, std::size_t record_start) {
   if (src.options.drop_invalid) return;
   const bool bad_pos = !finite(m.vertices[i]);
@@ -348,6 +365,15 @@ void read_vertices(Body& body, const Source& src, const Element& e, TriangleMesh
     const std::size_t start = body.offset();
     const char* base = body.take(stride * n);
     const bool swap = body.big();
+    const Type t0 = e.props[0].type;
+    const bool uniform = std::all_of(e.props.begin(), e.props.end(), [&](const Property& p) { return p.type == t0; });
+    if (uniform && !swap && (t0 == Type::f64 || t0 == Type::f32)) {
+      // The usual layout (all double or all float, little-endian): loads the compiler can inline.
+      if (t0 == Type::f64) decode_uniform<double>(base, n, targets, m);
+      else decode_uniform<float>(base, n, targets, m);
+      for (std::size_t i = 0; i < n; ++i) check_vertex(body, src, m, i, start + i * stride);
+      return;
+    }
     for (std::size_t i = 0; i < n; ++i) {
       const char* rec = base + i * stride;
       for (std::size_t k = 0; k < e.props.size(); ++k)
