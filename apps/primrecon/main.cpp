@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   cli::register_info(app);
   cli::register_convert(app);
   cli::register_normalize(app);
+  cli::register_features(app);
+  cli::register_denoise(app);
   cli::register_synth(app);
   cli::register_eval(app);
 

@@ -1,0 +1,100 @@
+// `primrecon denoise IN -o OUT`: stage 4 on a segmented point set; runs stage 3 first unless IN
+// already carries an "is_feature" property. Writes the denoised points (outliers removed) with
+// optimised normals and their labels, and the feature curves when stage 3 ran.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "cli.hpp"
+#include "cmd_features.hpp"
+#include "commands.hpp"
+
+#include "core/errors.hpp"
+#include "denoise/denoise.hpp"
+#include "features/features.hpp"
+#include "io/io.hpp"
+
+#include <cstdio>
+#include <optional>
+#include <span>
+
+namespace primrecon::cli {
+
+namespace {
+
+struct DenoiseOptions {
+  std::string in, out, primitives, curves;
+  int graph_k = 8;
+  std::string label = "segment";
+  bool ascii = false;
+  bool no_features = false;
+  FeatureParams features;
+  DenoiseParams params;
+};
+
+void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dgroup) {
+  const nlohmann::json config = load_config({"features", "denoise"});
+  fgroup.apply(config);
+  dgroup.apply(config);
+  Context ctx;
+  configure_context(ctx);
+  io::format_from_path(o.out);
+  SegmentedInput s = load_segmented(ctx, o.in, o.primitives, o.graph_k, o.label);
+  std::optional<FeatureResult> f;
+  if (!s.cloud.labels.count("is_feature") && !o.no_features) {
+    f = run_features(ctx, s, o.features);
+    s.cloud = augment_with_features(s.cloud, *f);
+  }
+  const auto flag_it = s.cloud.labels.find("is_feature");
+  const std::span<const int> flags =
+      flag_it == s.cloud.labels.end() ? std::span<const int>() : std::span<const int>(flag_it->second);
+  const DenoiseInput in{s.cloud.positions, s.cloud.normals, s.cloud.labels.at("segment"), s.rms, s.counts, flags};
+  const DenoiseResult r = denoise(ctx, in, o.params);
+  const auto& d = r.diagnostics;
+  ctx.info("denoise: {} outliers removed, {} L-BFGS-B iterations, objective {:.4g} -> {:.4g}, mean |move| {:.3g} "
+           "({:.2f} delta), {} normals re-estimated",
+           d.outliers, d.iterations, d.objective_before, d.objective_after, d.mean_abs_displacement,
+           d.mean_abs_displacement / d.delta, d.normals_updated);
+  std::vector<bool> keep(s.cloud.size(), false);
+  for (int i : r.index) keep[i] = true;
+  PointCloud out = s.cloud.subset(keep);
+  out.positions = r.points;
+  out.normals = r.normals;
+  out.scalars["displacement"] = r.displacement;
+  io::WriteOptions wo;
+  wo.ascii = o.ascii;
+  io::write_point_cloud(o.out, out, wo);
+  if (f) {
+    const std::string curves = o.curves.empty() ? default_curves_path(o.out) : o.curves;
+    try {
+      io::write_curves(curves, f->curves, wo);
+    } catch (...) {
+      std::remove(o.out.c_str());
+      throw;
+    }
+    ctx.info("wrote {} ({} points) and {}", o.out, out.size(), curves);
+  } else {
+    ctx.info("wrote {} ({} points)", o.out, out.size());
+  }
+}
+
+}  // namespace
+
+void register_denoise(CLI::App& app) {
+  auto o = std::make_shared<DenoiseOptions>();
+  CLI::App* cmd = app.add_subcommand("denoise", "Stage 4: outlier removal, denoising along the normals (equation "
+                                                "3.1) and normal optimisation; runs stage 3 first when IN has no "
+                                                "is_feature property");
+  cmd->add_option("IN", o->in, "Segmented points (PLY with int vertex property 'segment')")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", o->out, "Denoised points with normals and labels")->required();
+  cmd->add_option("--primitives", o->primitives, "primitives.json of the segments (stage 2 / synth schema)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--curves", o->curves, "Feature curves when stage 3 runs; default OUT_curves.ply");
+  cmd->add_option("--graph-k", o->graph_k, "Neighbours of the kNN point graph (stage 3)")->capture_default_str();
+  cmd->add_option("--segment-label", o->label, "Int vertex property holding the segment ids (e.g. patch)")
+      ->capture_default_str();
+  cmd->add_flag("--no-features", o->no_features, "Do not run stage 3 (no fixed feature points)");
+  cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary");
+  auto fgroup = std::make_shared<ParamGroup>(cmd, "features", o->features, "features");
+  auto dgroup = std::make_shared<ParamGroup>(cmd, "denoise", o->params);
+  cmd->callback([o, fgroup, dgroup] { exit_status() = run_guarded([&] { run(*o, *fgroup, *dgroup); }); });
+}
+
+}  // namespace primrecon::cli

@@ -1,0 +1,162 @@
+// `primrecon features IN -o OUT`: stage 3 on a segmented point set (stage 2's output: PLY with an
+// int vertex property "segment" and its primitives.json). Writes the points plus the new feature
+// points (is_feature = 1) and the feature curves (PLY edges or OBJ lines).
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "cli.hpp"
+#include "cmd_features.hpp"
+#include "commands.hpp"
+
+#include "core/errors.hpp"
+#include "eval/primitives_json.hpp"
+#include "features/features.hpp"
+#include "io/io.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+namespace primrecon::cli {
+
+SegmentedInput load_segmented(Context& ctx, const std::string& in, const std::string& primitives_path, int graph_k,
+                              const std::string& label) {
+  SegmentedInput s;
+  s.cloud = io::read_point_cloud(in);
+  const std::size_t n = s.cloud.size();
+  if (!s.cloud.labels.count(label))
+    throw InputError(in + ": no int vertex property '" + label + "'. Give stage 2's segmented PLY (with --primitives "
+                          "primitives.json), or a ground-truth points.ply with --segment-label patch");
+  if (label != "segment") {
+    s.cloud.labels["segment"] = s.cloud.labels[label];
+    s.cloud.labels.erase(label);
+  }
+  if (primitives_path.empty())
+    throw UsageError("--primitives is required: the primitives.json that goes with the segmented points");
+  const std::map<int, Primitive> by_id = read_primitives_json(primitives_path);
+  std::vector<int>& seg = s.cloud.labels["segment"];
+  int nseg = 0;
+  for (const auto& [id, p] : by_id) nseg = std::max(nseg, id + 1);
+  s.primitives.assign(nseg, Primitive{});
+  std::vector<char> known(nseg, 0);
+  for (const auto& [id, p] : by_id)
+    if (id >= 0) s.primitives[id] = p, known[id] = 1;
+  std::size_t unknown = 0;
+  for (int& v : seg)
+    if (v >= nseg || (v >= 0 && !known[v])) v = -1, ++unknown;
+  if (unknown) ctx.warn("{}: {} points have a segment id without an analytic primitive; treated as unassigned", in, unknown);
+
+  // Per-segment RMS from primitives.json when given there, else measured on the points.
+  s.rms.assign(nseg, 0.0);
+  s.counts.assign(nseg, 0);
+  std::vector<double> sq(nseg, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (seg[i] >= 0) {
+      const double d = signed_distance(s.primitives[seg[i]], s.cloud.positions[i]);
+      sq[seg[i]] += d * d, ++s.counts[seg[i]];
+    }
+  for (int k = 0; k < nseg; ++k) s.rms[k] = s.counts[k] ? std::sqrt(sq[k] / s.counts[k]) : 0.0;
+  std::ifstream f(primitives_path);
+  const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
+  if (j.is_object() && j.contains("primitives"))
+    for (const auto& e : j["primitives"])
+      if (e.contains("id") && e.contains("rms") && e["id"].is_number_integer() && e["rms"].is_number()) {
+        const int id = e["id"].get<int>();
+        if (id >= 0 && id < nseg && known[id]) s.rms[id] = e["rms"].get<double>();
+      }
+
+  // Primitive normals (§2.5): the primitive's normal at the point, flipped to agree with the input
+  // normal where there is one; unassigned points keep theirs.
+  const bool had = s.cloud.has_normals();
+  if (!had) s.cloud.normals.assign(n, Vec3::UnitZ());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (seg[i] < 0) continue;
+    Vec3 v = normal_at(s.primitives[seg[i]], s.cloud.positions[i]);
+    if (had && v.dot(s.cloud.normals[i]) < 0) v = -v;
+    s.cloud.normals[i] = v;
+  }
+  if (!had) ctx.warn("{}: no normals; using the primitives' own (outward for spheres, cylinders, cones)", in);
+
+  // The point graph: a symmetric kNN graph (stage 1's mesh is not carried by the PLY).
+  const KdTree tree(s.cloud.positions);
+  const KnnTable t = tree.knn_self(ctx, graph_k);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < t.k; ++c) {
+      const int q = t.row(i)[c];
+      if (q >= 0 && std::size_t(q) != i) s.edges.push_back({std::min(int(i), q), std::max(int(i), q)});
+    }
+  std::sort(s.edges.begin(), s.edges.end());
+  s.edges.erase(std::unique(s.edges.begin(), s.edges.end()), s.edges.end());
+  return s;
+}
+
+FeatureResult run_features(Context& ctx, const SegmentedInput& s, const FeatureParams& p) {
+  const FeatureInput in{s.cloud.positions, s.cloud.normals, s.cloud.labels.at("segment"), s.primitives, s.rms, s.edges};
+  FeatureResult f = detect_features(ctx, in, p);
+  const auto& d = f.diagnostics;
+  ctx.info("features: {} candidate edges on {} patch pairs ({} rejected as false features), {} feature points on "
+           "{} curves, {} corners (delta {:.4g})",
+           d.candidate_edges, d.pairs, d.pairs_rejected, f.size(), d.curve_count, d.corner_count, d.delta);
+  return f;
+}
+
+std::string default_curves_path(const std::string& out) {
+  const auto dot = out.find_last_of('.');
+  return (dot == std::string::npos ? out : out.substr(0, dot)) + "_curves.ply";
+}
+
+namespace {
+
+struct FeaturesOptions {
+  std::string in, out, primitives, curves;
+  int graph_k = 8;
+  std::string label = "segment";
+  bool ascii = false;
+  FeatureParams params;
+};
+
+void run(const FeaturesOptions& o, const ParamGroup& group) {
+  group.apply(load_config({"features", "denoise"}));
+  Context ctx;
+  configure_context(ctx);
+  io::format_from_path(o.out);
+  const std::string curves = o.curves.empty() ? default_curves_path(o.out) : o.curves;
+  io::format_from_path(curves);
+  if (o.graph_k < 3) throw UsageError("--graph-k must be at least 3");
+  const SegmentedInput s = load_segmented(ctx, o.in, o.primitives, o.graph_k, o.label);
+  const FeatureResult f = run_features(ctx, s, o.params);
+  io::WriteOptions wo;
+  wo.ascii = o.ascii;
+  io::write_point_cloud(o.out, augment_with_features(s.cloud, f), wo);
+  try {
+    io::write_curves(curves, f.curves, wo);
+  } catch (...) {
+    std::remove(o.out.c_str());  // both outputs or none
+    throw;
+  }
+  ctx.info("wrote {} ({} + {} feature points) and {} ({} edges)", o.out, s.cloud.size(), f.size(), curves,
+           f.curves.edges.size());
+}
+
+}  // namespace
+
+void register_features(CLI::App& app) {
+  auto o = std::make_shared<FeaturesOptions>();
+  CLI::App* cmd = app.add_subcommand("features", "Stage 3: sharp feature points and curves on the intersections of "
+                                                 "neighbouring primitives of a segmented point set");
+  cmd->add_option("IN", o->in, "Segmented points (PLY with int vertex property 'segment')")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", o->out, "Points + feature points (is_feature = 1), format from the extension")->required();
+  cmd->add_option("--primitives", o->primitives, "primitives.json of the segments (stage 2 / synth schema)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--curves", o->curves, "Feature curves (PLY edges or OBJ lines); default OUT_curves.ply");
+  cmd->add_option("--graph-k", o->graph_k, "Neighbours of the kNN point graph")->capture_default_str();
+  cmd->add_option("--segment-label", o->label, "Int vertex property holding the segment ids (e.g. patch)")
+      ->capture_default_str();
+  cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary");
+  auto group = std::make_shared<ParamGroup>(cmd, "features", o->params);
+  cmd->callback([o, group] { exit_status() = run_guarded([&] { run(*o, *group); }); });
+}
+
+}  // namespace primrecon::cli
