@@ -43,10 +43,10 @@ void register_convert(CLI::App& app) {
                                                     io::supported_extensions() + "; STL is read-only)");
   cmd->add_option("IN", o->in, "Input file")->required();
   cmd->add_option("OUT", o->out, "Output file; the format follows the extension; written atomically")->required();
-  cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary little-endian")->capture_default_str();
-  cmd->add_flag("--float", o->single, "PLY output: float instead of double coordinates")->capture_default_str();
+  cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary little-endian (default: off, binary)")->capture_default_str();
+  cmd->add_flag("--float", o->single, "PLY output: float instead of double coordinates (default: off, double)")->capture_default_str();
   cmd->add_flag("--drop-invalid", o->drop_invalid, "Drop points with NaN/inf coordinates (and their faces) instead "
-                                                   "of failing")->capture_default_str();
+                                                   "of failing (default: off, such points are an error)")->capture_default_str();
   cmd->callback([o] { exit_status() = run_guarded([&] { run_convert(*o); }); });
 }
 

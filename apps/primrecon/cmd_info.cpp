@@ -141,9 +141,9 @@ void register_info(CLI::App& app) {
                                              "attributes, duplicates, and for meshes boundary/non-manifold edges and "
                                              "components");
   cmd->add_option("FILE", o->path, "Input file (" + io::supported_extensions() + ")")->required();
-  cmd->add_flag("--json", o->json, "Print a JSON object instead of text")->capture_default_str();
+  cmd->add_flag("--json", o->json, "Print a JSON object instead of text (default: off)")->capture_default_str();
   cmd->add_flag("--drop-invalid", o->drop_invalid, "Drop points with NaN/inf coordinates (and their faces) instead "
-                                                   "of failing; the count is reported")->capture_default_str();
+                                                   "of failing; the count is reported (default: off, such points are an error)")->capture_default_str();
   cmd->callback([o] { exit_status() = run_guarded([&] { run_info(*o); }); });
 }
 

@@ -62,8 +62,8 @@ void register_normalize(CLI::App& app) {
                                                   "OUT.json");
   cmd->add_option("IN", o->in, "Input file")->required();
   cmd->add_option("OUT", o->out, "Output file (format from the extension); OUT.json receives center and scale")->required();
-  cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary little-endian")->capture_default_str();
-  cmd->add_flag("--drop-invalid", o->drop_invalid, "Drop points with NaN/inf coordinates instead of failing")
+  cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary little-endian (default: off, binary)")->capture_default_str();
+  cmd->add_flag("--drop-invalid", o->drop_invalid, "Drop points with NaN/inf coordinates instead of failing (default: off)")
       ->capture_default_str();
   cmd->callback([o] { exit_status() = run_guarded([&] { run_normalize(*o); }); });
 }
