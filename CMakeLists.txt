@@ -38,8 +38,10 @@ add_subdirectory(src/segmentation)
 add_subdirectory(src/features)
 add_subdirectory(src/denoise)
 add_subdirectory(src/rpd)
+add_subdirectory(src/reconstruction)
 add_subdirectory(src/synth)
 add_subdirectory(src/eval)
+add_subdirectory(src/pipeline)
 
 add_subdirectory(apps/primrecon)
 
@@ -47,7 +49,9 @@ if(PRIMRECON_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-add_subdirectory(bench)
+# Benchmarks are built on request (`cmake --build build --target benchmarks`), not by default, to keep
+# set-up and CI builds short.
+add_subdirectory(bench EXCLUDE_FROM_ALL)
 if(PRIMRECON_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -33,3 +33,4 @@ primrecon_test(test_synth_copies SOURCES test_synth_copies.cpp LIBS primrecon::s
 primrecon_test(test_eval_cli SOURCES test_eval_cli.cpp LIBS primrecon::eval primrecon::io)
 add_dependencies(test_eval_cli primrecon)
 primrecon_test(test_connectivity SOURCES test_connectivity.cpp LIBS primrecon::connectivity)
+primrecon_test(test_reconstruction SOURCES test_reconstruction.cpp LIBS primrecon::reconstruction)

@@ -14,5 +14,6 @@ void register_features(CLI::App& app);
 void register_denoise(CLI::App& app);
 void register_synth(CLI::App& app);
 void register_eval(CLI::App& app);
+void register_reconstruct(CLI::App& app);
 
 }  // namespace primrecon::cli

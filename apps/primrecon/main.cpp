@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   cli::register_denoise(app);
   cli::register_synth(app);
   cli::register_eval(app);
+  cli::register_reconstruct(app);
 
   try {
     app.parse(argc, argv);

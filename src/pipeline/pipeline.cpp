@@ -1,0 +1,234 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "pipeline/pipeline.hpp"
+
+#include "core/errors.hpp"
+#include "core/normalize.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <chrono>
+
+namespace primrecon {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::vector<Edge> graph_edges(const PointGraph& g) {
+  std::vector<Edge> edges;
+  edges.reserve(g.edge_count());
+  for (std::size_t i = 0; i < g.size(); ++i)
+    for (int j : g.neighbors(i))
+      if (int(i) < j) edges.push_back({int(i), j});
+  return edges;
+}
+
+template <class T>
+std::vector<T> gather(const std::vector<T>& v, const std::vector<int>& index) {
+  std::vector<T> out;
+  out.reserve(index.size());
+  for (int i : index) out.push_back(v[std::size_t(i)]);
+  return out;
+}
+
+// Moves the points of well-fitted patches onto their primitive, with the primitive's normal
+// (oriented like the point's). Returns how many moved.
+std::size_t project_onto_primitives(PointCloud& points, const SegmentationResult& seg, const ProjectionParams& p) {
+  if (p.max_rms_ratio <= 0 || seg.segment_rms.empty()) return 0;
+  std::vector<double> rms = seg.segment_rms;
+  std::nth_element(rms.begin(), rms.begin() + long(rms.size() / 2), rms.end());
+  const double median = rms[rms.size() / 2];
+  const std::vector<int>& segment = points.labels.at("segment");
+  const std::vector<int>& is_feature = points.labels.at("is_feature");
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const int s = segment[i];
+    if (s < 0 || is_feature[i]) continue;
+    const double patch_rms = seg.segment_rms[std::size_t(s)];
+    if (patch_rms > p.max_rms_ratio * median) continue;
+    const Primitive& prim = seg.primitives[std::size_t(s)];
+    if (std::abs(signed_distance(prim, points.positions[i])) > p.max_distance_rms * std::max(patch_rms, 1e-12)) continue;
+    points.positions[i] = project(prim, points.positions[i]);
+    Vec3 n = normal_at(prim, points.positions[i]);
+    if (n.dot(points.normals[i]) < 0) n = -n;
+    points.normals[i] = n;
+    ++moved;
+  }
+  return moved;
+}
+
+nlohmann::json topology_json(const MeshTopology& t) {
+  return {{"edges", t.edges},
+          {"boundary_edges", t.boundary_edges},
+          {"non_manifold_edges", t.non_manifold_edges},
+          {"non_manifold_vertices", t.non_manifold_vertices},
+          {"inconsistent_edges", t.inconsistent_edges},
+          {"degenerate_faces", t.degenerate_faces},
+          {"duplicate_faces", t.duplicate_faces},
+          {"components", t.components},
+          {"closed_manifold", t.closed_manifold()}};
+}
+
+nlohmann::json rpd_json(const RpdDiagnostics& d) {
+  return {{"seeds_projected", d.seeds_projected},
+          {"cell_pieces", d.cell_pieces},
+          {"exact_fallbacks", d.exact_fallbacks},
+          {"perturbed_ties", d.perturbed_ties},
+          {"dual_raw", d.dual_raw},
+          {"nonmanifold_removed", d.nonmanifold_removed},
+          {"nonmanifold_vertex_removed", d.nonmanifold_vertex_removed},
+          {"holes_filled", d.holes_filled},
+          {"hole_triangles_added", d.hole_triangles_added},
+          {"holes_left", d.holes_left},
+          {"orientation_flips", d.orientation_flips},
+          {"isolated_seeds", d.isolated_seeds}};
+}
+
+}  // namespace
+
+Primitive transform(const Primitive& p, const Vec3& center, double scale) {
+  Primitive q = p;
+  q.origin = (p.origin - center) * scale;
+  q.radius = p.radius * scale;
+  return q;
+}
+
+Primitive inverse_transform(const Primitive& p, const Vec3& center, double scale) {
+  Primitive q = p;
+  q.origin = p.origin / scale + center;
+  q.radius = p.radius / scale;
+  return q;
+}
+
+PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineParams& params) {
+  if (raw.size() < 10) throw InputError("reconstruction needs at least 10 points, got " + std::to_string(raw.size()));
+  for (const Vec3& p : raw.positions)
+    if (!p.allFinite()) throw InputError("the point cloud has NaN or infinite coordinates (use --drop-invalid)");
+  raw.check_consistent();
+  const auto start = Clock::now();
+  PipelineResult out;
+
+  // Every stage runs in the paper's frame (bbox centred, longest side 1), so that defaults
+  // expressed as fractions of the bounding box mean the same on every part.
+  const Normalization frame = normalization_for(bounding_box(raw.positions));
+  PointCloud cloud;
+  cloud.positions = raw.positions;
+  cloud.normals = raw.normals;
+  apply(frame, cloud);
+  const double delta = average_spacing(ctx, cloud.positions);
+  out.spacing = delta / frame.scale;
+  ctx.info("{} points, spacing δ = {:.4g} (normalised frame)", cloud.size(), delta);
+
+  // T1: oriented normals, Poisson base surface, RVD dual = point graph.
+  auto t0 = Clock::now();
+  ConnectivityResult stage1 = build_connectivity(ctx, cloud, params.connectivity);
+  out.times.t1 = seconds_since(t0);
+  out.diagnostics["t1"] = {{"graph", topology_json(stage1.diagnostics.graph_topology)},
+                           {"hidden_points", stage1.hidden_points.size()},
+                           {"rvd", rpd_json(stage1.diagnostics.rvd)},
+                           {"seconds_normals", stage1.diagnostics.seconds_normals},
+                           {"seconds_poisson", stage1.diagnostics.seconds_poisson},
+                           {"seconds_rvd", stage1.diagnostics.seconds_rvd}};
+  if (!stage1.diagnostics.graph_topology.closed_manifold())
+    out.warnings.push_back("stage 1: the point graph is not a closed 2-manifold after repair");
+
+  // T2: primitives.
+  t0 = Clock::now();
+  const PointGraph graph = graph_from_mesh(stage1.graph);
+  SegmentationResult seg = detect_primitives(ctx, cloud.positions, stage1.normals, graph, params.detection);
+  out.times.t2 = seconds_since(t0);
+  std::size_t unassigned = 0;
+  for (int s : seg.segment) unassigned += s < 0;
+  out.diagnostics["t2"] = {{"segments", seg.primitives.size()},
+                           {"unassigned_points", unassigned},
+                           {"generations", seg.diagnostics.generations},
+                           {"initial_energy", seg.diagnostics.initial_energy},
+                           {"final_energy", seg.diagnostics.final_energy},
+                           {"noise", seg.diagnostics.noise},
+                           {"normal_noise_deg", seg.diagnostics.normal_noise}};
+
+  // T3: feature points on the intersections of neighbouring primitives.
+  t0 = Clock::now();
+  const std::vector<Edge> edges = graph_edges(graph);
+  FeatureInput fin{cloud.positions, seg.normals, seg.segment, seg.primitives, seg.segment_rms, edges};
+  FeatureParams fparams = params.features;
+  if (fparams.delta <= 0) fparams.delta = delta;
+  FeatureResult feats = detect_features(ctx, fin, fparams);
+  PointCloud segmented;
+  segmented.positions = cloud.positions;
+  segmented.normals = seg.normals;
+  segmented.labels["segment"] = seg.segment;
+  // Which input point each output point came from; an input that is itself a subset of another
+  // cloud (synth's sparse copies) passes its own source_index through.
+  std::vector<int>& source_index = segmented.labels["source_index"];
+  if (auto it = raw.labels.find("source_index"); it != raw.labels.end()) {
+    source_index = it->second;
+  } else {
+    source_index.resize(cloud.size());
+    for (std::size_t i = 0; i < cloud.size(); ++i) source_index[i] = int(i);
+  }
+  PointCloud augmented = augment_with_features(segmented, feats);
+  out.times.t3 = seconds_since(t0);
+  out.diagnostics["t3"] = {{"feature_points", feats.size()},
+                           {"curves", feats.diagnostics.curve_count},
+                           {"corners", feats.diagnostics.corner_count},
+                           {"candidate_edges", feats.diagnostics.candidate_edges},
+                           {"patch_pairs", feats.diagnostics.pairs},
+                           {"pairs_rejected", feats.diagnostics.pairs_rejected}};
+
+  // T4: denoising and normal optimisation (feature points stay on their curves).
+  t0 = Clock::now();
+  DenoiseParams dparams = params.denoise;
+  if (dparams.delta <= 0) dparams.delta = delta;
+  const std::vector<int>& is_feature = augmented.labels.at("is_feature");
+  DenoiseInput din{augmented.positions, augmented.normals, augmented.labels.at("segment"), seg.segment_rms,
+                   seg.segment_size, is_feature};
+  DenoiseResult den = denoise(ctx, din, dparams);
+  PointCloud points;
+  points.positions = den.points;
+  points.normals = den.normals;
+  for (const auto& [name, values] : augmented.labels) points.labels[name] = gather(values, den.index);
+  std::vector<int>& type = points.labels["primitive_type"];
+  type.clear();
+  for (int s : points.labels.at("segment"))
+    type.push_back(s >= 0 ? int(seg.primitives[std::size_t(s)].type) : -1);
+  const std::size_t projected = project_onto_primitives(points, seg, params.projection);
+  out.times.t4 = seconds_since(t0);
+  out.diagnostics["t4"] = {{"outliers_removed", den.removed.size()},
+                           {"projected_onto_primitives", projected},
+                           {"iterations", den.diagnostics.iterations},
+                           {"objective_before", den.diagnostics.objective_before},
+                           {"objective_after", den.diagnostics.objective_after},
+                           {"mean_abs_displacement", den.diagnostics.mean_abs_displacement},
+                           {"normals_updated", den.diagnostics.normals_updated}};
+
+  // T5: second Poisson surface, weighted restricted power diagram, dual mesh on the points.
+  t0 = Clock::now();
+  ReconstructionResult rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
+  out.times.t5 = seconds_since(t0);
+  out.diagnostics["t5"] = {{"mesh", topology_json(rec.topology)},
+                           {"unused_points", rec.unused_points},
+                           {"rpd", rpd_json(rec.rpd)},
+                           {"seconds_poisson", rec.seconds_poisson},
+                           {"seconds_weights", rec.seconds_weights},
+                           {"seconds_rpd", rec.seconds_rpd}};
+  if (!rec.topology.closed_manifold())
+    out.warnings.push_back("stage 5: the mesh is not a closed 2-manifold (see report: t5.mesh)");
+  if (rec.unused_points > 0)
+    out.warnings.push_back(std::to_string(rec.unused_points) + " points are in no triangle of the mesh");
+
+  // Back to the input frame.
+  invert(frame, points);
+  out.points = std::move(points);
+  out.mesh = std::move(rec.mesh);
+  invert(frame, out.mesh);
+  out.feature_curves = std::move(feats.curves);
+  invert(frame, out.feature_curves);
+  for (const Primitive& p : seg.primitives) out.primitives.push_back(inverse_transform(p, frame.center, frame.scale));
+  out.segment_size = seg.segment_size;
+  for (double r : seg.segment_rms) out.segment_rms.push_back(r / frame.scale);
+  out.times.total = seconds_since(start);
+  return out;
+}
+
+}  // namespace primrecon

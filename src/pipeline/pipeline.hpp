@@ -1,0 +1,74 @@
+// The whole method (paper §2.3): raw points in; point graph, primitives, feature curves,
+// denoised points and the reconstructed mesh out. The only module that depends on several stages.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "connectivity/connectivity.hpp"
+#include "core/context.hpp"
+#include "core/types.hpp"
+#include "denoise/denoise.hpp"
+#include "features/features.hpp"
+#include "reconstruction/reconstruction.hpp"
+#include "segmentation/segmentation.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace primrecon {
+
+// After equation (3.1), points of well-fitted patches are projected onto their primitive (the
+// paper's §2.6 remark that this is the denoising of choice for parts made of the four types).
+struct ProjectionParams {
+  // Project a point when its patch's RMS fit error is at most this multiple of the median patch
+  // RMS (dimensionless, default 2; 0 disables the projection).
+  double max_rms_ratio = 2.0;
+  // ... and the point lies within this many patch RMS of its primitive (default 3).
+  double max_distance_rms = 3.0;
+
+  void visit(ParamVisitor& v) {
+    v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
+                                            "patch RMS onto their primitive (0 = never)");
+    v.field("max_distance_rms", max_distance_rms, "only points within this many patch RMS of the primitive");
+  }
+};
+
+struct PipelineParams {
+  ConnectivityParams connectivity;   // T1
+  DetectionParams detection;         // T2
+  FeatureParams features;            // T3
+  DenoiseParams denoise;             // T4
+  ProjectionParams projection;       // T4, last step
+  ReconstructionParams reconstruction;  // T5
+};
+
+struct PipelineTimes {
+  double t1 = 0, t2 = 0, t3 = 0, t4 = 0, t5 = 0, total = 0;  // seconds, as in the paper's §3.5
+};
+
+struct PipelineResult {
+  // Denoised input points followed by the feature points, in the input frame: normals; labels
+  // "segment" (-1 none), "primitive_type" (-1 none), "is_feature", "source_index" (-1 for feature
+  // points).
+  PointCloud points;
+  TriangleMesh mesh;                 // stage 5's mesh on `points` (vertex label "point" indexes them)
+  CurveNetwork feature_curves;       // input frame
+  std::vector<Primitive> primitives; // per segment, input frame
+  std::vector<int> segment_size;
+  std::vector<double> segment_rms;   // input length units
+  double spacing = 0;                // δ of the input, input length units
+  PipelineTimes times;
+  std::vector<std::string> warnings;
+  nlohmann::json diagnostics;        // per stage, for report.json
+};
+
+// Throws InputError for unusable input (fewer than 10 points, non-finite coordinates),
+// Cancelled through the Context's progress callback.
+PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineParams& params);
+
+// Transforms a primitive by x -> (x - center) * scale (scale > 0) or its inverse.
+Primitive transform(const Primitive& p, const Vec3& center, double scale);
+Primitive inverse_transform(const Primitive& p, const Vec3& center, double scale);
+
+}  // namespace primrecon

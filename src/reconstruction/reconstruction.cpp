@@ -1,0 +1,81 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "reconstruction/reconstruction.hpp"
+
+#include "core/errors.hpp"
+#include "spatial/kdtree.hpp"
+
+#include <chrono>
+
+namespace primrecon {
+
+namespace {
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Keeps only the vertices some face uses, remembering where each came from.
+TriangleMesh compact(const TriangleMesh& dual, std::size_t* unused) {
+  std::vector<int> remap(dual.vertices.size(), -1);
+  TriangleMesh out;
+  std::vector<int>& origin = out.vertex_labels["point"];
+  for (const Triangle& f : dual.faces)
+    for (int v : f)
+      if (remap[std::size_t(v)] < 0) {
+        remap[std::size_t(v)] = int(out.vertices.size());
+        out.vertices.push_back(dual.vertices[std::size_t(v)]);
+        origin.push_back(v);
+      }
+  // Input order: sort the kept vertices by their input index.
+  std::vector<int> order(origin.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = int(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return origin[std::size_t(a)] < origin[std::size_t(b)]; });
+  std::vector<int> rank(order.size());
+  TriangleMesh sorted;
+  std::vector<int>& sorted_origin = sorted.vertex_labels["point"];
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    rank[std::size_t(order[r])] = int(r);
+    sorted.vertices.push_back(out.vertices[std::size_t(order[r])]);
+    sorted_origin.push_back(origin[std::size_t(order[r])]);
+  }
+  for (const Triangle& f : dual.faces)
+    sorted.faces.push_back({rank[std::size_t(remap[std::size_t(f[0])])], rank[std::size_t(remap[std::size_t(f[1])])],
+                            rank[std::size_t(remap[std::size_t(f[2])])]});
+  *unused = dual.vertices.size() - sorted.vertices.size();
+  return sorted;
+}
+}  // namespace
+
+ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, double spacing,
+                                         const ReconstructionParams& params) {
+  if (cloud.size() < 4) throw InputError("reconstruction needs at least 4 points");
+  if (!cloud.has_normals()) throw InputError("reconstruction needs oriented normals");
+  cloud.check_consistent();
+  ReconstructionResult r;
+  if (spacing <= 0) spacing = average_spacing(ctx, cloud.positions);
+
+  auto t0 = std::chrono::steady_clock::now();
+  PointCloud oriented;
+  oriented.positions = cloud.positions;
+  oriented.normals = cloud.normals;
+  PoissonResult base = screened_poisson(ctx, oriented, params.poisson);
+  r.poisson = base.diagnostics;
+  r.base_surface = std::move(base.mesh);
+  r.seconds_poisson = seconds_since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  static const std::vector<int> no_features;
+  auto it = cloud.labels.find("is_feature");
+  const std::vector<int>& is_feature = it == cloud.labels.end() ? no_features : it->second;
+  r.weights = power_weights(ctx, cloud.positions, cloud.normals, is_feature, spacing, params.weights);
+  r.seconds_weights = seconds_since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  RpdResult rpd = restricted_power_diagram(ctx, r.base_surface, cloud.positions, r.weights, params.rpd);
+  r.rpd = rpd.diagnostics;
+  r.mesh = compact(rpd.dual, &r.unused_points);
+  r.topology = mesh_topology(r.mesh);
+  r.seconds_rpd = seconds_since(t0);
+  return r;
+}
+
+}  // namespace primrecon

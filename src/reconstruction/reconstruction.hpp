@@ -1,0 +1,42 @@
+// Stage 5 (paper §2.7): a second screened Poisson surface through the denoised and feature
+// points, their restricted power diagram on it with the weights of equation (3.2), and its dual
+// mesh carried back to the points' own positions.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/mesh_topology.hpp"
+#include "core/types.hpp"
+#include "poisson/screened_poisson.hpp"
+#include "reconstruction/power_weights.hpp"
+#include "rpd/restricted_power_diagram.hpp"
+
+#include <vector>
+
+namespace primrecon {
+
+struct ReconstructionParams {
+  PoissonParams poisson;      // base surface (default depth 8)
+  PowerWeightParams weights;  // equation (3.2) by default
+  RpdParams rpd;              // restricted power diagram and repair of its dual
+};
+
+struct ReconstructionResult {
+  // Vertices: the input points that the dual uses, at their input positions, in input order;
+  // vertex label "point" gives each vertex's index in the input cloud.
+  TriangleMesh mesh;
+  TriangleMesh base_surface;
+  std::vector<double> weights;   // per input point, squared length (empty for scheme "none")
+  MeshTopology topology;         // of `mesh`
+  std::size_t unused_points = 0; // input points in no triangle (hidden cells, duplicates)
+  PoissonDiagnostics poisson;
+  RpdDiagnostics rpd;
+  double seconds_poisson = 0, seconds_weights = 0, seconds_rpd = 0;
+};
+
+// `cloud` needs oriented normals; an int label "is_feature" marks feature points. `spacing` is the
+// average spacing δ (0: computed here). Throws InputError for fewer than 4 points or no normals.
+ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, double spacing,
+                                         const ReconstructionParams& params);
+
+}  // namespace primrecon
