@@ -15,5 +15,6 @@ void register_denoise(CLI::App& app);
 void register_synth(CLI::App& app);
 void register_eval(CLI::App& app);
 void register_reconstruct(CLI::App& app);
+void register_segment(CLI::App& app);
 
 }  // namespace primrecon::cli

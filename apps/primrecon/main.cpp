@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   cli::register_synth(app);
   cli::register_eval(app);
   cli::register_reconstruct(app);
+  cli::register_segment(app);
 
   try {
     app.parse(argc, argv);

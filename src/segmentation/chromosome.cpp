@@ -21,15 +21,23 @@ Fit fit_patch(const Problem& pb, const std::vector<int>& members, const Primitiv
   if (!f.valid) return f;
   // Least squares is not robust: a patch that strays over an edge drags its primitive. Refit on
   // the points the first fit explains.
+  // The decision uses an even sample of the members: big patches must not cost O(n) per fit.
+  std::vector<int> sample;
+  const std::size_t cap = std::size_t(4 * std::max(pb.fit.max_points, 16));
+  if (members.size() > cap) {
+    const double stride = double(members.size()) / double(cap);
+    for (std::size_t k = 0; k < cap; ++k) sample.push_back(members[std::size_t(double(k) * stride)]);
+  }
+  const std::vector<int>& test = members.size() > cap ? sample : members;
   std::vector<int> inliers;
-  inliers.reserve(members.size());
+  inliers.reserve(test.size());
   const PreparedPrimitive first(f.primitive);
-  for (int i : members)
+  for (int i : test)
     if (pb.rho(i, first) < pb.truncation) inliers.push_back(i);
-  if (inliers.size() < members.size() && inliers.size() >= 8 && inliers.size() * 2 >= members.size()) {
+  if (inliers.size() < test.size() && inliers.size() >= 8 && inliers.size() * 2 >= test.size()) {
     const FitData in{pb.points, pb.normals, &inliers};
     Fit g = previous ? refine_fit(in, f.primitive, pb.fit) : fit_best(in, pb.fit);
-    if (g.valid && patch_cost_of(pb, members, g.primitive) < patch_cost_of(pb, members, f.primitive)) f = g;
+    if (g.valid && patch_cost_of(pb, test, g.primitive) < patch_cost_of(pb, test, f.primitive)) f = g;
   }
   return f;
 }
@@ -72,6 +80,7 @@ void refresh(const Problem& pb, Chromosome& ch) {
       p.prim = PreparedPrimitive(f.primitive);
       p.cost = patch_cost_of(pb, p.members, f.primitive);
       p.dirty = false;
+      p.cost_valid = true;
     }
     if (!dissolved) break;
   }

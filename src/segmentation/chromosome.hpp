@@ -50,7 +50,8 @@ struct Patch {
   std::vector<int> members;
   double cost = 0;              // Σ ρ over members
   std::size_t fitted_size = 0;  // member count at the last full type selection
-  bool dirty = true;
+  bool dirty = true;            // needs a refit
+  bool cost_valid = false;      // `cost` matches the current primitive and members
 };
 
 struct Chromosome {
@@ -62,8 +63,8 @@ struct Chromosome {
   void set(int point, int l) {
     int& cur = label[std::size_t(point)];
     if (cur == l) return;
-    if (cur >= 0) patches[std::size_t(cur)].dirty = true;
-    if (l >= 0) patches[std::size_t(l)].dirty = true;
+    if (cur >= 0) patches[std::size_t(cur)].dirty = true, patches[std::size_t(cur)].cost_valid = false;
+    if (l >= 0) patches[std::size_t(l)].dirty = true, patches[std::size_t(l)].cost_valid = false;
     cur = l;
   }
 };

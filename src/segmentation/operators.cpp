@@ -21,13 +21,15 @@ std::vector<int> current_members(const Chromosome& ch, int patch) {
 // Adjacent patches of `patch` with the number of graph edges they share, most shared first.
 std::vector<std::pair<int, int>> adjacent_patches(const Problem& pb, const Chromosome& ch, const std::vector<int>& members,
                                                   int patch) {
-  std::map<int, int> shared;
+  std::vector<int> shared(ch.patches.size(), 0);
   for (int i : members)
     for (int j : pb.graph.neighbors(std::size_t(i))) {
       const int l = ch.label[std::size_t(j)];
-      if (l >= 0 && l != patch) ++shared[l];
+      if (l >= 0 && l != patch) ++shared[std::size_t(l)];
     }
-  std::vector<std::pair<int, int>> out(shared.begin(), shared.end());
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t l = 0; l < shared.size(); ++l)
+    if (shared[l]) out.emplace_back(int(l), shared[l]);
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
   return out;
 }
@@ -60,49 +62,78 @@ bool merge_adjacent(const Problem& pb, Chromosome& ch, int a) {
   const std::vector<int> ma = current_members(ch, a);
   if (ma.empty()) return false;
   const double T = pb.truncation;
-  const double cost_a = cost_on(pb, ma, ch.patches[std::size_t(a)].prim);
+  auto cost_of_patch = [&](int k, const std::vector<int>& m) {
+    const Patch& p = ch.patches[std::size_t(k)];
+    return p.cost_valid ? p.cost : cost_on(pb, m, p.prim);
+  };
+  const double cost_a = cost_of_patch(a, ma);
   double best_delta = 0;
   int best_b = -1;
-  Fit best_fit;
+  Primitive best_prim;
+  bool best_refit = false;
+  double best_cost = 0;
   std::vector<int> best_union;
   const auto adj = adjacent_patches(pb, ch, ma, a);
   for (std::size_t c = 0; c < adj.size() && c < 4; ++c) {
     const int b = adj[c].first;
     const std::vector<int> mb = current_members(ch, b);
-    std::vector<int> uni = ma;
-    uni.insert(uni.end(), mb.begin(), mb.end());
-    // Cheap screen on an even sample of the union before the full robust fit.
-    if (uni.size() > 400) {
+    const double cost_b = cost_of_patch(b, mb);
+    const double prior = -pb.patch_cost + pb.size_term(ma.size() + mb.size()) - pb.size_term(ma.size()) -
+                         pb.size_term(mb.size()) - pb.edge_cost * adj[c].second;
+    double delta, union_cost;
+    Primitive prim;
+    const bool a_small = ma.size() * 4 < mb.size(), b_small = mb.size() * 4 < ma.size();
+    if (a_small || b_small) {
+      // A small patch joining a much larger one: keep the large one's primitive, pay O(small).
+      const std::vector<int>& small = a_small ? ma : mb;
+      const int big = a_small ? b : a;
+      union_cost = cost_on(pb, small, ch.patches[std::size_t(big)].prim) + (a_small ? cost_b : cost_a);
+      delta = pb.w_error * (union_cost - cost_a - cost_b) / T + pb.w_prior * prior;
+      prim = ch.patches[std::size_t(big)].prim.primitive();
+    } else {
+      std::vector<int> uni = ma;
+      uni.insert(uni.end(), mb.begin(), mb.end());
+      // Cheap screen on an even sample of the union before the full robust fit.
       std::vector<int> sample;
       const double stride = double(uni.size()) / 200.0;
-      for (int k = 0; k < 200; ++k) sample.push_back(uni[std::size_t(double(k) * stride)]);
-      const Fit quick = fit_best(FitData{pb.points, pb.normals, &sample}, pb.fit);
-      if (!quick.valid || cost_on(pb, sample, PreparedPrimitive(quick.primitive)) > 0.5 * T * double(sample.size())) continue;
+      if (uni.size() > 400)
+        for (int k = 0; k < 200; ++k) sample.push_back(uni[std::size_t(double(k) * stride)]);
+      if (!sample.empty()) {
+        const Fit quick = fit_best(FitData{pb.points, pb.normals, &sample}, pb.fit);
+        if (!quick.valid || cost_on(pb, sample, PreparedPrimitive(quick.primitive)) > 0.5 * T * double(sample.size()))
+          continue;
+      }
+      const Fit f = fit_patch(pb, uni);
+      if (!f.valid) continue;
+      union_cost = cost_on(pb, uni, PreparedPrimitive(f.primitive));
+      delta = pb.w_error * (union_cost - cost_a - cost_b) / T + pb.w_prior * prior;
+      prim = f.primitive;
     }
-    const Fit f = fit_patch(pb, uni);
-    if (!f.valid) continue;
-    const double cost_b = cost_on(pb, mb, ch.patches[std::size_t(b)].prim);
-    const double delta = pb.w_error * (cost_on(pb, uni, PreparedPrimitive(f.primitive)) - cost_a - cost_b) / T +
-                         pb.w_prior * (-pb.patch_cost + pb.size_term(uni.size()) - pb.size_term(ma.size()) -
-                                       pb.size_term(mb.size()) - pb.edge_cost * adj[c].second);
     if (delta < best_delta) {
       best_delta = delta;
       best_b = b;
-      best_fit = f;
-      best_union = std::move(uni);
+      best_prim = prim;
+      best_cost = union_cost;
+      best_refit = a_small || b_small;
+      best_union = ma;
+      best_union.insert(best_union.end(), mb.begin(), mb.end());
     }
   }
   if (best_b < 0) return false;
   for (int i : best_union) ch.label[std::size_t(i)] = a;
   Patch& pa = ch.patches[std::size_t(a)];
-  pa.prim = PreparedPrimitive(best_fit.primitive);
+  const std::size_t big_fitted = std::max(pa.fitted_size, ch.patches[std::size_t(best_b)].fitted_size);
+  pa.prim = PreparedPrimitive(best_prim);
   pa.members = std::move(best_union);
-  pa.cost = cost_on(pb, pa.members, pa.prim);
-  pa.fitted_size = pa.members.size();
-  pa.dirty = false;
+  pa.cost = best_cost;
+  pa.cost_valid = true;
+  // Kept primitive: refit later with a warm start; new fit: already optimal for the union.
+  pa.dirty = best_refit;
+  pa.fitted_size = best_refit ? big_fitted : pa.members.size();
   Patch& pbb = ch.patches[std::size_t(best_b)];
   pbb.members.clear();
   pbb.dirty = false;
+  pbb.cost_valid = false;
   return true;
 }
 
