@@ -1,7 +1,7 @@
 // Normal orientation against exact ground truth on analytic parts, side by side with CGAL's
 // mst_orient_normals. Prints one row per (part, noise, method): share of normals whose sign
 // agrees with the truth, mean unsigned angle error, time.
-//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=16]
+//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=32] [orient_k=12]
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "analytic_shapes.hpp"
 #include "bench_normals_cgal.hpp"
@@ -51,9 +51,11 @@ int main(int argc, char** argv) {
   const std::size_t n = argc > 1 ? std::size_t(std::atol(argv[1])) : 50000;
   const auto methods = argc > 2 ? split(argv[2]) : split("mst,bfs,hoppe,cgal,cgal_ourpca");
   const auto parts = argc > 3 && std::string(argv[3]) != "all" ? split(argv[3]) : std::vector<std::string>{};
-  const int k = argc > 4 ? std::atoi(argv[4]) : 16;
+  const int k = argc > 4 ? std::atoi(argv[4]) : NormalParams{}.k;
+  const int orient_k = argc > 5 ? std::atoi(argv[5]) : NormalParams{}.orient_k;
   Context ctx;
-  std::printf("%zu points per part, PCA k=%d, noise sigma = fraction of the bbox diagonal\n", n, k);
+  std::printf("%zu points per part, PCA k=%d (CGAL: k for PCA and graph), orientation graph k=%d, noise sigma = "
+              "fraction of the bbox diagonal\n", n, k, orient_k);
   std::printf("%-11s %6s %-12s %9s %9s %8s\n", "part", "noise", "method", "correct%", "angle_deg", "time_s");
   for (const auto& shape : shapes::builtin_shapes()) {
     if (!has(parts, shape.name)) continue;
@@ -75,6 +77,7 @@ int main(int argc, char** argv) {
         } else {
           NormalParams p;
           p.k = k;
+          p.orient_k = orient_k;
           p.orientation = m;
           auto r = estimate_normals(ctx, s.points, p);
           normals = std::move(r.normals);

@@ -10,6 +10,10 @@ namespace primrecon::cli {
 void register_info(CLI::App& app);
 void register_convert(CLI::App& app);
 void register_normalize(CLI::App& app);
+void register_normals(CLI::App& app);
+void register_poisson(CLI::App& app);
+void register_rvd(CLI::App& app);
+void register_connectivity(CLI::App& app);
 void register_features(CLI::App& app);
 void register_denoise(CLI::App& app);
 void register_synth(CLI::App& app);

@@ -22,6 +22,10 @@ int main(int argc, char** argv) {
                  "command-line flags take precedence")->check(CLI::ExistingFile);
   app.fallthrough();  // global options may follow the subcommand
   cli::register_info(app);
+  cli::register_normals(app);
+  cli::register_poisson(app);
+  cli::register_rvd(app);
+  cli::register_connectivity(app);
   cli::register_convert(app);
   cli::register_normalize(app);
   cli::register_features(app);

@@ -19,7 +19,7 @@
 namespace primrecon {
 
 void NormalParams::visit(ParamVisitor& v) {
-  v.field("k", k, "PCA neighbourhood size: the k nearest points, itself included (default 32)");
+  v.field("k", k, "PCA neighbourhood size: the k nearest points, itself included (default 48)");
   v.field("radius", radius, "PCA neighbourhood radius in multiples of the average spacing δ; 0 = use k (default 0)");
   v.field("orientation", orientation,
           "orientation method: mst (spanning tree over mirrored-normal confidence, default), bfs (paper), "
@@ -308,7 +308,7 @@ std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, con
   // Two candidate planes, each refined by weighting the k nearest points by their offset from
   // it (tolerance h): one from the few nearest points, one from all k; the one that keeps the
   // larger total weight wins. Points of another sheet (thin walls) or another face (sharp edges)
-  // then stop pulling the plane; under noise (h = 3 sigma) the k-point fit wins and the result
+  // then stop pulling the plane; under noise (h = 5 sigma) the k-point fit wins and the result
   // stays an ordinary PCA of the k nearest.
   const int k = std::min<int>(params.k, int(n));
   const int k0 = std::min(k, 10);
@@ -320,7 +320,7 @@ std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, con
   parallel_for(ctx, n, [&](std::size_t i) {
     const int* row = t.row(i);
     const double reach = std::sqrt(t.row_sq_distance(i)[k - 1]);
-    const double h = std::max(3.0 * sigma, 0.1 * (std::isfinite(reach) ? reach : 0.0));
+    const double h = std::max(5.0 * sigma, 0.1 * (std::isfinite(reach) ? reach : 0.0));
     PlaneFit best;
     double best_support = -1;
     for (int start : {k, k0}) {

@@ -13,9 +13,10 @@
 namespace primrecon {
 
 struct NormalParams {
-  // PCA neighbourhood: the k nearest points, the point itself included (default 32: at 0.5%
-  // noise k = 16 leaves 25 degrees of mean error on 50k points; see docs/method.md).
-  int k = 32;
+  // PCA neighbourhood: the k nearest points, the point itself included (default 48: on 50k
+  // points at 0.5% noise k = 16 / 32 / 48 leave 23 / 11 / 8 degrees of mean error on a box; the
+  // offset weighting keeps sharp edges and thin walls crisp; see docs/method.md).
+  int k = 48;
   // PCA neighbourhood by radius instead, in multiples of the average spacing δ (default 0 = use k).
   double radius = 0.0;
   // Orientation method (default "mst"): "mst" = minimum spanning tree over the kNN graph with the
