@@ -1,7 +1,7 @@
 # Warnings for the project's own targets only (third-party headers are SYSTEM includes).
 function(primrecon_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor
-                                           -Wno-unused-parameter)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wnon-virtual-dtor -Wno-unused-parameter
+                                           $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>)
 endfunction()
 
 # primrecon_module(name SOURCES ... DEPS ...): a pipeline module as a static library.

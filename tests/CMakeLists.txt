@@ -34,3 +34,14 @@ primrecon_test(test_eval_cli SOURCES test_eval_cli.cpp LIBS primrecon::eval prim
 add_dependencies(test_eval_cli primrecon)
 primrecon_test(test_connectivity SOURCES test_connectivity.cpp LIBS primrecon::connectivity)
 primrecon_test(test_reconstruction SOURCES test_reconstruction.cpp LIBS primrecon::reconstruction)
+
+# The unit tests that do not run the primrecon binary: what the sanitizer pass of .ci/run builds
+# (the CLI tests run in the release pass; the readers are also fuzzed under ASan, see scripts/fuzz.sh).
+add_custom_target(unit_tests)
+get_property(test_targets DIRECTORY PROPERTY BUILDSYSTEM_TARGETS)
+foreach(t ${test_targets})
+  get_target_property(deps ${t} MANUALLY_ADDED_DEPENDENCIES)
+  if(NOT "primrecon" IN_LIST deps)
+    add_dependencies(unit_tests ${t})
+  endif()
+endforeach()
