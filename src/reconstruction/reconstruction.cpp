@@ -13,35 +13,23 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Keeps only the vertices some face uses, remembering where each came from.
+// Keeps only the vertices some face uses, in input order, remembering where each came from.
 TriangleMesh compact(const TriangleMesh& dual, std::size_t* unused) {
   std::vector<int> remap(dual.vertices.size(), -1);
+  for (const Triangle& f : dual.faces)
+    for (int v : f) remap[std::size_t(v)] = 0;
   TriangleMesh out;
   std::vector<int>& origin = out.vertex_labels["point"];
-  for (const Triangle& f : dual.faces)
-    for (int v : f)
-      if (remap[std::size_t(v)] < 0) {
-        remap[std::size_t(v)] = int(out.vertices.size());
-        out.vertices.push_back(dual.vertices[std::size_t(v)]);
-        origin.push_back(v);
-      }
-  // Input order: sort the kept vertices by their input index.
-  std::vector<int> order(origin.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = int(i);
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return origin[std::size_t(a)] < origin[std::size_t(b)]; });
-  std::vector<int> rank(order.size());
-  TriangleMesh sorted;
-  std::vector<int>& sorted_origin = sorted.vertex_labels["point"];
-  for (std::size_t r = 0; r < order.size(); ++r) {
-    rank[std::size_t(order[r])] = int(r);
-    sorted.vertices.push_back(out.vertices[std::size_t(order[r])]);
-    sorted_origin.push_back(origin[std::size_t(order[r])]);
+  for (std::size_t v = 0; v < remap.size(); ++v) {
+    if (remap[v] < 0) continue;
+    remap[v] = int(out.vertices.size());
+    out.vertices.push_back(dual.vertices[v]);
+    origin.push_back(int(v));
   }
   for (const Triangle& f : dual.faces)
-    sorted.faces.push_back({rank[std::size_t(remap[std::size_t(f[0])])], rank[std::size_t(remap[std::size_t(f[1])])],
-                            rank[std::size_t(remap[std::size_t(f[2])])]});
-  *unused = dual.vertices.size() - sorted.vertices.size();
-  return sorted;
+    out.faces.push_back({remap[std::size_t(f[0])], remap[std::size_t(f[1])], remap[std::size_t(f[2])]});
+  *unused = dual.vertices.size() - out.vertices.size();
+  return out;
 }
 }  // namespace
 
