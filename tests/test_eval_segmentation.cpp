@@ -158,6 +158,18 @@ TEST(Segmentation, LabelsTransferredWhenCountsDiffer) {
   for (Vec3& p : out.positions) p = Vec3::Zero();
   out.labels["source_index"] = source;
   EXPECT_DOUBLE_EQ(segmentation_metrics(ctx, {&out, &gt}).miou, 1.0);
+
+  // Created points (source -1, e.g. feature points) are skipped, whatever their segment.
+  for (int k = 0; k < 40; ++k) {
+    out.positions.push_back(Vec3::Zero());
+    out.labels["segment"].push_back(10 + k % 3);
+    out.labels["source_index"].push_back(-1);
+  }
+  const SegmentationMetrics c = segmentation_metrics(ctx, {&out, &gt});
+  EXPECT_FALSE(c.labels_transferred);
+  EXPECT_EQ(c.created_points, 40u);
+  EXPECT_EQ(c.points, 300u);
+  EXPECT_DOUBLE_EQ(c.miou, 1.0);
 }
 
 TEST(Segmentation, MissingLabelsAreInputErrors) {

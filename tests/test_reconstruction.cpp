@@ -1,12 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "core/errors.hpp"
+#include "core/mesh_topology.hpp"
 #include "core/random.hpp"
+#include "reconstruction/edge_flips.hpp"
 #include "reconstruction/power_weights.hpp"
 #include "reconstruction/reconstruction.hpp"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <map>
 
 using namespace primrecon;
 
@@ -37,7 +41,116 @@ PointCloud sphere_cloud(int n, std::uint64_t seed) {
   return c;
 }
 
+// The surface of the cube [0, n]³ as an n × n grid of split squares per face, outward.
+TriangleMesh grid_cube(int n) {
+  TriangleMesh m;
+  std::map<std::array<int, 3>, int> index;
+  auto vertex = [&](std::array<int, 3> p) {
+    auto [it, added] = index.emplace(p, int(m.vertices.size()));
+    if (added) m.vertices.emplace_back(p[0], p[1], p[2]);
+    return it->second;
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          std::array<int, 4> q;
+          for (int c = 0; c < 4; ++c) {
+            std::array<int, 3> p{};
+            p[axis] = side * n;
+            p[u] = i + (c == 1 || c == 2);
+            p[v] = j + (c >= 2);
+            q[c] = vertex(p);
+          }
+          // (u, v, axis) is right-handed: counter-clockwise in (u, v) faces +axis.
+          if (side == 1) {
+            m.faces.push_back({q[0], q[1], q[2]});
+            m.faces.push_back({q[0], q[2], q[3]});
+          } else {
+            m.faces.push_back({q[0], q[2], q[1]});
+            m.faces.push_back({q[0], q[3], q[2]});
+          }
+        }
+    }
+  return m;
+}
+
+bool on_cube_edge(const Vec3& p, int n) {
+  int extreme = 0;
+  for (int k = 0; k < 3; ++k) extreme += p[k] == 0 || p[k] == n;
+  return extreme >= 2;
+}
+
+// Mesh edges whose faces meet at more than 30°: (those with both ends on a cube edge, all).
+std::pair<int, int> creases(const TriangleMesh& m, int n) {
+  std::map<std::pair<int, int>, std::vector<Vec3>> normals;
+  for (const Triangle& f : m.faces) {
+    const Vec3 nf = (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).normalized();
+    for (int c = 0; c < 3; ++c) normals[{std::min(f[c], f[(c + 1) % 3]), std::max(f[c], f[(c + 1) % 3])}].push_back(nf);
+  }
+  int on = 0, all = 0;
+  for (const auto& [e, ns] : normals)
+    if (ns.size() == 2 && ns[0].dot(ns[1]) < std::cos(M_PI / 6)) {
+      ++all;
+      on += on_cube_edge(m.vertices[std::size_t(e.first)], n) && on_cube_edge(m.vertices[std::size_t(e.second)], n);
+    }
+  return {on, all};
+}
+
 }  // namespace
+
+TEST(EdgeFlips, UndoTrianglesThatCutTheCubesEdges) {
+  const int n = 6;
+  TriangleMesh m = grid_cube(n);
+  ASSERT_TRUE(mesh_topology(m).closed_manifold());
+  ASSERT_EQ(creases(m, n), std::make_pair(12 * n, 12 * n));
+  // Replace every other cube-edge segment (a, b) by the diagonal between its two opposite
+  // vertices: a pair of triangles cutting the corner, as the power diagram's dual does.
+  std::map<std::pair<int, int>, int> face_of;  // directed edge -> face
+  for (std::size_t f = 0; f < m.faces.size(); ++f)
+    for (int c = 0; c < 3; ++c) face_of[{m.faces[f][c], m.faces[f][(c + 1) % 3]}] = int(f);
+  int cut = 0;
+  std::vector<char> touched(m.faces.size(), 0);
+  for (const auto& [e, f1] : face_of) {
+    const auto [a, b] = e;
+    if (a > b || !on_cube_edge(m.vertices[std::size_t(a)], n) || !on_cube_edge(m.vertices[std::size_t(b)], n)) continue;
+    const int f2 = face_of.at({b, a});
+    const Vec3 mid = (m.vertices[std::size_t(a)] + m.vertices[std::size_t(b)]) / 2;
+    double along = 0;  // the half-integer coordinate along the cube edge
+    for (int k = 0; k < 3; ++k)
+      if (mid[k] != 0 && mid[k] != n) along = mid[k];
+    // Segments at a corner are left: there the new diagonal may already be an edge of the third face.
+    if (touched[std::size_t(f1)] || touched[std::size_t(f2)] || int(std::floor(along)) % 2 || along < 1 ||
+        along > n - 1)
+      continue;
+    auto third = [&](int f) {
+      for (int v : m.faces[std::size_t(f)])
+        if (v != a && v != b) return v;
+      return -1;
+    };
+    // f1 holds a -> b, f2 holds b -> a: (a, b, c) and (b, a, d) become (c, a, d) and (d, b, c).
+    const int c = third(f1), d = third(f2);
+    m.faces[std::size_t(f1)] = {c, a, d};
+    m.faces[std::size_t(f2)] = {d, b, c};
+    touched[std::size_t(f1)] = touched[std::size_t(f2)] = 1;
+    ++cut;
+  }
+  ASSERT_GT(cut, 12);
+  ASSERT_TRUE(mesh_topology(m).closed_manifold());
+  ASSERT_LT(creases(m, n).first, 12 * n);
+
+  const EdgeFlipResult r = flip_edges_to_features(m, std::vector<char>(m.vertices.size(), 1), EdgeFlipParams{});
+  EXPECT_EQ(r.flips, std::size_t(cut));
+  EXPECT_TRUE(mesh_topology(m).closed_manifold());
+  EXPECT_EQ(creases(m, n), std::make_pair(12 * n, 12 * n));
+
+  // Outside the zone nothing moves.
+  TriangleMesh untouched = grid_cube(n);
+  const TriangleMesh copy = untouched;
+  EXPECT_EQ(flip_edges_to_features(untouched, std::vector<char>(untouched.vertices.size(), 0), {}).flips, 0u);
+  EXPECT_EQ(untouched.faces, copy.faces);
+}
 
 TEST(PowerWeights, AdaptiveFollowsTheMaximumNormalAngle) {
   std::vector<Vec3> p, n;

@@ -85,6 +85,7 @@ nlohmann::json to_json(const SegmentationMetrics& m) {
                       {"gt_segments", m.gt_segments},
                       {"predicted_segments", m.predicted_segments},
                       {"labels_transferred", m.labels_transferred},
+                      {"created_points_skipped", m.created_points},
                       {"miou", num(m.miou)}};
   nlohmann::json matches = nlohmann::json::array();
   for (const SegmentMatch& s : m.matches)

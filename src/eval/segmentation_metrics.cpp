@@ -94,17 +94,26 @@ SegmentationMetrics segmentation_metrics(Context& ctx, const SegmentationInput& 
   const std::size_t n = out.size();
   std::vector<int> patch(n), type(n);
   const auto source = out.labels.find("source_index");
+  // -1 marks points the method created (stage 3's feature points): they have no input point, and
+  // their GT patch on an edge is ambiguous, so they are left out like outliers.
   const bool has_source = source != out.labels.end() && source->second.size() == n &&
                           std::all_of(source->second.begin(), source->second.end(),
-                                      [&](int j) { return j >= 0 && std::size_t(j) < gt.size(); });
+                                      [&](int j) { return j >= -1 && j < int(gt.size()); }) &&
+                          std::any_of(source->second.begin(), source->second.end(), [](int j) { return j >= 0; });
   if (n == gt.size()) {
     patch = gt_patch;
     type = gt_type;
   } else if (has_source) {
     // Subset copies written by synth name their points.ply index: an exact transfer.
     for (std::size_t i = 0; i < n; ++i) {
-      patch[i] = gt_patch[std::size_t(source->second[i])];
-      type[i] = gt_type[std::size_t(source->second[i])];
+      const int j = source->second[i];
+      if (j < 0) {
+        patch[i] = type[i] = -1;
+        ++m.created_points;
+        continue;
+      }
+      patch[i] = gt_patch[std::size_t(j)];
+      type[i] = gt_type[std::size_t(j)];
     }
   } else {
     m.labels_transferred = true;

@@ -49,8 +49,9 @@ struct SegmentationMetrics {
   std::size_t unassigned = 0;          // of those, with segment -1
   std::size_t gt_segments = 0, predicted_segments = 0;
   // Point counts differed: GT labels taken by the output's "source_index" label when present and
-  // valid (synth's subset copies), else from the nearest GT point.
+  // valid (synth's subset copies; -1 for created points), else from the nearest GT point.
   bool labels_transferred = false;
+  std::size_t created_points = 0;      // source_index -1 (e.g. feature points): not evaluated
   double miou = 0.0;
   std::vector<SegmentMatch> matches;   // one per GT segment, by GT id
   bool has_types = false;              // predicted types known (primitives or "primitive_type")

@@ -31,32 +31,6 @@ std::vector<T> gather(const std::vector<T>& v, const std::vector<int>& index) {
   return out;
 }
 
-// Moves the points of well-fitted patches onto their primitive, with the primitive's normal
-// (oriented like the point's). Returns how many moved.
-std::size_t project_onto_primitives(PointCloud& points, const SegmentationResult& seg, const ProjectionParams& p) {
-  if (p.max_rms_ratio <= 0 || seg.segment_rms.empty()) return 0;
-  std::vector<double> rms = seg.segment_rms;
-  std::nth_element(rms.begin(), rms.begin() + long(rms.size() / 2), rms.end());
-  const double median = rms[rms.size() / 2];
-  const std::vector<int>& segment = points.labels.at("segment");
-  const std::vector<int>& is_feature = points.labels.at("is_feature");
-  std::size_t moved = 0;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const int s = segment[i];
-    if (s < 0 || is_feature[i]) continue;
-    const double patch_rms = seg.segment_rms[std::size_t(s)];
-    if (patch_rms > p.max_rms_ratio * median) continue;
-    const Primitive& prim = seg.primitives[std::size_t(s)];
-    if (std::abs(signed_distance(prim, points.positions[i])) > p.max_distance_rms * std::max(patch_rms, 1e-12)) continue;
-    points.positions[i] = project(prim, points.positions[i]);
-    Vec3 n = normal_at(prim, points.positions[i]);
-    if (n.dot(points.normals[i]) < 0) n = -n;
-    points.normals[i] = n;
-    ++moved;
-  }
-  return moved;
-}
-
 nlohmann::json topology_json(const MeshTopology& t) {
   return {{"edges", t.edges},
           {"boundary_edges", t.boundary_edges},
@@ -192,10 +166,12 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   type.clear();
   for (int s : points.labels.at("segment"))
     type.push_back(s >= 0 ? int(seg.primitives[std::size_t(s)].type) : -1);
-  const std::size_t projected = project_onto_primitives(points, seg, params.projection);
+  const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, feats, delta, params.projection);
   out.times.t4 = seconds_since(t0);
   out.diagnostics["t4"] = {{"outliers_removed", den.removed.size()},
-                           {"projected_onto_primitives", projected},
+                           {"projected_onto_primitives", projected.moved},
+                           {"relabelled_onto_neighbour_primitive", projected.relabelled},
+                           {"clipped_onto_sharp_edges", projected.clipped},
                            {"iterations", den.diagnostics.iterations},
                            {"objective_before", den.diagnostics.objective_before},
                            {"objective_after", den.diagnostics.objective_after},
@@ -211,7 +187,10 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"rpd", rpd_json(rec.rpd)},
                            {"seconds_poisson", rec.seconds_poisson},
                            {"seconds_weights", rec.seconds_weights},
-                           {"seconds_rpd", rec.seconds_rpd}};
+                           {"seconds_rpd", rec.seconds_rpd},
+                           {"edge_flips", {{"flips", rec.flips.flips}, {"passes", rec.flips.passes},
+                                           {"dihedral_removed_rad", rec.flips.gain}}},
+                           {"seconds_flips", rec.seconds_flips}};
   if (!rec.topology.closed_manifold())
     out.warnings.push_back("stage 5: the mesh is not a closed 2-manifold (see report: t5.mesh)");
   if (rec.unused_points > 0)

@@ -9,6 +9,7 @@
 #include "denoise/denoise.hpp"
 #include "features/features.hpp"
 #include "reconstruction/reconstruction.hpp"
+#include "pipeline/projection.hpp"
 #include "segmentation/segmentation.hpp"
 
 #include <nlohmann/json.hpp>
@@ -17,22 +18,6 @@
 #include <vector>
 
 namespace primrecon {
-
-// After equation (3.1), points of well-fitted patches are projected onto their primitive (the
-// paper's §2.6 remark that this is the denoising of choice for parts made of the four types).
-struct ProjectionParams {
-  // Project a point when its patch's RMS fit error is at most this multiple of the median patch
-  // RMS (dimensionless, default 2; 0 disables the projection).
-  double max_rms_ratio = 2.0;
-  // ... and the point lies within this many patch RMS of its primitive (default 3).
-  double max_distance_rms = 3.0;
-
-  void visit(ParamVisitor& v) {
-    v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
-                                            "patch RMS onto their primitive (0 = never)");
-    v.field("max_distance_rms", max_distance_rms, "only points within this many patch RMS of the primitive");
-  }
-};
 
 struct PipelineParams {
   ConnectivityParams connectivity;   // T1

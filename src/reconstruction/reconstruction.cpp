@@ -31,6 +31,26 @@ TriangleMesh compact(const TriangleMesh& dual, std::size_t* unused) {
   *unused = dual.vertices.size() - out.vertices.size();
   return out;
 }
+
+// Mesh vertices of faces that touch a feature point or span two patches: where the dual cuts
+// corners across sharp edges.
+std::vector<char> feature_zone(const TriangleMesh& mesh, const PointCloud& cloud) {
+  std::vector<char> zone(mesh.vertices.size(), 0);
+  const auto f = cloud.labels.find("is_feature");
+  const auto s = cloud.labels.find("segment");
+  const std::vector<int>& point = mesh.vertex_labels.at("point");
+  for (const Triangle& t : mesh.faces) {
+    bool mark = false;
+    for (int c = 0; c < 3 && !mark; ++c) {
+      const auto i = std::size_t(point[std::size_t(t[c])]);
+      mark = (f != cloud.labels.end() && f->second[i]) ||
+             (s != cloud.labels.end() && s->second[i] != s->second[std::size_t(point[std::size_t(t[(c + 1) % 3])])]);
+    }
+    if (mark)
+      for (int v : t) zone[std::size_t(v)] = 1;
+  }
+  return zone;
+}
 }  // namespace
 
 ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, double spacing,
@@ -61,8 +81,12 @@ ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, 
   RpdResult rpd = restricted_power_diagram(ctx, r.base_surface, cloud.positions, r.weights, params.rpd);
   r.rpd = rpd.diagnostics;
   r.mesh = compact(rpd.dual, &r.unused_points);
-  r.topology = mesh_topology(r.mesh);
   r.seconds_rpd = seconds_since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  r.flips = flip_edges_to_features(r.mesh, feature_zone(r.mesh, cloud), params.flips);
+  r.topology = mesh_topology(r.mesh);
+  r.seconds_flips = seconds_since(t0);
   return r;
 }
 

@@ -8,6 +8,7 @@
 #include "core/mesh_topology.hpp"
 #include "core/types.hpp"
 #include "poisson/screened_poisson.hpp"
+#include "reconstruction/edge_flips.hpp"
 #include "reconstruction/power_weights.hpp"
 #include "rpd/restricted_power_diagram.hpp"
 
@@ -19,6 +20,7 @@ struct ReconstructionParams {
   PoissonParams poisson;      // base surface (default depth 8)
   PowerWeightParams weights;  // equation (3.2) by default
   RpdParams rpd;              // restricted power diagram and repair of its dual
+  EdgeFlipParams flips;       // feature-aligning edge flips on the dual (our addition)
 };
 
 struct ReconstructionResult {
@@ -31,10 +33,12 @@ struct ReconstructionResult {
   std::size_t unused_points = 0; // input points in no triangle (hidden cells, duplicates)
   PoissonDiagnostics poisson;
   RpdDiagnostics rpd;
-  double seconds_poisson = 0, seconds_weights = 0, seconds_rpd = 0;
+  EdgeFlipResult flips;
+  double seconds_poisson = 0, seconds_weights = 0, seconds_rpd = 0, seconds_flips = 0;
 };
 
-// `cloud` needs oriented normals; an int label "is_feature" marks feature points. `spacing` is the
+// `cloud` needs oriented normals; an int label "is_feature" marks feature points and "segment"
+// (optional) the patches, which together say where the edge flips may act. `spacing` is the
 // average spacing δ (0: computed here). Throws InputError for fewer than 4 points or no normals.
 ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, double spacing,
                                          const ReconstructionParams& params);

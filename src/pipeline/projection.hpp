@@ -1,0 +1,60 @@
+// The last step of T4 (our addition to the paper): denoised points of well-fitted patches moved
+// onto their primitives, and points that noise carried past a sharp edge pulled back onto it.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/params.hpp"
+#include "core/types.hpp"
+#include "features/features.hpp"
+#include "segmentation/segmentation.hpp"
+
+namespace primrecon {
+
+// After equation (3.1), points of well-fitted patches are projected onto their primitive (the
+// paper's §2.6 remark that this is the denoising of choice for parts made of the four types).
+struct ProjectionParams {
+  // Project a point when its patch's RMS fit error is at most this multiple of the median patch
+  // RMS (dimensionless, default 2; 0 disables the projection).
+  double max_rms_ratio = 2.0;
+  // ... and the point lies within this many patch RMS of its primitive (default 3).
+  double max_distance_rms = 3.0;
+  // Points left unassigned by the GA, or too far from their own primitive, are projected onto the
+  // closest eligible primitive among the patches of their this many nearest points (default 12;
+  // 0 = only a point's own patch).
+  int neighbours = 12;
+  // A point still off every primitive whose neighbours are at least 3/4 on trusted patches is
+  // snapped onto the closest of their primitives within this × δ (default 2; 0 = never).
+  double snap_distance = 2.0;
+
+  // Points of a patch that lie beyond a sharp edge with a neighbouring patch (outside the part at
+  // a convex edge, inside at a concave one) by more than this × δ are moved onto the edge's
+  // intersection curve (default 0.05; negative disables). Left where noise put them, they fold a
+  // fin over the edge.
+  double clip_tolerance = 0.05;
+
+  void visit(ParamVisitor& v) {
+    v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
+                                            "patch RMS onto their primitive (0 = never)");
+    v.field("max_distance_rms", max_distance_rms, "only points within this many patch RMS of the primitive");
+    v.field("neighbours", neighbours, "unassigned points (or too far from their own primitive) go to the closest "
+                                      "primitive among the patches of this many nearest points (0 = own patch only)");
+    v.field("snap_distance", snap_distance, "a stray point amid well-fitted patches snaps onto the closest of their "
+                                            "primitives within this x delta (0 = never)");
+    v.field("clip_tolerance", clip_tolerance, "points beyond a sharp edge by more than this x delta move onto the "
+                                              "edge (negative = never)");
+  }
+};
+
+struct ProjectionCounts {
+  std::size_t moved = 0;       // points now on a primitive
+  std::size_t relabelled = 0;  // of those, moved onto a neighbouring patch's primitive
+  std::size_t clipped = 0;     // moved back onto a sharp edge they had crossed
+};
+
+// `points` carries labels "segment", "primitive_type" and "is_feature" (updated in place);
+// `features` are stage 3's feature points (the same frame); `delta` the average spacing.
+ProjectionCounts project_onto_primitives(Context& ctx, PointCloud& points, const SegmentationResult& seg,
+                                         const FeatureResult& features, double delta, const ProjectionParams& params);
+
+}  // namespace primrecon

@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The whole method on a noisy box built in code: a closed mesh whose sharp edges are the box's.
+#include "core/errors.hpp"
+#include "core/mesh_topology.hpp"
+#include "core/random.hpp"
+#include "pipeline/pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <map>
+
+using namespace primrecon;
+
+namespace {
+
+const Vec3 kHalf(0.5, 0.35, 0.25);
+
+// Area-uniform samples on the box's six faces with Gaussian noise of std `sigma`; no normals.
+PointCloud noisy_box(int n, double sigma, std::uint64_t seed) {
+  Rng rng = make_rng(seed);
+  const std::array<double, 3> area{kHalf.y() * kHalf.z(), kHalf.x() * kHalf.z(), kHalf.x() * kHalf.y()};
+  const double total = area[0] + area[1] + area[2];
+  PointCloud c;
+  for (int i = 0; i < n; ++i) {
+    const double u = uniform01(rng) * total;
+    const int axis = u < area[0] ? 0 : (u < area[0] + area[1] ? 1 : 2);
+    Vec3 p;
+    for (int k = 0; k < 3; ++k) p[k] = (2 * uniform01(rng) - 1) * kHalf[k];
+    p[axis] = uniform01(rng) < 0.5 ? -kHalf[axis] : kHalf[axis];
+    c.positions.push_back(p + sigma * Vec3(standard_normal(rng), standard_normal(rng), standard_normal(rng)));
+  }
+  return c;
+}
+
+// Distance from x to the nearest of the box's 12 edges.
+double distance_to_box_edges(const Vec3& x) {
+  double best = 1e9;
+  for (int along = 0; along < 3; ++along) {
+    const int a = (along + 1) % 3, b = (along + 2) % 3;
+    for (double sa : {-1.0, 1.0})
+      for (double sb : {-1.0, 1.0}) {
+        const double t = std::clamp(x[along], -kHalf[along], kHalf[along]);
+        Vec3 q;
+        q[along] = t;
+        q[a] = sa * kHalf[a];
+        q[b] = sb * kHalf[b];
+        best = std::min(best, (x - q).norm());
+      }
+  }
+  return best;
+}
+
+struct SharpEdges {
+  std::vector<std::pair<Vec3, Vec3>> segments;
+};
+
+SharpEdges sharp_edges(const TriangleMesh& m, double min_angle_deg) {
+  std::map<std::pair<int, int>, std::vector<Vec3>> normals;
+  for (const Triangle& f : m.faces) {
+    const Vec3 n = (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).normalized();
+    for (int c = 0; c < 3; ++c) normals[{std::min(f[c], f[(c + 1) % 3]), std::max(f[c], f[(c + 1) % 3])}].push_back(n);
+  }
+  SharpEdges s;
+  for (const auto& [e, ns] : normals)
+    if (ns.size() == 2 && ns[0].dot(ns[1]) < std::cos(min_angle_deg * M_PI / 180.0))
+      s.segments.emplace_back(m.vertices[std::size_t(e.first)], m.vertices[std::size_t(e.second)]);
+  return s;
+}
+
+class NoisyBox : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    cloud_ = new PointCloud(noisy_box(6000, 0.003, 7));
+    Context ctx;
+    ctx.set_threads(2);
+    result_ = new PipelineResult(run_pipeline(ctx, *cloud_, PipelineParams{}));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    delete cloud_;
+  }
+  static PointCloud* cloud_;
+  static PipelineResult* result_;
+};
+PointCloud* NoisyBox::cloud_ = nullptr;
+PipelineResult* NoisyBox::result_ = nullptr;
+
+}  // namespace
+
+TEST_F(NoisyBox, MeshIsClosedAndOnThePoints) {
+  const PipelineResult& r = *result_;
+  const MeshTopology t = mesh_topology(r.mesh);
+  EXPECT_TRUE(t.closed_manifold());
+  EXPECT_EQ(t.components, 1u);
+  const auto& origin = r.mesh.vertex_labels.at("point");
+  for (std::size_t v = 0; v < r.mesh.vertices.size(); ++v)
+    ASSERT_EQ(r.mesh.vertices[v], r.points.positions[std::size_t(origin[v])]);
+  // Outward, with the box's volume.
+  double volume = 0;
+  for (const Triangle& f : r.mesh.faces)
+    volume += r.mesh.vertices[f[0]].dot(r.mesh.vertices[f[1]].cross(r.mesh.vertices[f[2]])) / 6.0;
+  EXPECT_NEAR(volume, 8 * kHalf.prod(), 0.01 * 8 * kHalf.prod());
+}
+
+TEST_F(NoisyBox, SixPlanes) {
+  ASSERT_EQ(result_->primitives.size(), 6u);
+  for (const Primitive& p : result_->primitives) EXPECT_EQ(p.type, PrimitiveType::plane);
+}
+
+TEST_F(NoisyBox, SharpEdgesAreTheBoxEdges) {
+  const PipelineResult& r = *result_;
+  const SharpEdges s = sharp_edges(r.mesh, 30.0);
+  ASSERT_FALSE(s.segments.empty());
+  // Every crease of the mesh lies on a box edge ...
+  double worst = 0;
+  for (const auto& [a, b] : s.segments) worst = std::max({worst, distance_to_box_edges(a), distance_to_box_edges(b)});
+  EXPECT_LT(worst, 0.2 * r.spacing) << s.segments.size() << " sharp edges";
+  // ... and every box edge is a crease of the mesh.
+  double gap = 0;
+  for (int along = 0; along < 3; ++along)
+    for (double sa : {-1.0, 1.0})
+      for (double sb : {-1.0, 1.0})
+        for (int k = 0; k <= 40; ++k) {
+          Vec3 q;
+          q[along] = (2.0 * k / 40 - 1) * kHalf[along];
+          q[(along + 1) % 3] = sa * kHalf[(along + 1) % 3];
+          q[(along + 2) % 3] = sb * kHalf[(along + 2) % 3];
+          double d = 1e9;
+          for (const auto& [a, b] : s.segments) {
+            const Vec3 ab = b - a;
+            const double t = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+            d = std::min(d, (a + t * ab - q).norm());
+          }
+          gap = std::max(gap, d);
+        }
+  EXPECT_LT(gap, 0.2 * r.spacing);
+}
+
+TEST_F(NoisyBox, SameSeedSameMesh) {
+  Context ctx;
+  ctx.set_threads(1);
+  const PipelineResult again = run_pipeline(ctx, *cloud_, PipelineParams{});
+  EXPECT_EQ(again.mesh.faces, result_->mesh.faces);
+  EXPECT_EQ(again.mesh.vertices, result_->mesh.vertices);
+}
+
+TEST(Pipeline, RejectsUnusableInput) {
+  Context ctx;
+  PointCloud few = noisy_box(5, 0.0, 1);
+  EXPECT_THROW(run_pipeline(ctx, few, {}), InputError);
+  PointCloud nan = noisy_box(100, 0.0, 1);
+  nan.positions[3].x() = std::nan("");
+  EXPECT_THROW(run_pipeline(ctx, nan, {}), InputError);
+}
