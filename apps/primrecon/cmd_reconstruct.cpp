@@ -106,6 +106,7 @@ void register_reconstruct(CLI::App& app) {
   o->groups.emplace_back(cmd, "denoise", p.denoise, "denoise");
   o->groups.emplace_back(cmd, "projection", p.projection, "projection");
   o->groups.emplace_back(cmd, "surface", p.reconstruction.poisson, "surface");
+  o->groups.emplace_back(cmd, "resolution", p.reconstruction.resolution, "surface");
   o->groups.emplace_back(cmd, "weights", p.reconstruction.weights, "weights");
   o->groups.emplace_back(cmd, "rpd", p.reconstruction.rpd, "rpd");
   o->groups.emplace_back(cmd, "flips", p.reconstruction.flips, "flips");

@@ -185,6 +185,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   out.diagnostics["t5"] = {{"mesh", topology_json(rec.topology)},
                            {"unused_points", rec.unused_points},
                            {"rpd", rpd_json(rec.rpd)},
+                           {"poisson_depth", rec.poisson_depth},
                            {"seconds_poisson", rec.seconds_poisson},
                            {"seconds_weights", rec.seconds_weights},
                            {"seconds_rpd", rec.seconds_rpd},

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "pipeline/projection.hpp"
 
+#include "core/parallel.hpp"
 #include "features/intersection.hpp"
 #include "spatial/kdtree.hpp"
 
@@ -13,10 +14,17 @@ namespace primrecon {
 namespace {
 
 // Moves the points of well-fitted patches onto their primitive, with the primitive's normal
-// (oriented like the point's). A point the GA left unassigned, or one too far from its own
-// primitive, goes to the nearest primitive among its neighbours' patches when it is close enough
-// and takes that patch's label: left off their surface, such points put creases into flat faces
-// (on box at 0.5% noise they were in 77% of the mesh's false sharp edges).
+// (oriented like the point's), and gives each point the label of the primitive it went to:
+//  1. each point picks the closest eligible primitive among its own and its neighbours' patches
+//     (this redraws the border between tangent patches, cylinder into sphere, that the GA could
+//     only place within the noise); a stray point amid trusted patches that is too far from all
+//     of them for that snaps onto the closest within the snap distance;
+//  2. a majority vote among the neighbours removes the speckle the residual noise leaves in a
+//     tangent border (primitives within π/6 of each other), where either primitive is within the noise (isolated points projected onto
+//     the other primitive fold tiny triangles into creases);
+//  3. the projection.
+// Points left off their surface put creases into flat faces: on box at 0.5% noise the GA's
+// unassigned points were in 77% of the mesh's false sharp edges.
 ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const SegmentationResult& seg, double delta,
                                     const ProjectionParams& p) {
   ProjectionCounts counts;
@@ -27,58 +35,94 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
   std::vector<int>& segment = points.labels.at("segment");
   std::vector<int>& type = points.labels.at("primitive_type");
   const std::vector<int>& is_feature = points.labels.at("is_feature");
-  // A patch is trusted when it fits well; a point joins it when close enough to its primitive.
+  const std::size_t n = points.size();
+  // A patch is trusted when it fits well; a point may join it when close enough to its primitive.
   auto trusted = [&](int s) { return s >= 0 && seg.segment_rms[std::size_t(s)] <= p.max_rms_ratio * median; };
-  auto eligible = [&](int s, const Vec3& x, double& distance) {
-    if (!trusted(s)) return false;
-    distance = std::abs(signed_distance(seg.primitives[std::size_t(s)], x));
-    return distance <= p.max_distance_rms * std::max(seg.segment_rms[std::size_t(s)], 1e-12);
+  auto distance = [&](int s, std::size_t i) {
+    return std::abs(signed_distance(seg.primitives[std::size_t(s)], points.positions[i]));
   };
-  const int k = std::max(0, p.neighbours);
-  const KdTree tree(points.positions);
-  const KnnTable knn = k > 0 ? tree.knn_self(ctx, std::min<int>(k + 1, int(points.size()))) : KnnTable{};
-  // Decide from the labels as they were, so the result does not depend on the visiting order.
-  const std::vector<int> before = segment;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (is_feature[i]) continue;
-    const Vec3& x = points.positions[i];
-    double best = 0;
-    int target = eligible(before[i], x, best) ? before[i] : -1;
-    if (target < 0 && k > 0) {
-      // Among the neighbours' patches: the closest eligible primitive, else (a stray point amid
-      // trusted patches: noise equation (3.1) left) the closest one within the snap distance.
-      int snap = -1, on_trusted = 0, others = 0;
-      double snap_distance = p.snap_distance * delta;
-      const int* row = knn.row(i);
-      for (int c = 0; c < knn.k; ++c) {
-        const int j = row[c];
-        if (j < 0 || std::size_t(j) == i || is_feature[std::size_t(j)]) continue;
-        const int s = before[std::size_t(j)];
-        ++others;
-        if (!trusted(s)) continue;
-        ++on_trusted;
-        if (s == target || s == snap) continue;
-        double d = 0;
-        if (eligible(s, x, d)) {
-          if (target < 0 || d < best) {
-            target = s;
-            best = d;
-          }
-        } else if (d <= snap_distance) {
-          snap = s;
-          snap_distance = d;
+  auto eligible = [&](int s, std::size_t i) {
+    return trusted(s) && distance(s, i) <= p.max_distance_rms * std::max(seg.segment_rms[std::size_t(s)], 1e-12);
+  };
+  const int k = std::min<int>(std::max(0, p.neighbours), int(n) - 1);
+  const KnnTable knn = k > 0 ? KdTree(points.positions).knn_self(ctx, k + 1) : KnnTable{};
+  auto neighbours = [&](std::size_t i, auto&& visit) {
+    if (k <= 0) return;
+    const int* row = knn.row(i);
+    for (int c = 0; c < knn.k; ++c)
+      if (row[c] >= 0 && std::size_t(row[c]) != i && !is_feature[std::size_t(row[c])]) visit(std::size_t(row[c]));
+  };
+
+  // 1. The closest eligible primitive (every decision reads the GA's labels: order-independent).
+  std::vector<int> target(n, -1);
+  parallel_for(ctx, n, [&](std::size_t i) {
+    if (is_feature[i]) return;
+    int best = eligible(segment[i], i) ? segment[i] : -1;
+    double best_d = best >= 0 ? distance(best, i) : 0;
+    int snap = -1, on_trusted = 0, others = 0;
+    double snap_d = p.snap_distance * delta;
+    neighbours(i, [&](std::size_t j) {
+      const int s = segment[j];
+      ++others;
+      if (!trusted(s)) return;
+      ++on_trusted;
+      if (s == best || s == snap) return;
+      const double d = distance(s, i);
+      if (eligible(s, i)) {
+        if (best < 0 || d < best_d) {
+          best = s;
+          best_d = d;
+        }
+      } else if (d <= snap_d) {
+        snap = s;
+        snap_d = d;
+      }
+    });
+    if (best < 0 && snap >= 0 && 4 * on_trusted >= 3 * others) best = snap;
+    target[i] = best;
+  });
+
+  // 2. Majority vote, two Jacobi passes: a point follows a strict majority of its neighbours when
+  // that primitive is eligible for it too.
+  const double tangent_cos = std::cos(M_PI / 6);  // the smallest sharp-feature angle, π/6
+  for (int pass = 0; pass < 2 && k > 0; ++pass) {
+    std::vector<int> voted = target;
+    parallel_for(ctx, n, [&](std::size_t i) {
+      if (target[i] < 0) return;
+      std::vector<std::pair<int, int>> tally;  // (primitive, votes), a handful of entries
+      neighbours(i, [&](std::size_t j) {
+        if (target[j] < 0) return;
+        auto it = std::find_if(tally.begin(), tally.end(), [&](const auto& e) { return e.first == target[j]; });
+        if (it == tally.end()) tally.emplace_back(target[j], 1);
+        else ++it->second;
+      });
+      int mine = 0, top = -1, top_votes = 0;
+      for (const auto& [s, votes] : tally) {
+        if (s == target[i]) mine = votes;
+        if (votes > top_votes || (votes == top_votes && s < top)) {
+          top = s;
+          top_votes = votes;
         }
       }
-      if (target < 0 && snap >= 0 && on_trusted >= 3 * others / 4) target = snap;
-    }
-    if (target < 0) continue;
-    const Primitive& prim = seg.primitives[std::size_t(target)];
-    points.positions[i] = project(prim, x);
-    Vec3 n = normal_at(prim, points.positions[i]);
-    if (n.dot(points.normals[i]) < 0) n = -n;
-    points.normals[i] = n;
-    if (target != before[i]) {
-      segment[i] = target;
+      if (top < 0 || top == target[i] || top_votes <= mine || !eligible(top, i)) return;
+      // Only across tangent borders: at a sharp edge the distances decide clearly.
+      const Vec3& x = points.positions[i];
+      const Vec3 a = normal_at(seg.primitives[std::size_t(target[i])], x);
+      if (std::abs(a.dot(normal_at(seg.primitives[std::size_t(top)], x))) >= tangent_cos) voted[i] = top;
+    });
+    target.swap(voted);
+  }
+
+  // 3. Projection.
+  for (std::size_t i = 0; i < n; ++i) {
+    if (target[i] < 0) continue;
+    const Primitive& prim = seg.primitives[std::size_t(target[i])];
+    points.positions[i] = project(prim, points.positions[i]);
+    Vec3 normal = normal_at(prim, points.positions[i]);
+    if (normal.dot(points.normals[i]) < 0) normal = -normal;
+    points.normals[i] = normal;
+    if (target[i] != segment[i]) {
+      segment[i] = target[i];
       type[i] = int(prim.type);
       ++counts.relabelled;
     }

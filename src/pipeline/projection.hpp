@@ -19,9 +19,8 @@ struct ProjectionParams {
   double max_rms_ratio = 2.0;
   // ... and the point lies within this many patch RMS of its primitive (default 3).
   double max_distance_rms = 3.0;
-  // Points left unassigned by the GA, or too far from their own primitive, are projected onto the
-  // closest eligible primitive among the patches of their this many nearest points (default 12;
-  // 0 = only a point's own patch).
+  // A point is projected onto the closest eligible primitive among its own patch and the patches
+  // of its this many nearest points (default 12; 0 = only its own patch).
   int neighbours = 12;
   // A point still off every primitive whose neighbours are at least 3/4 on trusted patches is
   // snapped onto the closest of their primitives within this × δ (default 2; 0 = never).
@@ -37,8 +36,8 @@ struct ProjectionParams {
     v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
                                             "patch RMS onto their primitive (0 = never)");
     v.field("max_distance_rms", max_distance_rms, "only points within this many patch RMS of the primitive");
-    v.field("neighbours", neighbours, "unassigned points (or too far from their own primitive) go to the closest "
-                                      "primitive among the patches of this many nearest points (0 = own patch only)");
+    v.field("neighbours", neighbours, "points go to the closest primitive among their own and the patches of this "
+                                      "many nearest points (0 = own patch only)");
     v.field("snap_distance", snap_distance, "a stray point amid well-fitted patches snaps onto the closest of their "
                                             "primitives within this x delta (0 = never)");
     v.field("clip_tolerance", clip_tolerance, "points beyond a sharp edge by more than this x delta move onto the "

@@ -4,7 +4,9 @@
 #include "core/errors.hpp"
 #include "spatial/kdtree.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 
 namespace primrecon {
 
@@ -30,6 +32,13 @@ TriangleMesh compact(const TriangleMesh& dual, std::size_t* unused) {
     out.faces.push_back({remap[std::size_t(f[0])], remap[std::size_t(f[1])], remap[std::size_t(f[2])]});
   *unused = dual.vertices.size() - out.vertices.size();
   return out;
+}
+
+int surface_depth(const PointCloud& cloud, double spacing, const ReconstructionParams& params) {
+  const Box3 box = bounding_box(cloud.positions);
+  const double cube = params.poisson.scale * box.extent().maxCoeff();
+  const double cells = cube / (params.resolution.cell_spacing * spacing);
+  return std::clamp(int(std::ceil(std::log2(std::max(cells, 1.0)))), 5, 10);
 }
 
 // Mesh vertices of faces that touch a feature point or span two patches: where the dual cuts
@@ -65,7 +74,10 @@ ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, 
   PointCloud oriented;
   oriented.positions = cloud.positions;
   oriented.normals = cloud.normals;
-  PoissonResult base = screened_poisson(ctx, oriented, params.poisson);
+  PoissonParams poisson = params.poisson;
+  if (params.resolution.cell_spacing > 0) poisson.depth = surface_depth(cloud, spacing, params);
+  r.poisson_depth = poisson.depth;
+  PoissonResult base = screened_poisson(ctx, oriented, poisson);
   r.poisson = base.diagnostics;
   r.base_surface = std::move(base.mesh);
   r.seconds_poisson = seconds_since(t0);

@@ -16,8 +16,24 @@
 
 namespace primrecon {
 
+// How finely the second Poisson surface is resolved. It only carries the restricted power diagram
+// (the mesh's vertices are the points themselves), so it needs cells about as fine as the points,
+// not finer: on 20k-point parts depth 6 instead of 8 took a quarter of the time at equal F1, NC
+// and EF1 (docs/method.md, stage 5).
+struct SurfaceResolution {
+  // Octree cell size in multiples of δ (default 1.5); the depth is the smallest giving cells at
+  // most this large, within [5, 10]. 0 = use the surface's own depth parameter.
+  double cell_spacing = 1.5;
+
+  void visit(ParamVisitor& v) {
+    v.field("cell_spacing", cell_spacing, "second Poisson surface: octree cell size in multiples of delta, "
+                                          "sets the depth (0 = use --surface-depth)");
+  }
+};
+
 struct ReconstructionParams {
-  PoissonParams poisson;      // base surface (default depth 8)
+  SurfaceResolution resolution;
+  PoissonParams poisson;      // base surface (its depth is used when resolution.cell_spacing is 0)
   PowerWeightParams weights;  // equation (3.2) by default
   RpdParams rpd;              // restricted power diagram and repair of its dual
   EdgeFlipParams flips;       // feature-aligning edge flips on the dual (our addition)
@@ -32,6 +48,7 @@ struct ReconstructionResult {
   MeshTopology topology;         // of `mesh`
   std::size_t unused_points = 0; // input points in no triangle (hidden cells, duplicates)
   PoissonDiagnostics poisson;
+  int poisson_depth = 0;         // the depth used
   RpdDiagnostics rpd;
   EdgeFlipResult flips;
   double seconds_poisson = 0, seconds_weights = 0, seconds_rpd = 0, seconds_flips = 0;
