@@ -94,6 +94,8 @@ TEST_F(NoisyBox, MeshIsClosedAndOnThePoints) {
   const MeshTopology t = mesh_topology(r.mesh);
   EXPECT_TRUE(t.closed_manifold());
   EXPECT_EQ(t.components, 1u);
+  EXPECT_EQ(r.diagnostics["t5"]["self_intersecting_pairs"].get<std::size_t>(), 0u);
+  EXPECT_EQ(r.diagnostics["t5"]["zero_area_faces"].get<std::size_t>(), 0u);
   const auto& origin = r.mesh.vertex_labels.at("point");
   for (std::size_t v = 0; v < r.mesh.vertices.size(); ++v)
     ASSERT_EQ(r.mesh.vertices[v], r.points.positions[std::size_t(origin[v])]);

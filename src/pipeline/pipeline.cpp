@@ -3,6 +3,7 @@
 
 #include "core/errors.hpp"
 #include "core/normalize.hpp"
+#include "eval/mesh_validity.hpp"
 #include "spatial/kdtree.hpp"
 
 #include <chrono>
@@ -189,19 +190,27 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"seconds_poisson", rec.seconds_poisson},
                            {"seconds_weights", rec.seconds_weights},
                            {"seconds_rpd", rec.seconds_rpd},
-                           {"edge_flips", {{"flips", rec.flips.flips}, {"passes", rec.flips.passes},
+                           {"edge_flips", {{"flips", rec.flips.flips}, {"needle_flips", rec.flips.needle_flips}, {"passes", rec.flips.passes},
                                            {"dihedral_removed_rad", rec.flips.gain}}},
                            {"seconds_flips", rec.seconds_flips}};
   if (!rec.topology.closed_manifold())
     out.warnings.push_back("stage 5: the mesh is not a closed 2-manifold (see report: t5.mesh)");
-  if (rec.unused_points > 0)
-    out.warnings.push_back(std::to_string(rec.unused_points) + " points are in no triangle of the mesh");
 
   // Back to the input frame.
   invert(frame, points);
   out.points = std::move(points);
   out.mesh = std::move(rec.mesh);
   invert(frame, out.mesh);
+  // The repairs guarantee topology, not geometry: count what is left so it is never silent.
+  t0 = Clock::now();  // on the mesh as written, in the input frame
+  const SelfIntersections crossings = self_intersections(ctx, out.mesh, 0);
+  const std::size_t zero_area = count_zero_area_faces(out.mesh);
+  out.diagnostics["t5"]["self_intersecting_pairs"] = crossings.pairs;
+  out.diagnostics["t5"]["zero_area_faces"] = zero_area;
+  out.diagnostics["t5"]["seconds_validity"] = seconds_since(t0);
+  if (crossings.pairs > 0)
+    out.warnings.push_back("stage 5: " + std::to_string(crossings.pairs) + " pairs of mesh faces intersect");
+  if (zero_area > 0) out.warnings.push_back("stage 5: " + std::to_string(zero_area) + " mesh faces have zero area");
   out.feature_curves = std::move(feats.curves);
   invert(frame, out.feature_curves);
   for (const Primitive& p : seg.primitives) out.primitives.push_back(inverse_transform(p, frame.center, frame.scale));

@@ -57,6 +57,10 @@ std::string pipeline_summary(const PipelineResult& r, const std::string& mesh_pa
                    c["cones"].get<std::size_t>());
   s += fmt::format("features:    {} points on {} curve edges\n", c["feature_points"].get<std::size_t>(),
                    c["feature_curve_edges"].get<std::size_t>());
+  // Points whose power cell is empty (next to heavier feature points, or duplicates) are in the
+  // point set but not in the mesh: expected, not a defect.
+  s += fmt::format("points:      {} ({} in the mesh, the others hidden by feature points)\n", r.points.size(),
+                   r.mesh.vertices.size());
   s += fmt::format("time:        T1 {:.2f} s, T2 {:.2f} s, T3 {:.2f} s, T4 {:.2f} s, T5 {:.2f} s, total {:.2f} s\n",
                    r.times.t1, r.times.t2, r.times.t3, r.times.t4, r.times.t5, r.times.total);
   s += fmt::format("memory:      {:.0f} MB peak\n", peak_memory_mb);

@@ -80,15 +80,40 @@ class FlipMesh {
                          dihedral(a, d, f2, q1) + dihedral(d, b, f2, q2);
     const double gain = before - after;
     if (!(gain >= min_gain)) return 0;
-    edges_.erase(key(a, b));
-    edges_[key(a, d)].replace(f2, f1);
-    edges_[key(b, c)].replace(f1, f2);
-    EdgeFaces& cd = edges_[key(c, d)];
-    cd.f[0] = f1;
-    cd.f[1] = f2;
-    m_.faces[std::size_t(f1)] = n1;
-    m_.faces[std::size_t(f2)] = n2;
+    apply(a, b, c, d, f1, f2);
     return gain;
+  }
+
+  // A needle face along a feature curve (three consecutive feature points, or a chord that skips
+  // one) overlaps its neighbours. Flipping its longest edge removes it when both new faces are
+  // better shaped and face the way the neighbour across that edge does (the needle's own normal
+  // means nothing). Returns whether it flipped.
+  bool try_needle_flip(int f1, double min_shape) {
+    const Triangle t = m_.faces[std::size_t(f1)];
+    const double old_shape = shape(t);
+    if (old_shape >= min_shape) return false;
+    int longest = 0;
+    double len = -1;
+    for (int k = 0; k < 3; ++k) {
+      const double l = (v(t[(k + 1) % 3]) - v(t[k])).squaredNorm();
+      if (l > len) {
+        len = l;
+        longest = k;
+      }
+    }
+    const int a = t[longest], b = t[(longest + 1) % 3], c = t[(longest + 2) % 3];
+    const auto it = edges_.find(key(a, b));
+    if (it == edges_.end() || it->second.f[1] < 0) return false;
+    const int f2 = it->second.f[0] == f1 ? it->second.f[1] : it->second.f[0];
+    int d = -1;
+    if (!opposite(f2, b, a, d) || c == d || edges_.count(key(c, d))) return false;
+    const Triangle n1{c, a, d}, n2{d, b, c};
+    const Vec3 ref = normal(m_.faces[std::size_t(f2)]);
+    if (shape(m_.faces[std::size_t(f2)]) < min_shape || normal(n1).dot(ref) <= 0 || normal(n2).dot(ref) <= 0)
+      return false;
+    if (std::min(shape(n1), shape(n2)) <= old_shape) return false;
+    apply(a, b, c, d, f1, f2);
+    return true;
   }
 
  private:
@@ -102,6 +127,18 @@ class FlipMesh {
         return true;
       }
     return false;
+  }
+
+  // f1 = (a, b, c) and f2 = (b, a, d) become (c, a, d) and (d, b, c).
+  void apply(int a, int b, int c, int d, int f1, int f2) {
+    edges_.erase(key(a, b));
+    edges_[key(a, d)].replace(f2, f1);
+    edges_[key(b, c)].replace(f1, f2);
+    EdgeFaces& cd = edges_[key(c, d)];
+    cd.f[0] = f1;
+    cd.f[1] = f2;
+    m_.faces[std::size_t(f1)] = {c, a, d};
+    m_.faces[std::size_t(f2)] = {d, b, c};
   }
 
   TriangleMesh& m_;
@@ -132,6 +169,16 @@ EdgeFlipResult flip_edges_to_features(TriangleMesh& mesh, const std::vector<char
       }
     }
     r.flips += flipped;
+    if (flipped == 0) break;
+  }
+  for (int pass = 0; pass < params.max_passes; ++pass) {
+    std::size_t flipped = 0;
+    for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
+      const Triangle& t = mesh.faces[fi];
+      if (zone[std::size_t(t[0])] || zone[std::size_t(t[1])] || zone[std::size_t(t[2])])
+        flipped += fm.try_needle_flip(int(fi), params.min_shape);
+    }
+    r.needle_flips += flipped;
     if (flipped == 0) break;
   }
   return r;

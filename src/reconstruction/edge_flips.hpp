@@ -32,14 +32,16 @@ struct EdgeFlipParams {
 };
 
 struct EdgeFlipResult {
-  std::size_t flips = 0;
+  std::size_t flips = 0;         // dihedral-lowering flips
+  std::size_t needle_flips = 0;  // flips that removed a needle face in the zone
   int passes = 0;
   double gain = 0;  // total dihedral angle removed, radians
 };
 
 // `zone[v]` marks the vertices near features (a feature point, or a point whose neighbours lie in
-// another patch); an edge is a candidate when one of its quad's vertices is in the zone. Keeps the
-// mesh 2-manifold: never creates an existing edge or a zero-area face.
+// another patch); an edge is a candidate when one of its quad's vertices is in the zone. After the
+// dihedral passes, needle faces (shape < min_shape) in the zone are removed by flipping their
+// longest edge. Keeps the mesh 2-manifold: never creates an existing edge or a zero-area face.
 EdgeFlipResult flip_edges_to_features(TriangleMesh& mesh, const std::vector<char>& zone, const EdgeFlipParams& params);
 
 }  // namespace primrecon
