@@ -187,6 +187,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"unused_points", rec.unused_points},
                            {"rpd", rpd_json(rec.rpd)},
                            {"poisson_depth", rec.poisson_depth},
+                           {"surface_retries", rec.surface_retries},
                            {"seconds_poisson", rec.seconds_poisson},
                            {"seconds_weights", rec.seconds_weights},
                            {"seconds_rpd", rec.seconds_rpd},

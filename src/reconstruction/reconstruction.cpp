@@ -78,6 +78,14 @@ ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, 
   if (params.resolution.cell_spacing > 0) poisson.depth = surface_depth(cloud, spacing, params);
   r.poisson_depth = poisson.depth;
   PoissonResult base = screened_poisson(ctx, oriented, poisson);
+  // Where points are sparse next to the bounding cube the indicator's iso-surface can bulge out to
+  // the cube and be cut open there (box_hole's non-uniform copy: 46 boundary edges at scale 1.1,
+  // closed at 1.3); the power diagram then has a hole. A larger cube closes it.
+  for (int retry = 0; retry < 2 && !mesh_topology(base.mesh).closed_manifold(); ++retry) {
+    poisson.scale *= 1.25;
+    base = screened_poisson(ctx, oriented, poisson);
+    ++r.surface_retries;
+  }
   r.poisson = base.diagnostics;
   r.base_surface = std::move(base.mesh);
   r.seconds_poisson = seconds_since(t0);

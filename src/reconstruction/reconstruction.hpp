@@ -49,6 +49,7 @@ struct ReconstructionResult {
   std::size_t unused_points = 0; // input points in no triangle (hidden cells, duplicates)
   PoissonDiagnostics poisson;
   int poisson_depth = 0;         // the depth used
+  int surface_retries = 0;       // Poisson reruns with a 1.25x larger cube because the surface was open
   RpdDiagnostics rpd;
   EdgeFlipResult flips;
   double seconds_poisson = 0, seconds_weights = 0, seconds_rpd = 0, seconds_flips = 0;
