@@ -21,8 +21,10 @@ primrecon_warnings(bench_io)
 # Stage 2: the GA vs CGAL Efficient RANSAC and region growing (CGAL only in bench_segmentation_cgal.cpp).
 find_package(CGAL QUIET)
 if(CGAL_FOUND)
-  add_executable(bench_segmentation bench_segmentation.cpp bench_segmentation_cgal.cpp)
-  target_link_libraries(bench_segmentation PRIVATE primrecon::segmentation primrecon::eval primrecon::io CGAL::CGAL)
+  add_library(bench_segmentation_cgal STATIC bench_segmentation_cgal.cpp)
+  target_link_libraries(bench_segmentation_cgal PUBLIC primrecon::primitives CGAL::CGAL)
+  add_executable(bench_segmentation bench_segmentation.cpp)
+  target_link_libraries(bench_segmentation PRIVATE primrecon::segmentation primrecon::eval primrecon::io bench_segmentation_cgal)
   primrecon_warnings(bench_segmentation)
 endif()
 # Stages 3 + 4: features vs CGAL VCM / edge-aware upsampling, denoising vs CGAL jet / bilateral
@@ -38,9 +40,18 @@ if(CGAL_FOUND)
   primrecon_warnings(bench_denoise)
   primrecon_warnings(bench_features)
 endif()
+# bench/run's CGAL baselines on files: jet smoothing / edge-aware upsampling (then `primrecon
+# poisson`), Efficient RANSAC / region growing (then `primrecon eval --primitives`).
+if(CGAL_FOUND)
+  add_executable(baseline_cgal baseline_cgal.cpp)
+  target_link_libraries(baseline_cgal PRIVATE primrecon::connectivity primrecon::pipeline primrecon::io
+                        bench_denoise_cgal bench_segmentation_cgal)
+  primrecon_warnings(baseline_cgal)
+endif()
 # `cmake --build build --target benchmarks` builds every benchmark above.
 add_custom_target(benchmarks)
-foreach(b bench_normals bench_poisson bench_rpd bench_denoise bench_features bench_io bench_segmentation)
+foreach(b bench_normals bench_poisson bench_rpd bench_denoise bench_features bench_io bench_segmentation
+          baseline_cgal)
   if(TARGET ${b})
     add_dependencies(benchmarks ${b})
   endif()

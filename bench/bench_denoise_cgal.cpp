@@ -71,7 +71,7 @@ std::vector<Vec3> cgal_vcm_feature_points(const std::vector<Vec3>& points, doubl
 
 std::vector<Vec3> cgal_ear_upsample(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
                                     double sharpness_deg, double edge_sensitivity, double neighbor_radius,
-                                    std::size_t total) {
+                                    std::size_t total, std::vector<Vec3>* normals_out) {
   const std::vector<PN> pn = pairs(points, normals);
   std::vector<PN> added;
   CGAL::edge_aware_upsample_point_set<Tag>(
@@ -84,6 +84,10 @@ std::vector<Vec3> cgal_ear_upsample(const std::vector<Vec3>& points, const std::
           .number_of_output_points(total));
   std::vector<Vec3> out = points;
   for (const PN& p : added) out.push_back(from(p.first));
+  if (normals_out) {
+    *normals_out = normals;
+    for (const PN& p : added) normals_out->push_back(Vec3(p.second.x(), p.second.y(), p.second.z()).normalized());
+  }
   return out;
 }
 

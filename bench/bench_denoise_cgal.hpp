@@ -16,9 +16,10 @@ std::vector<Vec3> cgal_bilateral_smooth(const std::vector<Vec3>& points, const s
 // The points that vcm_is_on_feature_edge flags (compute_vcm with the given radii).
 std::vector<Vec3> cgal_vcm_feature_points(const std::vector<Vec3>& points, double offset_radius,
                                           double convolution_radius, double threshold);
-// edge_aware_upsample_point_set to `total` points; returns input + inserted points.
+// edge_aware_upsample_point_set to `total` points; returns input + inserted points, and their
+// normals (input normals, then CGAL's normals of the inserted points) in `normals_out` if given.
 std::vector<Vec3> cgal_ear_upsample(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
                                     double sharpness_deg, double edge_sensitivity, double neighbor_radius,
-                                    std::size_t total);
+                                    std::size_t total, std::vector<Vec3>* normals_out = nullptr);
 
 }  // namespace primrecon::bench
