@@ -5,12 +5,13 @@
 //   baseline_cgal ear    IN OUT.ply [--factor 2] [--sharpness 25] [--edge-sensitivity 1] [--radius 3]
 //       CGAL edge-aware upsampling to factor x the points (radius in multiples of the average
 //       spacing δ); OUT = input + inserted points with normals, for `primrecon poisson`.
-//   baseline_cgal ransac IN OUTDIR [--noise 0.005]
-//   baseline_cgal rg     IN OUTDIR [--noise 0.005]
+//   baseline_cgal ransac IN OUTDIR [--noise 0.005] [--min-points N] [--cluster F]
+//   baseline_cgal rg     IN OUTDIR [--noise 0.005] [--min-points N]
 //       CGAL Efficient RANSAC (planes, spheres, cylinders, cones) / region growing (planes);
 //       OUTDIR/points.ply (int properties segment, primitive_type) + OUTDIR/primitives.json, for
-//       `primrecon eval --primitives`. --noise = σ as a fraction of the bbox diagonal (the
-//       settings of bench_segmentation: ε = max(3σ, 0.4%) of the diagonal).
+//       `primrecon eval --primitives`. --noise = σ as a fraction of the bbox diagonal; the settings
+//       of bench_segmentation: ε = max(3σ, 0.4%) of the diagonal, cluster ε = F·3δ (F = 1), smallest
+//       shape N = max(20, points/1000).
 // IN must carry oriented normals (`primrecon normals` output). Global: --threads N (default 2).
 // Prints one JSON line: {"method", "points_in", "points_out", "seconds"} (seconds of the CGAL step).
 // Exit codes as the CLI: 2 usage, 3 bad input, 4 internal.
@@ -121,7 +122,8 @@ int segment(Context& ctx, const std::string& method, const std::string& in, cons
   s.epsilon = std::max(3 * noise * diag, 0.004 * diag);
   s.cluster_epsilon = 3 * average_spacing(ctx, c.positions);
   s.normal_degrees = noise > 0 ? 35 : 25;
-  s.min_points = std::max(20, int(c.size() / 1000));
+  s.min_points = int(number(opt, "--min-points", std::max(20.0, double(c.size()) / 1000)));
+  s.cluster_epsilon *= number(opt, "--cluster", 1.0);
   s.seed = ctx.seed;
   const bench::BaselineResult b = method == "ransac" ? bench::cgal_efficient_ransac(c.positions, c.normals, s)
                                                      : bench::cgal_region_growing_planes(c.positions, c.normals, s);
@@ -165,7 +167,7 @@ int main(int argc, char** argv) {
   }
   try {
     static const std::vector<std::string> known{"--k",      "--factor", "--sharpness", "--edge-sensitivity",
-                                                "--radius", "--noise",  "--threads",   "--seed"};
+                                                "--radius", "--noise",  "--threads",   "--seed", "--min-points", "--cluster"};
     for (const auto& [k, v] : opt)
       if (std::find(known.begin(), known.end(), k) == known.end()) throw UsageError("unknown option " + k);
     const int threads = int(number(opt, "--threads", 2));

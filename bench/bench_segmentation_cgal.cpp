@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <tuple>
 
 namespace primrecon::bench {
 
@@ -57,10 +58,18 @@ Primitive plane_of(const std::vector<Vec3>& p, const std::vector<std::size_t>& i
 
 BaselineResult cgal_efficient_ransac(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
                                      const BaselineSettings& s) {
-  using Traits = CGAL::Shape_detection::Efficient_RANSAC_traits<Kernel, Pwns, PointMap, NormalMap>;
+  // Efficient RANSAC reorders its input range (Efficient_RANSAC.h: "The data in the input is
+  // reordered"), so indices_of_assigned_points() index the shuffled range: each point carries its
+  // input index.
+  using Pwni = std::tuple<Point, Vector, std::size_t>;
+  using Pwnis = std::vector<Pwni>;
+  using Traits = CGAL::Shape_detection::Efficient_RANSAC_traits<Kernel, Pwnis, CGAL::Nth_of_tuple_property_map<0, Pwni>,
+                                                                CGAL::Nth_of_tuple_property_map<1, Pwni>>;
   using Ransac = CGAL::Shape_detection::Efficient_RANSAC<Traits>;
   const auto t0 = std::chrono::steady_clock::now();
-  Pwns pts = to_cgal(points, normals);
+  Pwnis pts(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    pts[i] = {Point(points[i].x(), points[i].y(), points[i].z()), Vector(normals[i].x(), normals[i].y(), normals[i].z()), i};
   CGAL::get_default_random() = CGAL::Random(unsigned(s.seed));
   Ransac ransac;
   ransac.set_input(pts);
@@ -103,7 +112,7 @@ BaselineResult cgal_efficient_ransac(const std::vector<Vec3>& points, const std:
     }
     const int id = int(r.primitives.size());
     r.primitives.push_back(pr);
-    for (std::size_t i : shape->indices_of_assigned_points()) r.segment[i] = id;
+    for (std::size_t i : shape->indices_of_assigned_points()) r.segment[std::get<2>(pts[i])] = id;
   }
   r.seconds = since(t0);
   return r;

@@ -55,7 +55,9 @@ def _mesh(ax, path, base, elev, azim):
     tri, n = tri[front], n[front]
     shade = 0.25 + 0.75 * np.clip(n @ _light(elev, azim), 0, 1)
     colors = np.clip(np.outer(shade, base), 0, 1)
-    pc = Poly3DCollection(tri, facecolors=colors, edgecolors="none", linewidths=0)
+    # Not antialiased, and edges in the face colour: sub-pixel triangles drawn antialiased leave
+    # seams through which the faces behind show.
+    pc = Poly3DCollection(tri, facecolors=colors, edgecolors=colors, linewidths=0.3, antialiased=False)
     ax.add_collection3d(pc)
     return f"{len(ply['face']) // 1000}k faces{note}"
 
@@ -88,8 +90,8 @@ def render(out_png, title, panels, elev=25, azim=-55):
                 if "nx" in ply["vertex"]:  # oriented normals: hide the far side, as on a surface
                     nrm = np.stack([ply["vertex"][c] for c in ("nx", "ny", "nz")], 1)[idx]
                     idx = idx[nrm @ _towards_camera(elev, azim) > -0.1]
-                cmap = plt.get_cmap("tab20")
-                col = np.where((seg[idx] >= 0)[:, None], cmap((seg[idx] % 20) / 19.999), (0.7, 0.7, 0.7, 1.0))
+                cmap = plt.get_cmap("tab10")  # distinct colours for neighbouring ids; -1 (unassigned) grey
+                col = np.where((seg[idx] >= 0)[:, None], cmap(seg[idx] % 10), (0.7, 0.7, 0.7, 1.0))
                 ax.scatter(p[idx, 0], p[idx, 1], p[idx, 2], s=0.6, c=col, linewidths=0, depthshade=False)
                 sub += f" ({len(set(seg[seg >= 0].tolist()))} segments)"
             elif kind == "features":
