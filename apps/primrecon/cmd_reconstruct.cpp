@@ -29,7 +29,18 @@ struct ReconstructOptions {
   std::vector<ParamGroup> groups;
 };
 
+// Peak resident memory of this process image. VmHWM (/proc/self/status) first: ru_maxrss survives
+// exec, so a primrecon started by a large parent (a Python benchmark driver) would report the
+// parent's size at fork.
 double peak_rss_mb() {
+  if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
+    char line[256];
+    double kb = -1;
+    while (std::fgets(line, sizeof line, f))
+      if (std::sscanf(line, "VmHWM: %lf kB", &kb) == 1) break;
+    std::fclose(f);
+    if (kb >= 0) return kb / 1024.0;
+  }
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return double(u.ru_maxrss) / 1024.0;  // kilobytes on Linux
