@@ -1,6 +1,7 @@
 // Restricted Voronoi diagram + dual on a fine torus mesh (about two triangles per seed, like a
 // Poisson surface) with seeds sampled near it: wall time per step, CPU time, peak RSS, dual topology.
 // Usage: bench_rpd [sizes...] [--threads N] [--weights] [--mesh FILE] [--sheet-angle DEG] [--max-hole N]
+//                  [--all-pieces] (keep every piece of a split cell, not only the seed's)
 //   default sizes 10000 50000 100000 1000000; with --mesh, seeds are sampled area-uniformly on that
 //   mesh (no noise) and the mesh itself is the surface (a real CAD part with sharp edges).
 // SPDX-License-Identifier: GPL-3.0-or-later
@@ -107,6 +108,7 @@ int main(int argc, char** argv) {
   bool weighted = false;
   std::string mesh_path;
   RpdParams params;
+  params.keep_cells = std::getenv("BENCH_RPD_DEBUG") != nullptr;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     if (arg == "--threads" && a + 1 < argc) {
@@ -117,6 +119,8 @@ int main(int argc, char** argv) {
       params.sheet_angle = std::atof(argv[++a]);
     } else if (arg == "--max-hole" && a + 1 < argc) {
       params.max_hole_edges = std::atoi(argv[++a]);
+    } else if (arg == "--all-pieces") {
+      params.seed_component_only = false;
     } else if (arg == "--weights") {
       weighted = true;
     } else {
@@ -158,10 +162,40 @@ int main(int argc, char** argv) {
                 d.dual_raw, res.dual.faces.size(), d.nonmanifold_removed + d.nonmanifold_vertex_removed,
                 d.holes_filled, d.hole_triangles_added, d.holes_left, topo.closed_manifold() ? "yes" : "NO");
     std::printf("#   exact fallbacks %zu, ties %zu, refetches %zu, hidden %zu, isolated %zu, flips %zu, "
-                "boundary %zu, nm edges %zu, nm vertices %zu, euler %ld\n",
+                "boundary %zu, nm edges %zu, nm vertices %zu, euler %ld, split cells %zu, dropped pieces %zu, pinched %zu\n",
                 d.exact_fallbacks, d.perturbed_ties, d.neighbour_refetches, res.hidden_seeds.size(), d.isolated_seeds,
                 d.orientation_flips, topo.boundary_edges, topo.non_manifold_edges, topo.non_manifold_vertices,
-                long(res.dual.vertices.size()) - long(topo.edges) + long(res.dual.faces.size()));
+                long(res.dual.vertices.size()) - long(topo.edges) + long(res.dual.faces.size()), d.split_cells,
+                d.dropped_pieces, d.pinched_seeds_inserted);
+    if (std::getenv("BENCH_RPD_DEBUG")) {
+      std::vector<int> in_dual(n, 0), in_rdt(n, 0);
+      for (const Triangle& t : res.dual.faces)
+        for (int v : t) ++in_dual[std::size_t(v)];
+      for (const Triangle& t : res.rdt)
+        for (int v : t) ++in_rdt[std::size_t(v)];
+      for (std::size_t i = 0; i < n; ++i) {
+        if (in_dual[i]) continue;
+        std::printf("#   isolated seed %zu at (%.6g %.6g %.6g): %d raw triangles:", i, seeds[i].x(), seeds[i].y(),
+                    seeds[i].z(), in_rdt[i]);
+        for (const Triangle& t : res.rdt)
+          if (t[0] == int(i) || t[1] == int(i) || t[2] == int(i)) std::printf(" (%d %d %d)", t[0], t[1], t[2]);
+        std::printf("\n");
+        for (const RestrictedCell& c : res.cells) {
+          if (c.seed != int(i)) continue;
+          const Triangle& f = surface.faces[std::size_t(c.surface_face)];
+          const Vec3 nf = (surface.vertices[std::size_t(f[1])] - surface.vertices[std::size_t(f[0])])
+                              .cross(surface.vertices[std::size_t(f[2])] - surface.vertices[std::size_t(f[0])])
+                              .normalized();
+          std::printf("#     piece on face %d (normal %.3f %.3f %.3f), %zu vertices:", c.surface_face, nf.x(), nf.y(),
+                      nf.z(), c.polygon.size());
+          for (const Vec3& x : c.polygon) std::printf(" (%.5f %.5f %.5f)", x.x(), x.y(), x.z());
+          std::printf("\n");
+        }
+        for (std::size_t j = 0; j < n; ++j)
+          if (j != i && (seeds[j] - seeds[i]).norm() < 1e-9)
+            std::printf("#     seed %zu is at distance %.3g\n", j, (seeds[j] - seeds[i]).norm());
+      }
+    }
     std::fflush(stdout);
   }
   return 0;

@@ -143,8 +143,19 @@ TEST(RpdRepair, ThinPlate) {
   EXPECT_EQ(res.diagnostics.dual_duplicates, 0u);
   EXPECT_EQ(res.diagnostics.nonmanifold_removed, 0u);
 
-  RpdParams off;
-  off.sheet_angle = 180.0;
+  // Keeping only each cell's piece that holds its seed detects the spill (the pieces on the other
+  // sheet are not connected to the seed's) but cannot replace the sheet test: the dropped pieces'
+  // area belongs to nobody and leaves holes too large to fill.
+  RpdParams no_sheet;
+  no_sheet.sheet_angle = 180.0;
+  const RpdResult comp = restricted_voronoi_diagram(ctx, plate, seeds, no_sheet);
+  const MeshTopology ct = mesh_topology(comp.dual);
+  EXPECT_GT(comp.diagnostics.split_cells, 50u);
+  EXPECT_EQ(ct.non_manifold_edges, 0u);
+  EXPECT_GT(ct.boundary_edges, 100u);
+
+  RpdParams off = no_sheet;
+  off.seed_component_only = false;
   const RpdResult raw = restricted_voronoi_diagram(ctx, plate, seeds, off);
   const MeshTopology rt = mesh_topology(raw.dual);
   EXPECT_GT(raw.diagnostics.dual_duplicates, 50u);   // the same three seeds meet on both sheets

@@ -51,10 +51,10 @@ void run(ConnectivityOptions& o, const std::vector<std::shared_ptr<ParamGroup>>&
   }
   const auto& d = r.diagnostics;
   const auto& t = d.graph_topology;
-  ctx.info("normals: {} component(s), {} flipped ({:.3f} s); poisson: {} faces ({:.3f} s); rvd: {} cell pieces, "
-           "{} raw dual faces ({:.3f} s)",
+  ctx.info("normals: {} component(s), {} flipped ({:.3f} s); poisson: {} faces ({:.3f} s); rvd: {} cell pieces "
+           "({} cells in several pieces, {} pieces dropped), {} raw dual faces ({:.3f} s)",
            d.normals.components, d.normals.flipped, d.seconds_normals, d.poisson.faces, d.seconds_poisson,
-           d.rvd.cell_pieces, d.rvd.dual_raw, d.seconds_rvd);
+           d.rvd.cell_pieces, d.rvd.split_cells, d.rvd.dropped_pieces, d.rvd.dual_raw, d.seconds_rvd);
   ctx.info("graph: {} vertices, {} faces, {} edges, {} component(s); {} boundary, {} non-manifold edges, {} "
            "non-manifold vertices; {} points in no face; repairs: {} non-manifold faces removed, {} holes filled "
            "({} left), {} flips; total {:.3f} s; wrote {}",

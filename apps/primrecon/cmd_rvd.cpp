@@ -83,9 +83,10 @@ void run(RvdOptions& o, const ParamGroup& group) {
   }
   const auto& d = r.diagnostics;
   const MeshTopology t = mesh_topology(r.dual);
-  ctx.info("{} seeds ({} hidden, {} isolated), {} cell pieces; dual: {} faces ({} raw, {} non-manifold removed, "
-           "{} holes filled, {} left), {} boundary / {} non-manifold edges; cells {:.3f} s, repair {:.3f} s; wrote {}{}",
-           d.seeds, r.hidden_seeds.size(), d.isolated_seeds, d.cell_pieces, r.dual.faces.size(), d.dual_raw,
+  ctx.info("{} seeds ({} hidden, {} isolated), {} cell pieces ({} cells in several pieces, {} pieces dropped); "
+           "dual: {} faces ({} raw, {} non-manifold removed, {} holes filled, {} left), {} boundary / {} non-manifold edges; cells {:.3f} s, repair {:.3f} s; wrote {}{}",
+           d.seeds, r.hidden_seeds.size(), d.isolated_seeds, d.cell_pieces, d.split_cells, d.dropped_pieces,
+           r.dual.faces.size(), d.dual_raw,
            d.nonmanifold_removed + d.nonmanifold_vertex_removed, d.holes_filled, d.holes_left, t.boundary_edges,
            t.non_manifold_edges, d.seconds_cells, d.seconds_repair, o.out, o.cells.empty() ? "" : " and " + o.cells);
 }

@@ -14,6 +14,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <unordered_map>
 
 namespace primrecon {
 namespace {
@@ -60,8 +62,19 @@ struct DualTri {
   Vec3 witness;
 };
 
+// One non-empty (seed, surface triangle) polygon: which triangle edges it has an edge on (bit e:
+// edge e, from corner e to corner e + 1) and its area, for the connected components of the cell.
+struct Piece {
+  int seed;
+  int face;
+  unsigned char edges;
+  double area;
+  bool operator<(const Piece& o) const { return seed != o.seed ? seed < o.seed : face < o.face; }
+};
+
 struct ChunkOut {
   std::vector<DualTri> tris;
+  std::vector<Piece> pieces_list;
   std::vector<RestrictedCell> cells;
   std::size_t pieces = 0, degenerate = 0, uncovered = 0;
   ClipStats stats;
@@ -143,6 +156,13 @@ void process_face(const TriangleMesh& surface, std::size_t f, const SeedSet& see
     if (poly.empty()) continue;
     ++out.pieces;
     has_cell[std::size_t(i)].store(1, std::memory_order_relaxed);
+    Piece piece{i, int(f), 0, 0.0};
+    for (std::size_t t = 0; t < poly.size(); ++t) {
+      if (!is_bisector(poly[t].next)) piece.edges |= (unsigned char)(1u << edge_of(poly[t].next));
+      piece.area += (poly[t].x - poly[0].x).cross(poly[(t + 1) % poly.size()].x - poly[0].x).norm();
+    }
+    piece.area *= 0.5;
+    out.pieces_list.push_back(piece);
     for (const PolyVertex& v : poly) {
       if (is_bisector(v.next) && std::find(queue.begin(), queue.end(), v.next) == queue.end())
         queue.push_back(v.next);
@@ -161,6 +181,194 @@ void process_face(const TriangleMesh& surface, std::size_t f, const SeedSet& see
   }
 }
 
+// Each seed's restricted cell can fall apart into several pieces on a coarse or curved surface
+// (a cell reaching over a ridge, or round a thin feature, onto triangles where another seed's
+// cell cuts it in two). Such a cell is not a disc and its dual is not a manifold. As geogram does
+// for its restricted Delaunay triangulation, only the connected component that holds the seed is
+// kept: pieces (seed, f) and (seed, g) are connected when f and g share a surface edge that both
+// polygons have an edge on. The component on the seed's own triangle (the one it projects to)
+// stays; when that triangle holds no piece (a power cell that misses its seed), the largest by
+// area. `pieces` is sorted by (seed, face); returns, per piece, whether it is dropped.
+struct ComponentCounts {
+  std::size_t split_seeds = 0, dropped_pieces = 0;
+  double dropped_area = 0.0;
+};
+
+std::vector<char> seed_components(Context& ctx, const TriangleMesh& surface, const std::vector<Piece>& pieces,
+                                  const std::vector<std::size_t>& seed_begin, const std::vector<int>& seed_face,
+                                  ComponentCounts& counts) {
+  std::vector<char> dropped(pieces.size(), 0);
+  // Faces around each surface vertex (CSR), to find the triangle across an edge.
+  const std::size_t nv = surface.vertices.size();
+  std::vector<int> vf_start(nv + 1, 0);
+  for (const Triangle& t : surface.faces)
+    for (int v : t) ++vf_start[std::size_t(v) + 1];
+  for (std::size_t v = 0; v < nv; ++v) vf_start[v + 1] += vf_start[v];
+  std::vector<int> vf(static_cast<std::size_t>(vf_start[nv]));
+  {
+    std::vector<int> fill(vf_start.begin(), vf_start.end() - 1);
+    for (std::size_t f = 0; f < surface.faces.size(); ++f)
+      for (int v : surface.faces[f]) vf[std::size_t(fill[std::size_t(v)]++)] = int(f);
+  }
+  const std::size_t n_seeds = seed_begin.size() - 1;
+  constexpr std::size_t chunk = 4096;
+  std::vector<ComponentCounts> chunk_counts((n_seeds + chunk - 1) / chunk);
+  parallel_for(ctx, chunk_counts.size(), [&](std::size_t c) {
+    std::vector<int> parent;
+    std::vector<double> comp_area;
+    ComponentCounts& cc = chunk_counts[c];
+    const std::size_t end = std::min(n_seeds, (c + 1) * chunk);
+    for (std::size_t s = c * chunk; s < end; ++s) {
+      const std::size_t b = seed_begin[s], e = seed_begin[s + 1], m = e - b;
+      if (m < 2) continue;
+      parent.resize(m);
+      for (std::size_t k = 0; k < m; ++k) parent[k] = int(k);
+      auto find = [&](int x) {
+        while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)] = parent[std::size_t(parent[std::size_t(x)])];
+        return x;
+      };
+      auto local = [&](int face) -> long {
+        const auto it = std::lower_bound(pieces.begin() + long(b), pieces.begin() + long(e), Piece{int(s), face, 0, 0.0});
+        return it != pieces.begin() + long(e) && it->face == face ? long(it - pieces.begin() - long(b)) : -1;
+      };
+      for (std::size_t k = 0; k < m; ++k) {
+        const Piece& pc = pieces[b + k];
+        const Triangle& tf = surface.faces[std::size_t(pc.face)];
+        for (int t = 0; t < 3; ++t) {
+          if (!(pc.edges & (1u << t))) continue;
+          const int u = tf[t], v = tf[(t + 1) % 3];
+          for (int q = vf_start[std::size_t(u)]; q < vf_start[std::size_t(u) + 1]; ++q) {
+            const int g = vf[std::size_t(q)];
+            if (g == pc.face) continue;
+            const Triangle& tg = surface.faces[std::size_t(g)];
+            int eg = -1;
+            for (int r = 0; r < 3; ++r) {
+              const int x = tg[r], y = tg[(r + 1) % 3];
+              if ((x == u && y == v) || (x == v && y == u)) eg = r;
+            }
+            if (eg < 0) continue;
+            const long lg = local(g);
+            if (lg < 0 || !(pieces[b + std::size_t(lg)].edges & (1u << eg))) continue;
+            parent[std::size_t(find(int(k)))] = find(int(lg));
+          }
+        }
+      }
+      int keep = -1;
+      if (seed_face[s] >= 0) {
+        const long ls = local(seed_face[s]);
+        if (ls >= 0) keep = find(int(ls));
+      }
+      comp_area.assign(m, 0.0);
+      bool split = false;
+      for (std::size_t k = 0; k < m; ++k) {
+        comp_area[std::size_t(find(int(k)))] += pieces[b + k].area;
+        if (find(int(k)) != find(0)) split = true;
+      }
+      if (!split) continue;
+      ++cc.split_seeds;
+      if (keep < 0) keep = int(std::max_element(comp_area.begin(), comp_area.end()) - comp_area.begin());
+      for (std::size_t k = 0; k < m; ++k)
+        if (find(int(k)) != keep) {
+          dropped[b + k] = 1;
+          ++cc.dropped_pieces;
+          cc.dropped_area += pieces[b + k].area;
+        }
+    }
+  }, 1);
+  for (const ComponentCounts& cc : chunk_counts) {
+    counts.split_seeds += cc.split_seeds;
+    counts.dropped_pieces += cc.dropped_pieces;
+    counts.dropped_area += cc.dropped_area;
+  }
+  return dropped;
+}
+
+// A restricted cell with only two neighbours j, k (a small cell folded over a sharp edge: its
+// boundary is one arc against j and one against k, on the two sides of the edge) meets both at
+// two points, so its dual is the pair (i, j, k), (i, k, j): a "pillow" that no manifold holds,
+// and the repair used to drop it and leave seed i isolated (the one isolated seed of fandisk at
+// 50k). Such a cell cuts the j-k boundary in two, i.e. seed i lies on the dual edge (j, k): split
+// that edge at i. `faces` holds each pillow once (the duplicate already dropped); a pillow whose
+// seeds are in no other configuration than this one (i in no other face, edge (j, k) in exactly
+// one other face each way) is split, others are left to the repair. Returns the seeds inserted.
+std::size_t insert_pinched_seeds(std::vector<Triangle>& faces, const std::vector<Triangle>& pillows) {
+  auto edge_key = [](int a, int b) {
+    return (std::uint64_t(std::uint32_t(std::min(a, b))) << 32) | std::uint32_t(std::max(a, b));
+  };
+  std::unordered_map<int, int> valence;       // pillow seeds -> faces holding them
+  for (const Triangle& t : pillows)
+    for (int v : t) valence[v] = 0;
+  for (const Triangle& t : faces)
+    for (int v : t)
+      if (auto it = valence.find(v); it != valence.end()) ++it->second;
+  struct Split {
+    std::size_t pillow_face = 0;
+    int p = -1, q = -1, r = -1;
+    long forward = -1, backward = -1;  // faces traversing q -> r and r -> q
+    int count = 0;
+  };
+  std::unordered_map<std::uint64_t, Split> splits;  // by edge (q, r)
+  for (const Triangle& pl : pillows) {
+    for (int c = 0; c < 3; ++c) {
+      const int p = pl[c];
+      if (valence[p] != 1) continue;
+      Split s;
+      s.p = p;
+      s.q = pl[(c + 1) % 3];
+      s.r = pl[(c + 2) % 3];
+      splits.emplace(edge_key(s.q, s.r), s);
+      break;
+    }
+  }
+  if (splits.empty()) return 0;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const Triangle& t = faces[f];
+    for (int e = 0; e < 3; ++e) {
+      const int a = t[e], b = t[(e + 1) % 3], c = t[(e + 2) % 3];
+      auto it = splits.find(edge_key(a, b));
+      if (it == splits.end()) continue;
+      Split& s = it->second;
+      ++s.count;
+      if (c == s.p) {
+        s.pillow_face = f;
+      } else if (a == s.q) {
+        s.forward = long(f);
+      } else {
+        s.backward = long(f);
+      }
+    }
+  }
+  std::size_t inserted = 0;
+  std::vector<char> remove(faces.size(), 0);
+  std::vector<Triangle> added;
+  std::vector<std::pair<std::uint64_t, Split>> ordered(splits.begin(), splits.end());
+  std::sort(ordered.begin(), ordered.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  for (const auto& [key, s] : ordered) {
+    if (s.count != 3 || s.forward < 0 || s.backward < 0) continue;
+    const auto fw = std::size_t(s.forward), bw = std::size_t(s.backward);
+    if (remove[fw] || remove[bw] || remove[s.pillow_face]) continue;
+    auto apex = [&](std::size_t f) {
+      for (int v : faces[f])
+        if (v != s.q && v != s.r) return v;
+      return -1;
+    };
+    const int a = apex(fw), b = apex(bw);
+    if (a == b || a == s.p || b == s.p) continue;
+    remove[fw] = remove[bw] = remove[s.pillow_face] = 1;
+    added.push_back({s.q, s.p, a});
+    added.push_back({s.p, s.r, a});
+    added.push_back({s.r, s.p, b});
+    added.push_back({s.p, s.q, b});
+    ++inserted;
+  }
+  std::size_t w = 0;
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    if (!remove[f]) faces[w++] = faces[f];
+  faces.resize(w);
+  faces.insert(faces.end(), added.begin(), added.end());
+  return inserted;
+}
+
 }  // namespace
 
 RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, const std::vector<Vec3>& seeds,
@@ -174,9 +382,9 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   auto t0 = Clock::now();
   const bool sheets = params.sheet_angle < 180.0;
   std::vector<Vec3> positions, seed_normals;
-  if (params.project_seeds || sheets) {
+  std::vector<int> face(seeds.size(), -1);  // surface triangle each seed projects to (-1: not computed)
+  if (params.project_seeds || sheets || params.seed_component_only) {
     std::vector<double> dist;
-    std::vector<int> face;
     std::vector<Vec3> projected = closest_points(ctx, surface, seeds, dist, face);
     if (params.project_seeds) {
       const double tol = 1e-12 * bounding_box(surface.vertices).diagonal();
@@ -233,7 +441,55 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   }
 
   std::vector<DualTri> tris;
+  // Pieces by seed (counting sort; chunks are in face order, so each seed's run is in face order).
+  std::vector<std::size_t> seed_begin(seeds.size() + 1, 0);
+  for (const ChunkOut& o : outs)
+    for (const Piece& pc : o.pieces_list) ++seed_begin[std::size_t(pc.seed) + 1];
+  for (std::size_t i = 0; i < seeds.size(); ++i) seed_begin[i + 1] += seed_begin[i];
+  std::vector<Piece> pieces(seed_begin.back());
+  {
+    std::vector<std::size_t> fill(seed_begin.begin(), seed_begin.end() - 1);
+    for (ChunkOut& o : outs) {
+      for (const Piece& pc : o.pieces_list) pieces[fill[std::size_t(pc.seed)]++] = pc;
+      std::vector<Piece>().swap(o.pieces_list);
+    }
+  }
+  std::vector<char> dropped;
+  std::vector<char> seed_dropped;
+  if (params.seed_component_only) {
+    ComponentCounts cc;
+    dropped = seed_components(ctx, surface, pieces, seed_begin, face, cc);
+    diag.split_cells = cc.split_seeds;
+    diag.dropped_pieces = cc.dropped_pieces;
+    diag.dropped_area = cc.dropped_area;
+    seed_dropped.assign(seeds.size(), 0);
+    for (std::size_t q = 0; q < pieces.size(); ++q)
+      if (dropped[q]) seed_dropped[std::size_t(pieces[q].seed)] = 1;
+  }
+  auto piece_dropped = [&](int s, int f) {
+    if (seed_dropped.empty() || !seed_dropped[std::size_t(s)]) return false;
+    const auto b = pieces.begin() + long(seed_begin[std::size_t(s)]), e = pieces.begin() + long(seed_begin[std::size_t(s) + 1]);
+    const auto it = std::lower_bound(b, e, Piece{s, f, 0, 0.0});
+    return it != e && it->face == f && dropped[std::size_t(it - pieces.begin())];
+  };
   for (ChunkOut& o : outs) {
+    if (!seed_dropped.empty()) {
+      std::size_t w = 0;
+      for (const DualTri& t : o.tris)
+        if (!piece_dropped(t.t[0], t.face) && !piece_dropped(t.t[1], t.face) && !piece_dropped(t.t[2], t.face))
+          o.tris[w++] = t;
+      diag.dual_dropped += o.tris.size() - w;
+      o.tris.resize(w);
+      if (params.keep_cells) {
+        w = 0;
+        for (std::size_t r = 0; r < o.cells.size(); ++r) {
+          if (piece_dropped(o.cells[r].seed, o.cells[r].surface_face)) continue;
+          if (w != r) o.cells[w] = std::move(o.cells[r]);  // never self-move: it would empty the polygon
+          ++w;
+        }
+        o.cells.resize(w);
+      }
+    }
     diag.cell_pieces += o.pieces;
     diag.degenerate_faces += o.degenerate;
     diag.uncovered_faces += o.uncovered;
@@ -256,10 +512,17 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
     if (ka != kb) return ka < kb;
     return a.face < b.face;
   });
+  std::vector<Triangle> pillows;
   {
     std::size_t w = 0;
     for (std::size_t r = 0; r < tris.size(); ++r) {
-      if (w > 0 && set_key(tris[w - 1].t) == set_key(tris[r].t)) continue;
+      if (w > 0 && set_key(tris[w - 1].t) == set_key(tris[r].t)) {
+        // Same three seeds met with opposite orientations: the two ends of a cell folded over a
+        // sharp edge with only two neighbours (see insert_pinched_seeds).
+        if (tris[w - 1].t[1] != tris[r].t[1] && (pillows.empty() || pillows.back() != tris[w - 1].t))
+          pillows.push_back(tris[w - 1].t);
+        continue;
+      }
       tris[w++] = tris[r];
     }
     diag.dual_duplicates = tris.size() - w;
@@ -280,11 +543,13 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
     });
   for (std::size_t i = 0; i < seeds.size(); ++i)
     if (!has_cell[i].load(std::memory_order_relaxed)) result.hidden_seeds.push_back(int(i));
+  std::vector<Piece>().swap(pieces);
   diag.seconds_cells = seconds_since(t0);
 
   t0 = Clock::now();
   result.dual.vertices = seeds;
   result.dual.faces = result.rdt;
+  if (params.repair && !pillows.empty()) diag.pinched_seeds_inserted = insert_pinched_seeds(result.dual.faces, pillows);
   if (params.repair) {
     RepairCounts rc;
     rpd_detail::repair_dual(ctx, result.dual.faces, positions, params.max_hole_edges, rc);

@@ -28,6 +28,11 @@ struct RpdParams {
   // projection. Without it the cells of seeds on one sheet of a thin wall spill onto the other
   // sheet and the dual connects the two; 120 keeps every convex sharp edge down to 60 degrees.
   double sheet_angle = 120.0;
+  // Keep only the connected component of each restricted cell that holds its seed (default
+  // true, as geogram does): on coarse or sharply curved surfaces a cell can fall apart into
+  // pieces that are not discs, and their triangles make the dual non-manifold. The dropped
+  // pieces' area is left to the neighbouring cells' triangles and the hole filling.
+  bool seed_component_only = true;
   // Keep the clipped cell polygons in RpdResult::cells, for export or inspection (default false;
   // costs memory proportional to the number of cell pieces).
   bool keep_cells = false;
@@ -42,6 +47,7 @@ struct RpdParams {
     v.field("neighbours", neighbours, "candidate neighbour seeds per seed (count; more fetched when needed)");
     v.field("project_seeds", project_seeds, "project seeds onto the surface before building cells");
     v.field("sheet_angle", sheet_angle, "max angle between a seed's surface normal and a triangle it competes on (degrees; 180 = off)");
+    v.field("seed_component_only", seed_component_only, "keep only the connected piece of each cell that holds its seed");
     v.field("keep_cells", keep_cells, "keep the restricted cell polygons in the result");
     v.field("repair", repair, "repair the dual into a closed, oriented 2-manifold");
     v.field("max_hole_edges", max_hole_edges, "largest hole filled by the repair (boundary edges)");
@@ -68,8 +74,14 @@ struct RpdDiagnostics {
   std::size_t exact_fallbacks = 0;          // predicate evaluations the floating-point filter could not decide
   std::size_t perturbed_ties = 0;           // exact ties decided by the symbolic perturbation
 
+  std::size_t split_cells = 0;               // seeds whose restricted cell has several connected components
+  std::size_t dropped_pieces = 0;            // cell pieces outside their seed's component, dropped
+  double dropped_area = 0.0;                 // their total area (surface units squared)
+  std::size_t dual_dropped = 0;              // restricted Delaunay triangles of dropped pieces
+
   std::size_t dual_raw = 0;                 // restricted Delaunay triangles found (before any repair)
   std::size_t dual_duplicates = 0;          // triangles on the same three seeds found twice, dropped
+  std::size_t pinched_seeds_inserted = 0;    // two-neighbour cells: seed inserted on the dual edge of its neighbours
   std::size_t nonmanifold_removed = 0;      // triangles removed at edges with more than two faces
   std::size_t nonmanifold_vertex_removed = 0;  // triangles removed to split non-manifold vertices
   std::size_t holes_filled = 0;
@@ -88,9 +100,10 @@ struct RpdResult {
   // triangulation, oriented like the surface's faces (outward for an outward-oriented surface).
   TriangleMesh dual;
   // Non-empty pieces of the restricted cells, sorted by (seed, surface_face); only when
-  // RpdParams::keep_cells.
+  // RpdParams::keep_cells. With seed_component_only, the dropped pieces are not listed.
   std::vector<RestrictedCell> cells;
-  // The restricted Delaunay triangles as found, before repair (duplicates dropped, sorted), each
+  // The restricted Delaunay triangles as found, before repair (duplicates and those of dropped
+  // cell pieces removed, sorted), each
   // with its witness: the point of surface face rdt_face[t] where the three cells meet, at equal
   // power distance from the three (projected) seeds.
   std::vector<Triangle> rdt;
