@@ -162,11 +162,11 @@ int main(int argc, char** argv) {
                 d.dual_raw, res.dual.faces.size(), d.nonmanifold_removed + d.nonmanifold_vertex_removed,
                 d.holes_filled, d.hole_triangles_added, d.holes_left, topo.closed_manifold() ? "yes" : "NO");
     std::printf("#   exact fallbacks %zu, ties %zu, refetches %zu, hidden %zu, isolated %zu, flips %zu, "
-                "boundary %zu, nm edges %zu, nm vertices %zu, euler %ld, split cells %zu, dropped pieces %zu, pinched %zu\n",
+                "boundary %zu, nm edges %zu, nm vertices %zu, euler %ld, split cells %zu, dropped pieces %zu, pinched %zu, isolated inserted %zu\n",
                 d.exact_fallbacks, d.perturbed_ties, d.neighbour_refetches, res.hidden_seeds.size(), d.isolated_seeds,
                 d.orientation_flips, topo.boundary_edges, topo.non_manifold_edges, topo.non_manifold_vertices,
                 long(res.dual.vertices.size()) - long(topo.edges) + long(res.dual.faces.size()), d.split_cells,
-                d.dropped_pieces, d.pinched_seeds_inserted);
+                d.dropped_pieces, d.pinched_seeds_inserted, d.isolated_inserted);
     if (std::getenv("BENCH_RPD_DEBUG")) {
       std::vector<int> in_dual(n, 0), in_rdt(n, 0);
       for (const Triangle& t : res.dual.faces)

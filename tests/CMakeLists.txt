@@ -28,6 +28,7 @@ primrecon_test(test_denoise SOURCES test_denoise.cpp LIBS primrecon::denoise pri
 primrecon_test(test_eval SOURCES test_eval.cpp LIBS primrecon::eval)
 primrecon_test(test_eval_segmentation SOURCES test_eval_segmentation.cpp LIBS primrecon::eval)
 primrecon_test(test_rpd_repair SOURCES test_rpd_repair.cpp LIBS primrecon::rpd)
+primrecon_test(test_rpd_parts SOURCES test_rpd_parts.cpp LIBS primrecon::rpd primrecon::io)
 primrecon_test(test_synth SOURCES test_synth.cpp LIBS primrecon::synth)
 primrecon_test(test_synth_copies SOURCES test_synth_copies.cpp LIBS primrecon::synth)
 primrecon_test(test_eval_cli SOURCES test_eval_cli.cpp LIBS primrecon::eval primrecon::io)

@@ -57,10 +57,11 @@ void run(ConnectivityOptions& o, const std::vector<std::shared_ptr<ParamGroup>>&
            d.rvd.cell_pieces, d.rvd.split_cells, d.rvd.dropped_pieces, d.rvd.dual_raw, d.seconds_rvd);
   ctx.info("graph: {} vertices, {} faces, {} edges, {} component(s); {} boundary, {} non-manifold edges, {} "
            "non-manifold vertices; {} points in no face; repairs: {} non-manifold faces removed, {} holes filled "
-           "({} left), {} flips; total {:.3f} s; wrote {}",
+           "({} left), {} flips, {} points inserted; total {:.3f} s; wrote {}",
            r.graph.vertices.size(), r.graph.faces.size(), t.edges, t.components, t.boundary_edges, t.non_manifold_edges,
            t.non_manifold_vertices, d.hidden_points, d.rvd.nonmanifold_removed + d.rvd.nonmanifold_vertex_removed,
-           d.rvd.holes_filled, d.rvd.holes_left, d.rvd.orientation_flips, d.seconds_total, fmt::join(written, ", "));
+           d.rvd.holes_filled, d.rvd.holes_left, d.rvd.orientation_flips,
+           d.rvd.pinched_seeds_inserted + d.rvd.isolated_inserted, d.seconds_total, fmt::join(written, ", "));
   if (!t.closed_manifold()) ctx.warn("the point graph is not a closed 2-manifold");
 }
 

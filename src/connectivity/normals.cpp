@@ -106,11 +106,26 @@ struct Graph {
   std::size_t degree(std::size_t i) const { return start[i + 1] - start[i]; }
 };
 
-Graph symmetric_knn_graph(Context& ctx, const std::vector<Vec3>& points, int k) {
+// `pca_table`, when given, is the PCA's kNN table of the same points (self included, sorted by
+// distance, k > this k): its first k other points are the k nearest, so no second tree or search.
+Graph symmetric_knn_graph(Context& ctx, const std::vector<Vec3>& points, int k, const KnnTable* pca_table) {
   k = std::min<int>(k, int(points.size()) - 1);
-  KdTree tree(points);
-  const KnnTable t = tree.knn_self(ctx, k);
+  KnnTable t;
   const std::size_t n = points.size();
+  if (pca_table && pca_table->k > k && pca_table->index.size() == n * std::size_t(pca_table->k)) {
+    t.k = k;
+    t.index.assign(n * std::size_t(k), -1);
+    parallel_for(ctx, n, [&](std::size_t i) {
+      const int* row = pca_table->row(i);
+      std::size_t out = i * std::size_t(k);
+      const std::size_t end = out + std::size_t(k);
+      for (int c = 0; c < pca_table->k && out < end; ++c)
+        if (row[c] >= 0 && std::size_t(row[c]) != i) t.index[out++] = row[c];
+    }, 1024);
+  } else {
+    KdTree tree(points);
+    t = tree.knn_self(ctx, k);
+  }
   std::vector<std::size_t> deg(n, 0);
   for (std::size_t i = 0; i < n; ++i)
     for (int c = 0; c < k; ++c) {
@@ -278,8 +293,10 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
 
 }  // namespace
 
-std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params,
-                              double spacing, std::vector<double>* planarity) {
+namespace {
+
+std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params,
+                                   double spacing, std::vector<double>* planarity, KnnTable* table_out) {
   check_params(params);
   check_points(points);
   const std::size_t n = points.size();
@@ -312,7 +329,8 @@ std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, con
   // stays an ordinary PCA of the k nearest.
   const int k = std::min<int>(params.k, int(n));
   const int k0 = std::min(k, 10);
-  const KnnTable t = tree.knn_all(ctx, points, k);
+  KnnTable table = tree.knn_all(ctx, points, k);
+  const KnnTable& t = table;
   std::vector<double> res(n);
   parallel_for(ctx, n, [&](std::size_t i) { res[i] = fit_plane(points, t.row(i), std::size_t(k0)).residual; });
   std::nth_element(res.begin(), res.begin() + long(n / 2), res.end());
@@ -345,11 +363,12 @@ std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, con
     progress.advance();
   });
   progress.done();
+  if (table_out) *table_out = std::move(table);
   return normals;
 }
 
-void orient_normals(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
-                    const NormalParams& params, NormalsDiagnostics* diag_out) {
+void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
+                 const NormalParams& params, NormalsDiagnostics* diag_out, const KnnTable* pca_table) {
   check_params(params);
   check_points(points);
   if (normals.size() != points.size())
@@ -362,7 +381,7 @@ void orient_normals(Context& ctx, const std::vector<Vec3>& points, std::vector<V
   const Method method = params.orientation == "bfs" ? Method::bfs
                         : params.orientation == "hoppe" ? Method::hoppe
                                                         : Method::mst;
-  const Graph g = symmetric_knn_graph(ctx, points, params.orient_k);
+  const Graph g = symmetric_knn_graph(ctx, points, params.orient_k, pca_table);
   const auto comps = components(g);
   diag.components = comps.size();
   // The mirrored rule needs edge directions that noise does not dominate: use the centroids of
@@ -400,6 +419,18 @@ void orient_normals(Context& ctx, const std::vector<Vec3>& points, std::vector<V
   diag.orient_seconds = seconds_since(t0);
 }
 
+}  // namespace
+
+std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params,
+                              double spacing, std::vector<double>* planarity) {
+  return pca_normals_impl(ctx, points, params, spacing, planarity, nullptr);
+}
+
+void orient_normals(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
+                    const NormalParams& params, NormalsDiagnostics* diag_out) {
+  orient_impl(ctx, points, normals, params, diag_out, nullptr);
+}
+
 NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params) {
   check_params(params);
   check_points(points);
@@ -407,9 +438,10 @@ NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, co
   r.diagnostics.points = points.size();
   const auto t0 = std::chrono::steady_clock::now();
   if (params.radius > 0) r.diagnostics.spacing = average_spacing(ctx, points);
-  r.normals = pca_normals(ctx, points, params, r.diagnostics.spacing, &r.planarity);
+  KnnTable table;  // reused by the orientation graph (empty with radius neighbourhoods)
+  r.normals = pca_normals_impl(ctx, points, params, r.diagnostics.spacing, &r.planarity, &table);
   r.diagnostics.pca_seconds = seconds_since(t0);
-  orient_normals(ctx, points, r.normals, params, &r.diagnostics);
+  orient_impl(ctx, points, r.normals, params, &r.diagnostics, &table);
   return r;
 }
 

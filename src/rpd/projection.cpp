@@ -9,7 +9,6 @@
 #include <limits>
 
 namespace primrecon::rpd_detail {
-namespace {
 
 // Closest point of triangle (a, b, c) to p, by the Voronoi regions of its features.
 Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
@@ -32,8 +31,6 @@ Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3
   if (!(std::fabs(denom) > 0)) return a;  // zero-area triangle: any corner is as good
   return a + ab * (vb / denom) + ac * (vc / denom);
 }
-
-}  // namespace
 
 std::vector<Vec3> closest_points(Context& ctx, const TriangleMesh& surface, const std::vector<Vec3>& queries,
                                  std::vector<double>& distance, std::vector<int>& face) {

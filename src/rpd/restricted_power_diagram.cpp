@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <unordered_map>
 
 namespace primrecon {
@@ -35,6 +36,8 @@ void validate(const TriangleMesh& surface, const std::vector<Vec3>& seeds, const
     throw InputError(fmt::format("restricted power diagram: {} weights for {} seeds (give one weight per seed, "
                                  "or none for a Voronoi diagram)", weights.size(), seeds.size()));
   if (seeds.size() >= std::size_t(1) << 31) throw InputError("restricted power diagram: too many seeds (max 2^31)");
+  if (surface.faces.size() >= std::size_t(1) << 29)
+    throw InputError("restricted power diagram: too many surface triangles (max 2^29)");
   for (std::size_t i = 0; i < seeds.size(); ++i)
     if (!seeds[i].allFinite()) throw InputError(fmt::format("restricted power diagram: seed {} is not finite", i));
   for (std::size_t i = 0; i < weights.size(); ++i)
@@ -62,15 +65,17 @@ struct DualTri {
   Vec3 witness;
 };
 
-// One non-empty (seed, surface triangle) polygon: which triangle edges it has an edge on (bit e:
-// edge e, from corner e to corner e + 1) and its area, for the connected components of the cell.
+// One non-empty (seed, surface triangle) polygon and which triangle edges it has an edge on (bit
+// e: edge e, from corner e to corner e + 1), for the connected components of the cell. Packed in
+// 8 bytes (face < 2^29, checked): there are about four per seed, 8 M at 1 M seeds.
 struct Piece {
   int seed;
-  int face;
-  unsigned char edges;
-  double area;
-  bool operator<(const Piece& o) const { return seed != o.seed ? seed < o.seed : face < o.face; }
+  unsigned face_edges;  // face << 3 | edge bits
+  int face() const { return int(face_edges >> 3); }
+  unsigned edges() const { return face_edges & 7u; }
+  bool operator<(const Piece& o) const { return seed != o.seed ? seed < o.seed : face_edges < o.face_edges; }
 };
+Piece make_piece(int seed, int face, unsigned edges) { return {seed, (unsigned(face) << 3) | edges}; }
 
 struct ChunkOut {
   std::vector<DualTri> tris;
@@ -156,13 +161,10 @@ void process_face(const TriangleMesh& surface, std::size_t f, const SeedSet& see
     if (poly.empty()) continue;
     ++out.pieces;
     has_cell[std::size_t(i)].store(1, std::memory_order_relaxed);
-    Piece piece{i, int(f), 0, 0.0};
-    for (std::size_t t = 0; t < poly.size(); ++t) {
-      if (!is_bisector(poly[t].next)) piece.edges |= (unsigned char)(1u << edge_of(poly[t].next));
-      piece.area += (poly[t].x - poly[0].x).cross(poly[(t + 1) % poly.size()].x - poly[0].x).norm();
-    }
-    piece.area *= 0.5;
-    out.pieces_list.push_back(piece);
+    unsigned edges = 0;
+    for (const PolyVertex& v : poly)
+      if (!is_bisector(v.next)) edges |= 1u << edge_of(v.next);
+    out.pieces_list.push_back(make_piece(i, int(f), edges));
     for (const PolyVertex& v : poly) {
       if (is_bisector(v.next) && std::find(queue.begin(), queue.end(), v.next) == queue.end())
         queue.push_back(v.next);
@@ -187,11 +189,11 @@ void process_face(const TriangleMesh& surface, std::size_t f, const SeedSet& see
 // for its restricted Delaunay triangulation, only the connected component that holds the seed is
 // kept: pieces (seed, f) and (seed, g) are connected when f and g share a surface edge that both
 // polygons have an edge on. The component on the seed's own triangle (the one it projects to)
-// stays; when that triangle holds no piece (a power cell that misses its seed), the largest by
-// area. `pieces` is sorted by (seed, face); returns, per piece, whether it is dropped.
+// stays; when that triangle holds no piece (a power cell that misses its seed), the one with the
+// most pieces. `pieces` is sorted by (seed, face); returns, per piece, whether it is
+// dropped.
 struct ComponentCounts {
   std::size_t split_seeds = 0, dropped_pieces = 0;
-  double dropped_area = 0.0;
 };
 
 std::vector<char> seed_components(Context& ctx, const TriangleMesh& surface, const std::vector<Piece>& pieces,
@@ -215,7 +217,7 @@ std::vector<char> seed_components(Context& ctx, const TriangleMesh& surface, con
   std::vector<ComponentCounts> chunk_counts((n_seeds + chunk - 1) / chunk);
   parallel_for(ctx, chunk_counts.size(), [&](std::size_t c) {
     std::vector<int> parent;
-    std::vector<double> comp_area;
+    std::vector<int> comp_size;
     ComponentCounts& cc = chunk_counts[c];
     const std::size_t end = std::min(n_seeds, (c + 1) * chunk);
     for (std::size_t s = c * chunk; s < end; ++s) {
@@ -228,18 +230,18 @@ std::vector<char> seed_components(Context& ctx, const TriangleMesh& surface, con
         return x;
       };
       auto local = [&](int face) -> long {
-        const auto it = std::lower_bound(pieces.begin() + long(b), pieces.begin() + long(e), Piece{int(s), face, 0, 0.0});
-        return it != pieces.begin() + long(e) && it->face == face ? long(it - pieces.begin() - long(b)) : -1;
+        const auto it = std::lower_bound(pieces.begin() + long(b), pieces.begin() + long(e), make_piece(int(s), face, 0));
+        return it != pieces.begin() + long(e) && it->face() == face ? long(it - pieces.begin() - long(b)) : -1;
       };
       for (std::size_t k = 0; k < m; ++k) {
         const Piece& pc = pieces[b + k];
-        const Triangle& tf = surface.faces[std::size_t(pc.face)];
+        const Triangle& tf = surface.faces[std::size_t(pc.face())];
         for (int t = 0; t < 3; ++t) {
-          if (!(pc.edges & (1u << t))) continue;
+          if (!(pc.edges() & (1u << t))) continue;
           const int u = tf[t], v = tf[(t + 1) % 3];
           for (int q = vf_start[std::size_t(u)]; q < vf_start[std::size_t(u) + 1]; ++q) {
             const int g = vf[std::size_t(q)];
-            if (g == pc.face) continue;
+            if (g == pc.face()) continue;
             const Triangle& tg = surface.faces[std::size_t(g)];
             int eg = -1;
             for (int r = 0; r < 3; ++r) {
@@ -248,7 +250,7 @@ std::vector<char> seed_components(Context& ctx, const TriangleMesh& surface, con
             }
             if (eg < 0) continue;
             const long lg = local(g);
-            if (lg < 0 || !(pieces[b + std::size_t(lg)].edges & (1u << eg))) continue;
+            if (lg < 0 || !(pieces[b + std::size_t(lg)].edges() & (1u << eg))) continue;
             parent[std::size_t(find(int(k)))] = find(int(lg));
           }
         }
@@ -258,27 +260,25 @@ std::vector<char> seed_components(Context& ctx, const TriangleMesh& surface, con
         const long ls = local(seed_face[s]);
         if (ls >= 0) keep = find(int(ls));
       }
-      comp_area.assign(m, 0.0);
+      comp_size.assign(m, 0);
       bool split = false;
       for (std::size_t k = 0; k < m; ++k) {
-        comp_area[std::size_t(find(int(k)))] += pieces[b + k].area;
+        comp_size[std::size_t(find(int(k)))] += 1;
         if (find(int(k)) != find(0)) split = true;
       }
       if (!split) continue;
       ++cc.split_seeds;
-      if (keep < 0) keep = int(std::max_element(comp_area.begin(), comp_area.end()) - comp_area.begin());
+      if (keep < 0) keep = int(std::max_element(comp_size.begin(), comp_size.end()) - comp_size.begin());
       for (std::size_t k = 0; k < m; ++k)
         if (find(int(k)) != keep) {
           dropped[b + k] = 1;
           ++cc.dropped_pieces;
-          cc.dropped_area += pieces[b + k].area;
         }
     }
   }, 1);
   for (const ComponentCounts& cc : chunk_counts) {
     counts.split_seeds += cc.split_seeds;
     counts.dropped_pieces += cc.dropped_pieces;
-    counts.dropped_area += cc.dropped_area;
   }
   return dropped;
 }
@@ -366,6 +366,56 @@ std::size_t insert_pinched_seeds(std::vector<Triangle>& faces, const std::vector
     if (!remove[f]) faces[w++] = faces[f];
   faces.resize(w);
   faces.insert(faces.end(), added.begin(), added.end());
+  return inserted;
+}
+
+// A seed with a cell that is in no triangle of the repaired dual: a cell with a single neighbour
+// (a cap cut off by one bisector: a seed at a rounded corner with another seed 0.25 spacings
+// away, on box_hole's Poisson surface at 50k), or one whose triangles the repair removed. Every
+// input point must be a vertex of the graph, so the seed is inserted into the nearest dual
+// triangle among those round its nearest seeds (1-to-3 split: the mesh stays a closed, oriented
+// 2-manifold). Returns the seeds inserted.
+std::size_t insert_isolated_seeds(std::vector<Triangle>& faces, const std::vector<Vec3>& positions, const KdTree& tree,
+                                  const std::vector<int>& isolated) {
+  std::unordered_map<int, std::vector<int>> around;  // seed -> faces holding it (near the isolated ones)
+  std::vector<int> near;
+  std::vector<double> sq;
+  for (int i : isolated) {
+    tree.knn(positions[std::size_t(i)], 9, near, sq);
+    for (int j : near) around.emplace(j, std::vector<int>{});
+  }
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    for (int v : faces[f])
+      if (auto it = around.find(v); it != around.end()) it->second.push_back(int(f));
+  std::size_t inserted = 0;
+  for (int i : isolated) {
+    const Vec3& p = positions[std::size_t(i)];
+    tree.knn(p, 9, near, sq);
+    double best = std::numeric_limits<double>::infinity();
+    int best_face = -1;
+    for (int j : near) {
+      for (int f : around[j]) {
+        const Triangle& t = faces[std::size_t(f)];
+        if (t[0] != j && t[1] != j && t[2] != j) continue;  // split since the list was made
+        const double d = (closest_on_triangle(p, positions[std::size_t(t[0])], positions[std::size_t(t[1])],
+                                              positions[std::size_t(t[2])]) - p).squaredNorm();
+        if (d < best || (d == best && f < best_face)) best = d, best_face = f;
+      }
+    }
+    if (best_face < 0) continue;
+    const Triangle t = faces[std::size_t(best_face)];
+    faces[std::size_t(best_face)] = {t[0], t[1], i};
+    faces.push_back({t[1], t[2], i});
+    faces.push_back({t[2], t[0], i});
+    const int nf = int(faces.size());
+    for (int v : {t[0], t[1], t[2], i})
+      if (auto it = around.find(v); it != around.end()) {
+        it->second.push_back(nf - 2);
+        it->second.push_back(nf - 1);
+        if (v == i) it->second.push_back(best_face);
+      }
+    ++inserted;
+  }
   return inserted;
 }
 
@@ -461,7 +511,6 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
     dropped = seed_components(ctx, surface, pieces, seed_begin, face, cc);
     diag.split_cells = cc.split_seeds;
     diag.dropped_pieces = cc.dropped_pieces;
-    diag.dropped_area = cc.dropped_area;
     seed_dropped.assign(seeds.size(), 0);
     for (std::size_t q = 0; q < pieces.size(); ++q)
       if (dropped[q]) seed_dropped[std::size_t(pieces[q].seed)] = 1;
@@ -469,8 +518,8 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   auto piece_dropped = [&](int s, int f) {
     if (seed_dropped.empty() || !seed_dropped[std::size_t(s)]) return false;
     const auto b = pieces.begin() + long(seed_begin[std::size_t(s)]), e = pieces.begin() + long(seed_begin[std::size_t(s) + 1]);
-    const auto it = std::lower_bound(b, e, Piece{s, f, 0, 0.0});
-    return it != e && it->face == f && dropped[std::size_t(it - pieces.begin())];
+    const auto it = std::lower_bound(b, e, make_piece(s, f, 0));
+    return it != e && it->face() == f && dropped[std::size_t(it - pieces.begin())];
   };
   for (ChunkOut& o : outs) {
     if (!seed_dropped.empty()) {
@@ -563,6 +612,16 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   std::vector<char> used(seeds.size(), 0);
   for (const Triangle& t : result.dual.faces)
     for (int v : t) used[std::size_t(v)] = 1;
+  if (params.repair && !result.dual.faces.empty()) {
+    std::vector<int> isolated;
+    for (std::size_t i = 0; i < seeds.size(); ++i)
+      if (!used[i] && has_cell[i].load(std::memory_order_relaxed)) isolated.push_back(int(i));
+    if (!isolated.empty()) {
+      diag.isolated_inserted = insert_isolated_seeds(result.dual.faces, positions, tree, isolated);
+      for (const Triangle& t : result.dual.faces)
+        for (int v : t) used[std::size_t(v)] = 1;
+    }
+  }
   diag.isolated_seeds = std::size_t(std::count(used.begin(), used.end(), 0));
   diag.seconds_repair = seconds_since(t0);
   ctx.report("rpd: done", 1.0);

@@ -76,7 +76,6 @@ struct RpdDiagnostics {
 
   std::size_t split_cells = 0;               // seeds whose restricted cell has several connected components
   std::size_t dropped_pieces = 0;            // cell pieces outside their seed's component, dropped
-  double dropped_area = 0.0;                 // their total area (surface units squared)
   std::size_t dual_dropped = 0;              // restricted Delaunay triangles of dropped pieces
 
   std::size_t dual_raw = 0;                 // restricted Delaunay triangles found (before any repair)
@@ -88,6 +87,7 @@ struct RpdDiagnostics {
   std::size_t hole_triangles_added = 0;
   std::size_t holes_left = 0;               // boundary loops too large (or impossible) to fill
   std::size_t orientation_flips = 0;        // triangles re-oriented to agree with their component
+  std::size_t isolated_inserted = 0;         // seeds with a cell but in no repaired triangle, split into the nearest one
   std::size_t isolated_seeds = 0;           // seeds in no triangle of the final dual (includes hidden ones)
 
   double seconds_projection = 0.0;

@@ -47,10 +47,13 @@ KdTree& KdTree::operator=(KdTree&& o) noexcept {
 
 void KdTree::knn(const Vec3& q, int k, std::vector<int>& index, std::vector<double>& sq_distance) const {
   const std::size_t kk = std::min<std::size_t>(std::size_t(std::max(k, 0)), points_.size());
-  std::vector<unsigned> idx(kk);
+  // nanoflann writes unsigned indices straight into `index` (int and unsigned may alias, and
+  // indices are < 2^31): no temporary per query.
+  index.resize(kk);
   sq_distance.resize(kk);
-  const std::size_t found = kk ? impl_->index.knnSearch(q.data(), kk, idx.data(), sq_distance.data()) : 0;
-  index.assign(idx.begin(), idx.begin() + long(found));
+  const std::size_t found =
+      kk ? impl_->index.knnSearch(q.data(), kk, reinterpret_cast<unsigned*>(index.data()), sq_distance.data()) : 0;
+  index.resize(found);
   sq_distance.resize(found);
 }
 

@@ -1,0 +1,80 @@
+// The restricted Voronoi diagram of 50k seeds sampled on real CAD meshes (data/), which are also the
+// surface: the coarse facets of screw.off make cells that fall apart (not discs), and fandisk.off
+// has a two-neighbour cell folded over a sharp edge. The dual must be a closed 2-manifold that
+// uses every seed, with the Euler characteristic of the part.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "core/mesh_topology.hpp"
+#include "core/random.hpp"
+#include "io/io.hpp"
+#include "rpd/restricted_power_diagram.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+
+namespace primrecon {
+namespace {
+
+const std::string repo_data = PRIMRECON_TEST_DATA "/../../data/";
+
+std::vector<Vec3> mesh_seeds(const TriangleMesh& m, std::size_t n, std::uint64_t seed) {
+  std::vector<double> cum;
+  double total = 0;
+  for (const Triangle& f : m.faces) {
+    const Vec3& a = m.vertices[std::size_t(f[0])];
+    total += 0.5 * (m.vertices[std::size_t(f[1])] - a).cross(m.vertices[std::size_t(f[2])] - a).norm();
+    cum.push_back(total);
+  }
+  Rng rng = make_rng(seed);
+  std::vector<Vec3> s;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t f = std::size_t(std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
+    const Triangle& t = m.faces[std::min(f, m.faces.size() - 1)];
+    double u = uniform01(rng), v = uniform01(rng);
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    const Vec3& a = m.vertices[std::size_t(t[0])];
+    s.push_back(a + u * (m.vertices[std::size_t(t[1])] - a) + v * (m.vertices[std::size_t(t[2])] - a));
+  }
+  return s;
+}
+
+struct Case {
+  const char* file;
+  long euler;
+  bool split_cells;   // expects cells in several pieces
+  bool pinched;       // expects two-neighbour cells
+};
+
+TEST(RpdParts, DualOfSeedsOnCadMeshesIsClosedAndUsesEverySeed) {
+  for (const Case& c : {Case{"brep/tessellated/screw.off", 2, true, false}, Case{"meshes/fandisk.off", 2, false, true}}) {
+    SCOPED_TRACE(c.file);
+    const TriangleMesh mesh = io::read_mesh(repo_data + c.file);
+    const std::vector<Vec3> seeds = mesh_seeds(mesh, 50000, 42);  // bench_rpd --mesh's seeds
+    Context ctx;
+    const RpdResult res = restricted_voronoi_diagram(ctx, mesh, seeds, {});
+    const MeshTopology t = mesh_topology(res.dual);
+    EXPECT_TRUE(t.closed_manifold()) << "boundary " << t.boundary_edges << " nm " << t.non_manifold_edges << " nmv "
+                                     << t.non_manifold_vertices << " inconsistent " << t.inconsistent_edges;
+    EXPECT_EQ(res.diagnostics.isolated_seeds, 0u);
+    EXPECT_EQ(t.components, 1u);
+    EXPECT_EQ(long(seeds.size()) - long(t.edges) + long(res.dual.faces.size()), c.euler);
+    if (c.split_cells) {
+      EXPECT_GT(res.diagnostics.split_cells, 10u);
+    }
+    if (c.pinched) {
+      EXPECT_GT(res.diagnostics.pinched_seeds_inserted + res.diagnostics.isolated_inserted, 0u);
+    }
+
+    // Without the connected-component rule screw's dual cannot be closed.
+    if (c.split_cells) {
+      RpdParams all;
+      all.seed_component_only = false;
+      const RpdResult raw = restricted_voronoi_diagram(ctx, mesh, seeds, all);
+      EXPECT_GT(mesh_topology(raw.dual).boundary_edges, 0u);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace primrecon
