@@ -272,6 +272,23 @@ TEST(Rpd, HiddenAndDuplicateSeedsAreReported) {
   EXPECT_EQ(topo.isolated_vertices, 2u);
 }
 
+// Without weights a cell is empty only when two seeds project to the same surface point; the
+// hidden one is still an input point and is inserted into the nearest dual triangle.
+TEST(Rpd, DuplicateSeedOfAVoronoiDiagramIsInserted) {
+  const TriangleMesh surface = icosphere(3);
+  std::vector<Vec3> seeds = sphere_seeds(400, 0.0, 9);
+  seeds.push_back(seeds[3]);
+  Context ctx;
+  const RpdResult res = restricted_voronoi_diagram(ctx, surface, seeds, {});
+  EXPECT_EQ(res.hidden_seeds, (std::vector<int>{400}));
+  EXPECT_EQ(res.diagnostics.isolated_seeds, 0u);
+  EXPECT_EQ(res.diagnostics.isolated_inserted, 1u);
+  const MeshTopology topo = mesh_topology(res.dual);
+  EXPECT_TRUE(topo.closed_manifold());
+  EXPECT_EQ(topo.isolated_vertices, 0u);
+  EXPECT_EQ(long(seeds.size()) - long(topo.edges) + long(res.dual.faces.size()), 2);
+}
+
 TEST(Rpd, WeightsChangeTheDual) {
   const TriangleMesh surface = icosphere(3);
   const std::vector<Vec3> seeds = sphere_seeds(500, 0.0, 21);

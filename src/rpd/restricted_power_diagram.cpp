@@ -369,9 +369,10 @@ std::size_t insert_pinched_seeds(std::vector<Triangle>& faces, const std::vector
   return inserted;
 }
 
-// A seed with a cell that is in no triangle of the repaired dual: a cell with a single neighbour
-// (a cap cut off by one bisector: a seed at a rounded corner with another seed 0.25 spacings
-// away, on box_hole's Poisson surface at 50k), or one whose triangles the repair removed. Every
+// A seed in no triangle of the repaired dual: a cell with a single neighbour, one whose triangles
+// the repair removed, or (without weights) a seed whose projection coincides with another's (on
+// box_hole's Poisson surface at 50k, two seeds 0.25 spacings apart at a corner project to the same
+// mesh vertex). Every
 // input point must be a vertex of the graph, so the seed is inserted into the nearest dual
 // triangle among those round its nearest seeds (1-to-3 split: the mesh stays a closed, oriented
 // 2-manifold). Returns the seeds inserted.
@@ -615,7 +616,10 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   if (params.repair && !result.dual.faces.empty()) {
     std::vector<int> isolated;
     for (std::size_t i = 0; i < seeds.size(); ++i)
-      if (!used[i] && has_cell[i].load(std::memory_order_relaxed)) isolated.push_back(int(i));
+      // Without weights a cell is empty only when another seed projects to the same surface point
+      // (near a convex corner of the surface whole groups of seeds project to one mesh vertex);
+      // its seed is still an input point, so it is inserted too. With weights it is truly hidden.
+      if (!used[i] && (weights.empty() || has_cell[i].load(std::memory_order_relaxed))) isolated.push_back(int(i));
     if (!isolated.empty()) {
       diag.isolated_inserted = insert_isolated_seeds(result.dual.faces, positions, tree, isolated);
       for (const Triangle& t : result.dual.faces)
