@@ -103,16 +103,6 @@ Primitive perturb(const Primitive& base, const Vec3& e1, const Vec3& e2, const E
   return p;
 }
 
-bool is_length_parameter(PrimitiveType t, int j) {
-  switch (t) {
-    case PrimitiveType::plane: return j == 2;
-    case PrimitiveType::sphere: return true;
-    case PrimitiveType::cylinder: return j >= 2;
-    case PrimitiveType::cone: return j <= 2;
-  }
-  return false;
-}
-
 double cost_of(const Patch& patch, const Primitive& prim, Eigen::VectorXd* r = nullptr) {
   double c = 0;
   const PreparedPrimitive pp(prim);
@@ -124,28 +114,101 @@ double cost_of(const Patch& patch, const Primitive& prim, Eigen::VectorXd* r = n
   return c;
 }
 
-// Levenberg–Marquardt with a forward-difference Jacobian: residuals are cheap closed-form
-// distances and the patches small (subsampled), so analytic derivatives are not worth their bugs.
+// The normal equations A = JᵀJ, g = Jᵀr of the residuals r (signed distances) and their analytic
+// Jacobian J with respect to the local parameters of perturb() at d = 0 (e1, e2 as given to
+// perturb; the derivatives of the unit axis along e1/e2 are e1/e2 themselves, the tangent plane of
+// the unit sphere). Returns Σ r². Measured (docs/method.md, Stage 2): a forward-difference
+// Jacobian cost k extra distance passes per iteration, and a dynamic GEMM on the m × k Jacobian a
+// fifth of the GA's time; fixed 6 × 6 accumulation costs neither.
+using Normal6 = Eigen::Matrix<double, 6, 6>;
+using Vector6 = Eigen::Matrix<double, 6, 1>;
+double normal_equations(const Patch& patch, const Primitive& cur, const Vec3& e1, const Vec3& e2, int k, Normal6& A,
+                        Vector6& g) {
+  A.setZero();
+  g.setZero();
+  Vector6 J = Vector6::Zero();
+  const Vec3& a = cur.axis;
+  const double c = std::cos(cur.angle), s = std::sin(cur.angle);
+  double cost = 0;
+  for (std::size_t i = 0; i < patch.p.size(); ++i) {
+    const Vec3 v = patch.p[i] - cur.origin;
+    double d = 0;
+    switch (cur.type) {
+      case PrimitiveType::plane:
+        d = v.dot(a);
+        J[0] = v.dot(e1);
+        J[1] = v.dot(e2);
+        J[2] = -1.0;
+        break;
+      case PrimitiveType::sphere: {
+        const double len = v.norm();
+        const Vec3 u = len > 0 ? Vec3(v / len) : Vec3::UnitZ();
+        d = len - cur.radius;
+        J[0] = -u.x();
+        J[1] = -u.y();
+        J[2] = -u.z();
+        J[3] = -1.0;
+        break;
+      }
+      case PrimitiveType::cylinder:
+      case PrimitiveType::cone: {
+        const double h = v.dot(a);
+        const Vec3 w = v - h * a;
+        const double rho = w.norm();
+        const Vec3 u = rho > 0 ? Vec3(w / rho) : e1;
+        const double ue1 = u.dot(e1), ue2 = u.dot(e2);
+        if (cur.type == PrimitiveType::cylinder) {
+          d = rho - cur.radius;
+          J[0] = -h * ue1;
+          J[1] = -h * ue2;
+          J[2] = -ue1;
+          J[3] = -ue2;
+          J[4] = -1.0;
+        } else if (h * c + rho * s < 0) {  // behind the apex: the distance is −|v|
+          const double len = v.norm();
+          d = -len;
+          const Vec3 dir = len > 0 ? Vec3(v / len) : Vec3::Zero();
+          J[0] = dir.x();
+          J[1] = dir.y();
+          J[2] = dir.z();
+          J[3] = J[4] = J[5] = 0.0;
+        } else {
+          d = rho * c - h * s;
+          const Vec3 go = -c * u + s * a;
+          J[0] = go.x();
+          J[1] = go.y();
+          J[2] = go.z();
+          J[3] = -h * ue1 * c - v.dot(e1) * s;
+          J[4] = -h * ue2 * c - v.dot(e2) * s;
+          J[5] = -rho * s - h * c;
+        }
+        break;
+      }
+    }
+    for (int a2 = 0; a2 < k; ++a2) {
+      g[a2] += J[a2] * d;
+      for (int b2 = 0; b2 <= a2; ++b2) A(a2, b2) += J[a2] * J[b2];
+    }
+    cost += d * d;
+  }
+  for (int a2 = 0; a2 < k; ++a2)
+    for (int b2 = 0; b2 < a2; ++b2) A(b2, a2) = A(a2, b2);
+  return cost;
+}
+
+// Levenberg–Marquardt with the analytic Jacobian above.
 Fit levenberg_marquardt(const Patch& patch, Primitive cur, int max_iterations) {
   const int k = parameter_count(cur.type);
-  const Eigen::Index m = Eigen::Index(patch.p.size());
-  const double scale = std::max(patch.diagonal, 1e-300);
-  Eigen::VectorXd r(m), rh(m);
-  Eigen::MatrixXd J(m, k);
-  double cost = cost_of(patch, cur, &r);
+  Normal6 A6;
+  Vector6 g6;
+  double cost = cost_of(patch, cur);
   double lambda = 1e-3;
   int it = 0;
   for (; it < max_iterations && std::isfinite(cost); ++it) {
     const Vec3 e1 = perpendicular(cur.axis), e2 = cur.axis.cross(e1);
-    for (int j = 0; j < k; ++j) {
-      Eigen::VectorXd d = Eigen::VectorXd::Zero(k);
-      const double h = is_length_parameter(cur.type, j) ? 1e-7 * scale : 1e-7;
-      d[j] = h;
-      cost_of(patch, perturb(cur, e1, e2, d), &rh);
-      J.col(j) = (rh - r) / h;
-    }
-    const Eigen::MatrixXd A = J.transpose() * J;
-    const Eigen::VectorXd g = J.transpose() * r;
+    normal_equations(patch, cur, e1, e2, k, A6, g6);
+    const Eigen::MatrixXd A = A6.topLeftCorner(k, k);
+    const Eigen::VectorXd g = g6.head(k);
     bool accepted = false;
     double new_cost = cost;
     for (int tries = 0; tries < 12 && !accepted; ++tries) {
@@ -164,7 +227,7 @@ Fit levenberg_marquardt(const Patch& patch, Primitive cur, int max_iterations) {
     }
     if (!accepted) break;
     const double gain = cost - new_cost;
-    cost = cost_of(patch, cur, &r);
+    cost = new_cost;
     if (gain <= 1e-8 * cost + 1e-300) break;  // further gains are far below the noise
   }
   Fit f = evaluate(patch, cur);
