@@ -4,10 +4,19 @@
 // P-coverage, residual, time. Usage:
 //   bench_segmentation [--points 50000] [--noise 0,0.005,0.01] [--threads 0] [--seed 1]
 //                      [--brep DIR] [--parts box,capped_cylinder,...] [--methods ga,ransac,rg]
+//                      [--population P] [--generations G] [--offspring O]   (GA settings)
+// Synth mode (ground truth from `primrecon synth` folders, metrics by `primrecon eval`):
+//   bench_segmentation --synth GT1,GT2,... --out DIR [--noise 0,0.005,0.01] [--stage1 real|standin]
+// reads each folder's points.ply (noise 0) or noisy_<0.2|0.5|1.0>.ply, positions only, runs stage 1
+// (build_connectivity; "standin": PCA normals + kNN graph), then each method on the same normals,
+// and writes DIR/<part>/<noise>/<method>.ply (int "segment", "primitive_type") and
+// <method>.primitives.json, plus one line per run in DIR/times.tsv (seconds of stage 2 alone).
+// bench/segmentation_synth.sh runs it, `primrecon eval --primitives` on every output, and the tables.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "bench_segmentation_cgal.hpp"
 
 #include "../tests/test_segmentation_parts.hpp"
+#include "connectivity/connectivity.hpp"
 #include "core/context.hpp"
 #include "core/normalize.hpp"
 #include "core/random.hpp"
@@ -20,6 +29,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -152,6 +162,121 @@ Row evaluate(Context& ctx, const Dataset& d, const std::vector<Vec3>& pts, const
   return r;
 }
 
+
+// The GA's energy history and where its time went, on stderr.
+void print_diagnostics(const std::string& part, const SegmentationDiagnostics& d) {
+  std::fprintf(stderr, "%s: sigma/delta %.2f sigma_a %.1f deg; E", part.c_str(), d.noise / d.spacing, d.normal_noise);
+  for (double e : d.best_energy) std::fprintf(stderr, " %.5f", e);
+  std::fprintf(stderr, " -> %.5f; %d generations; init %.2f s, GA %.2f s, total %.2f s\n", d.final_energy, d.generations,
+               d.init_seconds, d.ga_seconds, d.total_seconds);
+}
+
+// One line of primitives.json per segment, in the format `primrecon segment` writes.
+std::string primitives_json(const std::vector<Primitive>& prims) {
+  std::string s = "{\"primitives\": [";
+  char buf[512];
+  for (std::size_t k = 0; k < prims.size(); ++k) {
+    const Primitive& p = prims[k];
+    std::snprintf(buf, sizeof buf,
+                  "%s\n {\"id\": %zu, \"type\": \"%s\", \"origin\": [%.17g, %.17g, %.17g], \"axis\": [%.17g, %.17g, "
+                  "%.17g], \"radius\": %.17g, \"angle\": %.17g}",
+                  k ? "," : "", k, to_string(p.type), p.origin.x(), p.origin.y(), p.origin.z(), p.axis.x(), p.axis.y(),
+                  p.axis.z(), p.radius, p.angle);
+    s += buf;
+  }
+  return s + "\n]}\n";
+}
+
+void write_result(const std::string& dir, const std::string& method, const std::vector<Vec3>& pts,
+                  const std::vector<int>& segment, const std::vector<Primitive>& prims) {
+  PointCloud out;
+  out.positions = pts;
+  out.labels["segment"] = segment;
+  std::vector<int> type(pts.size(), -1);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (segment[i] >= 0) type[i] = int(prims[std::size_t(segment[i])].type);
+  out.labels["primitive_type"] = type;
+  io::write_point_cloud(dir + "/" + method + ".ply", out);
+  io::write_text(dir + "/" + method + ".primitives.json", primitives_json(prims));
+}
+
+DetectionParams ga_params;  // --population, --generations, --offspring
+
+int run_synth(Context& ctx, const std::vector<std::string>& folders, const std::string& out_dir,
+              const std::vector<double>& noises, const std::vector<std::string>& methods, bool real_stage1,
+              std::uint64_t seed) {
+  std::filesystem::create_directories(out_dir);
+  std::FILE* times = std::fopen((out_dir + "/times.tsv").c_str(), "a");
+  if (!times) {
+    std::fprintf(stderr, "cannot write %s/times.tsv\n", out_dir.c_str());
+    return 3;
+  }
+  for (const std::string& gt : folders) {
+    const std::string part = std::filesystem::path(gt).filename().string();
+    for (double noise : noises) {
+      char tag[32];
+      std::snprintf(tag, sizeof tag, "%.1f", noise * 100);
+      const std::string file = noise > 0 ? gt + "/noisy_" + tag + ".ply" : gt + "/points.ply";
+      PointCloud raw;
+      raw.positions = io::read_point_cloud(file).positions;  // a method under test must not see GT normals
+      const double diag = bounding_box(raw.positions).diagonal();
+      const std::string dir = out_dir + "/" + part + "/" + tag;
+      std::filesystem::create_directories(dir);
+      const auto t1 = std::chrono::steady_clock::now();
+      std::vector<Vec3> normals;
+      PointGraph graph;
+      if (real_stage1) {
+        const ConnectivityResult s1 = build_connectivity(ctx, raw, {});
+        normals = s1.normals;
+        graph = connect_isolated(ctx, raw.positions, graph_from_mesh(s1.graph), 8);
+      } else {
+        normals = pca_normals_standin(ctx, raw.positions, 16);
+        graph = knn_graph(ctx, raw.positions, 8);
+      }
+      const double stage1_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+      const std::vector<Vec3>& pts = raw.positions;
+      const double spacing = average_spacing(ctx, pts);
+      bench::BaselineSettings bs;
+      bs.epsilon = std::max(3 * noise * diag, 0.004 * diag);
+      bs.cluster_epsilon = 3 * spacing;
+      bs.normal_degrees = noise > 0 ? 35 : 25;
+      bs.min_points = std::max(20, int(pts.size() / 1000));
+      bs.seed = seed;
+      for (const std::string& method : methods) {
+        std::vector<int> segment;
+        std::vector<Primitive> prims;
+        double sec = 0;
+        if (method == "ga") {
+          const auto t0 = std::chrono::steady_clock::now();
+          SegmentationResult s = detect_primitives(ctx, pts, normals, graph, ga_params);
+          sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          print_diagnostics(part, s.diagnostics);
+          segment = std::move(s.segment);
+          prims = std::move(s.primitives);
+        } else if (method == "ransac" || method == "rg") {
+          bench::BaselineResult b = method == "ransac" ? bench::cgal_efficient_ransac(pts, normals, bs)
+                                                       : bench::cgal_region_growing_planes(pts, normals, bs);
+          sec = b.seconds;
+          segment = std::move(b.segment);
+          prims = std::move(b.primitives);
+        } else {
+          std::fprintf(stderr, "unknown method %s\n", method.c_str());
+          return 2;
+        }
+        write_result(dir, method, pts, segment, prims);
+        std::fprintf(times, "%s\t%s\t%s\t%zu\t%.3f\t%.3f\t%zu\n", part.c_str(), tag, method.c_str(), pts.size(), sec,
+                     stage1_seconds, prims.size());
+        std::fflush(times);
+        std::printf("%s %s%% %s: %zu segments, %.2f s (stage 1 %.2f s)\n", part.c_str(), tag, method.c_str(), prims.size(),
+                    sec, stage1_seconds);
+        std::fflush(stdout);
+      }
+    }
+  }
+  std::fclose(times);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -159,7 +284,9 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   std::vector<double> noises{0.0, 0.005, 0.01};
   std::string brep = "/work/shared/data/brep/tessellated";
-  std::vector<std::string> parts, methods{"ga", "ransac", "rg"};
+  std::vector<std::string> parts, methods{"ga", "ransac", "rg"}, synth;
+  std::string out_dir = "bench_segmentation_out";
+  bool real_stage1 = true;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string k = argv[a], v = argv[a + 1];
     if (k == "--points") count = std::stoi(v);
@@ -168,6 +295,12 @@ int main(int argc, char** argv) {
     else if (k == "--brep") brep = v;
     else if (k == "--parts") parts = split(v, ',');
     else if (k == "--methods") methods = split(v, ',');
+    else if (k == "--synth") synth = split(v, ',');
+    else if (k == "--population") ga_params.population = std::stoi(v);
+    else if (k == "--generations") ga_params.generations = std::stoi(v);
+    else if (k == "--offspring") ga_params.offspring = std::stoi(v);
+    else if (k == "--out") out_dir = v;
+    else if (k == "--stage1") real_stage1 = v != "standin";
     else if (k == "--noise") {
       noises.clear();
       for (const std::string& t : split(v, ',')) noises.push_back(std::stod(t));
@@ -179,6 +312,7 @@ int main(int argc, char** argv) {
   Context ctx;
   ctx.seed = seed;
   ctx.set_threads(threads);
+  if (!synth.empty()) return run_synth(ctx, synth, out_dir, noises, methods, real_stage1, seed);
 
   std::vector<Dataset> data;
   for (const auto& c : testparts::all_parts(count, seed)) data.push_back(from_part(c));
@@ -214,8 +348,9 @@ int main(int argc, char** argv) {
         if (method == "ga") {
           const auto t0 = std::chrono::steady_clock::now();
           const PointGraph graph = knn_graph(ctx, pts, 8);
-          const SegmentationResult s = detect_primitives(ctx, pts, normals, graph, {});
+          const SegmentationResult s = detect_primitives(ctx, pts, normals, graph, ga_params);
           const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          print_diagnostics(d.name, s.diagnostics);
           r = evaluate(ctx, d, pts, "GA (ours)", noise, s.segment, s.primitives, sec);
         } else if (method == "ransac") {
           const bench::BaselineResult b = bench::cgal_efficient_ransac(pts, normals, bs);

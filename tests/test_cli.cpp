@@ -3,6 +3,8 @@
 // (tests/data/bad) with exit codes and messages, and no output left behind on failure.
 #include "core/types.hpp"
 #include "io/io.hpp"
+#include "test_segmentation_parts.hpp"
+#include "test_segmentation_util.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -249,4 +251,35 @@ TEST_F(CliTest, HelpShowsEverySubcommand) {
   }
   EXPECT_EQ(run("").code, 2);
   EXPECT_EQ(run("frobnicate").code, 2);
+}
+
+// Raw points (no faces, no normals) go through the real stage 1 before the GA; a mesh's faces are
+// still the point graph as they are.
+TEST_F(CliTest, SegmentRunsStageOneOnRawPoints) {
+  testparts::LabeledCloud part = testparts::box_part(4000, 3);
+  testparts::add_noise(part, 0.002, 4);
+  {
+    std::ofstream xyz(file("box.xyz"));
+    xyz.precision(17);
+    for (const Vec3& p : part.points) xyz << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  }
+  const RunResult r = run("--threads 2 segment '" + file("box.xyz") + "' -o '" + file("seg.ply") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("stage 1:"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("stand-in"), std::string::npos) << r.err;
+  const PointCloud out = io::read_point_cloud(file("seg.ply"));
+  ASSERT_EQ(out.size(), part.points.size());
+  ASSERT_TRUE(out.labels.count("segment"));
+  const nlohmann::json prims = nlohmann::json::parse(slurp(file("primitives.json")));
+  std::vector<int> seg_type;
+  for (const auto& p : prims["primitives"]) seg_type.push_back(p["type"] == "plane" ? 0 : 1);
+  std::vector<PrimitiveType> gt_type(6, PrimitiveType::plane);
+  const testparts::Scores s = testparts::score(part.patch, gt_type, out.labels.at("segment"), seg_type);
+  EXPECT_GE(s.miou, 0.9);
+  EXPECT_EQ(s.segments, 6);
+  EXPECT_GE(s.type_accuracy, 0.95);
+  // The quick stand-in is still there on request.
+  const RunResult q = run("segment --knn-standin '" + file("box.xyz") + "' -o '" + file("q.ply") + "'");
+  EXPECT_EQ(q.code, 0) << q.err;
+  EXPECT_EQ(q.err.find("stage 1:"), std::string::npos) << q.err;
 }

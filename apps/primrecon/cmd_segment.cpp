@@ -1,10 +1,13 @@
 // `primrecon segment IN -o OUT.ply [--primitives primitives.json]`: stage 2, primitive detection.
+// Raw points (no faces) go through stage 1 first (build_connectivity: oriented normals, Poisson,
+// RVD dual = the point graph); a mesh's faces are the point graph as they are.
 // OUT carries per point "segment", "primitive_type", a colour per segment and the primitive
 // normals; primitives.json the fitted primitives with their point count and RMS residual.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "cli.hpp"
 #include "commands.hpp"
 
+#include "connectivity/connectivity.hpp"
 #include "core/errors.hpp"
 #include "core/random.hpp"
 #include "io/io.hpp"
@@ -16,6 +19,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 namespace primrecon::cli {
 
@@ -25,7 +29,9 @@ struct SegmentOptions {
   std::string in, out, primitives;
   int graph_k = 8;
   bool ascii = false;
+  bool knn_standin = false;
   DetectionParams params;
+  ConnectivityParams stage1;
 };
 
 std::string default_primitives_path(const std::string& out) {
@@ -66,29 +72,46 @@ nlohmann::json primitives_json(const SegmentationResult& r) {
   return {{"primitives", list}};
 }
 
-void run_segment(const SegmentOptions& o, const ParamGroup& group) {
-  group.apply(load_config({"segment"}));
+void run_segment(SegmentOptions& o, const std::vector<std::shared_ptr<ParamGroup>>& groups) {
+  const auto config = load_config({"segment", "normals", "poisson", "rvd"});
+  for (const auto& g : groups) g->apply(config);
   Context ctx;
   configure_context(ctx);
   io::format_from_path(o.out);
   const std::string prim_path = o.primitives.empty() ? default_primitives_path(o.out) : o.primitives;
   if (o.graph_k < 3) throw UsageError("--graph-k must be at least 3");
+  // Fail before minutes of work, not at the write.
+  for (const std::string& path : {o.out, prim_path}) {
+    const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+    if (!dir.empty() && !std::filesystem::is_directory(dir))
+      throw UsageError(path + ": cannot write: the directory '" + dir.string() + "' does not exist");
+  }
 
   TriangleMesh m = io::read_mesh(o.in);
   PointCloud cloud = io::to_point_cloud(m);
-  // Stage 1 stand-in (until build_connectivity is wired in here): the input's faces as the point
-  // graph when it has some, else the kNN graph; the input's normals, else PCA normals.
+  // The point graph and normals: a mesh's faces (plus kNN edges for isolated vertices) and its
+  // normals (PCA normals when it has none); raw points go through the real stage 1, or with
+  // --knn-standin through the quick stand-in (PCA normals, symmetric kNN graph).
   PointGraph graph;
+  std::vector<Vec3> normals = cloud.normals;
   if (!m.faces.empty()) {
     graph = connect_isolated(ctx, cloud.positions, graph_from_mesh(m), o.graph_k);
-  } else {
-    ctx.warn("{}: no faces; using the symmetric {}-NN graph as the point graph (stage-1 stand-in)", o.in, o.graph_k);
+    if (normals.empty()) {
+      ctx.warn("{}: no normals; using PCA normals of 16 neighbours", o.in);
+      normals = pca_normals_standin(ctx, cloud.positions, 16);
+    }
+  } else if (o.knn_standin) {
     graph = knn_graph(ctx, cloud.positions, o.graph_k);
-  }
-  std::vector<Vec3> normals = cloud.normals;
-  if (normals.empty()) {
-    ctx.warn("{}: no normals; using PCA normals of 16 neighbours (stage-1 stand-in)", o.in);
-    normals = pca_normals_standin(ctx, cloud.positions, 16);
+    if (normals.empty()) normals = pca_normals_standin(ctx, cloud.positions, 16);
+  } else {
+    if (cloud.size() < 10)
+      throw InputError(o.in + ": primitive detection needs at least 10 points (got " + std::to_string(cloud.size()) + ")");
+    const ConnectivityResult s1 = build_connectivity(ctx, cloud, o.stage1);
+    const auto& d1 = s1.diagnostics;
+    ctx.info("stage 1: normals {:.2f} s, poisson {:.2f} s, rvd {:.2f} s; graph {} faces, {} points in no face",
+             d1.seconds_normals, d1.seconds_poisson, d1.seconds_rvd, s1.graph.faces.size(), s1.hidden_points.size());
+    graph = connect_isolated(ctx, cloud.positions, graph_from_mesh(s1.graph), o.graph_k);
+    normals = s1.normals;
   }
 
   const SegmentationResult r = detect_primitives(ctx, cloud.positions, normals, graph, o.params);
@@ -132,15 +155,26 @@ void register_segment(CLI::App& app) {
   auto o = std::make_shared<SegmentOptions>();
   CLI::App* cmd = app.add_subcommand("segment", "Stage 2: detect planes, spheres, cylinders and cones (genetic "
                                                 "algorithm over the point graph)");
-  cmd->add_option("IN", o->in, "Input points (normals used when present; faces used as the point graph)")->required();
+  cmd->add_option("IN", o->in, "Input points: raw points run stage 1 first; a mesh's faces are the point graph "
+                               "(its normals are used when present)")
+      ->required();
   cmd->add_option("-o,--output", o->out, "Output point cloud (PLY keeps segment, primitive_type, colours, normals)")
       ->required();
   cmd->add_option("--primitives", o->primitives, "primitives.json to write (default: primitives.json beside OUT)");
-  cmd->add_option("--graph-k", o->graph_k, "Neighbours of the kNN point graph when IN has no faces")
+  cmd->add_option("--graph-k", o->graph_k,
+                  "Neighbours of the kNN graph (--knn-standin) and of the edges added to isolated points")
       ->capture_default_str();
+  cmd->add_flag("--knn-standin", o->knn_standin,
+                "Raw points: skip stage 1 and use PCA normals (or the input's) with the symmetric kNN graph");
+  cmd->add_flag("--use-input-normals", o->stage1.use_input_normals,
+                "Stage 1: use the input's normals (when present) instead of estimating them");
   cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary little-endian");
-  auto group = std::make_shared<ParamGroup>(cmd, "segment", o->params);
-  cmd->callback([o, group] { exit_status() = run_guarded([&] { run_segment(*o, *group); }); });
+  std::vector<std::shared_ptr<ParamGroup>> groups = {
+      std::make_shared<ParamGroup>(cmd, "segment", o->params),
+      std::make_shared<ParamGroup>(cmd, "normals", o->stage1.normals, "normals"),
+      std::make_shared<ParamGroup>(cmd, "poisson", o->stage1.poisson, "poisson"),
+      std::make_shared<ParamGroup>(cmd, "rvd", o->stage1.rvd, "rvd")};
+  cmd->callback([o, groups] { exit_status() = run_guarded([&] { run_segment(*o, groups); }); });
 }
 
 }  // namespace primrecon::cli

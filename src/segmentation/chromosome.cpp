@@ -35,8 +35,11 @@ Fit fit_patch(const Problem& pb, const std::vector<int>& members, const Primitiv
   for (int i : test)
     if (pb.rho(i, first) < pb.truncation) inliers.push_back(i);
   if (inliers.size() < test.size() && inliers.size() >= 8 && inliers.size() * 2 >= test.size()) {
+    // The type is chosen again only when over a tenth of the points were outliers (they may
+    // have decided it); otherwise the inliers refine the chosen type.
     const FitData in{pb.points, pb.normals, &inliers};
-    Fit g = previous ? refine_fit(in, f.primitive, pb.fit) : fit_best(in, pb.fit);
+    const bool reselect = !previous && inliers.size() * 10 < test.size() * 9;
+    Fit g = reselect ? fit_best(in, pb.fit) : refine_fit(in, f.primitive, pb.fit);
     if (g.valid && patch_cost_of(pb, test, g.primitive) < patch_cost_of(pb, test, f.primitive)) f = g;
   }
   return f;

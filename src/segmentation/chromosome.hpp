@@ -93,6 +93,10 @@ void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
 void contract_patch(const Problem& pb, Chromosome& ch, int patch);
 void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps);
 void absorb_noise(const Problem& pb, Chromosome& ch);
+// For the output only: every unassigned point within √T σ (distance alone, whatever its normal) of
+// the primitive of an adjacent patch joins the nearest such patch, spreading over the graph; the
+// primitives are not refitted.
+void assign_leftovers(const Problem& pb, Chromosome& ch);
 // Crossover: `child` (a copy of one parent) takes `other`'s boundary between two adjacent patches.
 void crossover(const Problem& pb, Chromosome& child, const Chromosome& other, Rng& rng);
 

@@ -31,6 +31,8 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("stagnation", stagnation, "stop after this many generations without improvement");
   v.field("crossover", crossover, "probability that an offspring starts from a crossover");
   v.field("average_individuals", average_individuals, "individuals from the average initialisation");
+  v.field("assign_leftovers", assign_leftovers,
+          "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
 }
 
 namespace {
@@ -237,6 +239,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   seg::dissolve_small(pb, best);
   seg::fine_tune_boundaries(pb, best, 2);
   diag.final_energy = best.energy;
+  if (params.assign_leftovers) seg::assign_leftovers(pb, best);
 
   result.segment = best.label;
   const std::size_t K = best.patches.size();

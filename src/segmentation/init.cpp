@@ -29,7 +29,7 @@ void grow(const Problem& pb, std::vector<int>& label, std::vector<int>& members,
       if (label[std::size_t(j)] < 0) queue.push_back(j);
   };
   std::size_t next_refit = std::max<std::size_t>(members.size() * 3 / 2, members.size() + 8);
-  std::size_t at_last_stall = 0;
+  std::size_t at_last_stall = 0, at_last_selection = 0;
   for (int round = 0; round < 8; ++round) {
     queue.clear();
     for (int i : members) push_frontier(i);
@@ -52,8 +52,13 @@ void grow(const Problem& pb, std::vector<int>& label, std::vector<int>& members,
     }
     if (members.size() == at_last_stall && round > 0) break;
     at_last_stall = members.size();
-    // Stalled: the patch may have outgrown its type (a strip of a cylinder grown as a plane).
-    const Fit f = fit_patch(pb, members, nullptr);
+    // Stalled: the patch may have outgrown its type (a strip of a cylinder grown as a plane). The
+    // type is chosen again only when the patch grew by 10 % since the last choice; smaller growth
+    // (a few points gained after a refit) only refines the primitive: full type selections were
+    // most of stage 2's time.
+    const bool reselect = double(members.size()) >= 1.1 * double(at_last_selection);
+    if (reselect) at_last_selection = members.size();
+    const Fit f = fit_patch(pb, members, reselect ? nullptr : &prim.primitive());
     if (!f.valid) break;
     prim = PreparedPrimitive(f.primitive);
     // Release members the new primitive no longer explains, so that they can seed or join others.

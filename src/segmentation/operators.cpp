@@ -167,6 +167,31 @@ void absorb_noise(const Problem& pb, Chromosome& ch) {
   refresh(pb, ch);
 }
 
+void assign_leftovers(const Problem& pb, Chromosome& ch) {
+  std::vector<std::pair<int, int>> moves;
+  for (int sweep = 0; sweep < 8; ++sweep) {
+    moves.clear();
+    for (std::size_t i = 0; i < pb.size(); ++i) {
+      if (ch.label[i] >= 0) continue;
+      int best = -1;
+      double best_d = pb.truncation * pb.sigma * pb.sigma;
+      for (int j : pb.graph.neighbors(i)) {
+        const int l = ch.label[std::size_t(j)];
+        if (l < 0 || l == best) continue;
+        const double d = ch.patches[std::size_t(l)].prim.distance(pb.points[i]);
+        if (d * d < best_d) best_d = d * d, best = l;
+      }
+      if (best >= 0) moves.emplace_back(int(i), best);
+    }
+    if (moves.empty()) break;
+    // The primitives stay as the energy chose them: labels change, fits do not.
+    for (const auto& [i, l] : moves) ch.label[std::size_t(i)] = l;
+  }
+  refresh(pb, ch);
+  for (Patch& p : ch.patches) p.cost = cost_on(pb, p.members, p.prim);
+  ch.energy = energy(pb, ch);
+}
+
 void dissolve_small(const Problem& pb, Chromosome& ch) {
   bool any = false;
   for (std::size_t k = 0; k < ch.patches.size(); ++k) {

@@ -40,6 +40,10 @@ struct DetectionParams {
   // Individuals initialised by the "average" scheme (graph Voronoi cells of farthest-point seeds)
   // instead of greedy primitive expansion (default 1).
   int average_individuals = 1;
+  // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
+  // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
+  // (default true).
+  bool assign_leftovers = true;
 
   void visit(ParamVisitor& v);
 };
