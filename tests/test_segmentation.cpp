@@ -93,6 +93,33 @@ TEST(Segmentation, PrimitiveNormalsAgreeWithInputAndTruth) {
   for (std::size_t k = 0; k < r.primitives.size(); ++k) EXPECT_LT(r.segment_rms[k], 0.01);
 }
 
+// The output step that hands points left as noise (bad stage-1 normals along edges) to the nearest
+// adjacent primitive: fewer unassigned points, better mIoU, and every point still unassigned is
+// farther than sqrt(T) sigma from the primitives of all its graph neighbours' patches.
+TEST(Segmentation, LeftoverPointsJoinTheNearestAdjacentPrimitive) {
+  Context ctx;
+  LabeledCloud part = domed_box(6000, 11);
+  add_noise(part, 0.005, 12);
+  DetectionParams off;
+  off.assign_leftovers = false;
+  const Outcome a = run(part, ctx, off), b = run(part, ctx);
+  auto unassigned = [](const SegmentationResult& r) { return std::count(r.segment.begin(), r.segment.end(), -1); };
+  EXPECT_LT(unassigned(b.result), unassigned(a.result) / 2) << unassigned(a.result);
+  EXPECT_GT(b.scores.miou, a.scores.miou);
+  EXPECT_EQ(b.result.primitives.size(), a.result.primitives.size());
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  const double reach = std::sqrt(9.0) * b.result.diagnostics.noise;
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    if (b.result.segment[i] >= 0) continue;
+    for (int j : graph.neighbors(i)) {
+      const int l = b.result.segment[std::size_t(j)];
+      if (l >= 0) {
+        EXPECT_GE(std::abs(signed_distance(b.result.primitives[std::size_t(l)], part.points[i])), reach * 0.999);
+      }
+    }
+  }
+}
+
 TEST(Segmentation, RejectsBadInput) {
   Context ctx;
   const LabeledCloud part = box_part(500, 1);
