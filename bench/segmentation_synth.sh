@@ -18,6 +18,7 @@ for gt in "$@"; do
   part=$(basename "$gt")
   for ply in "$out/$part"/*/*.ply; do
     base=${ply%.ply}
+    [ "$base.eval.json" -nt "$ply" ] && continue  # already scored
     "$build/primrecon" --quiet eval "$ply" --gt "$gt" --primitives "$base.primitives.json" --json \
       --point-samples 20000 > "$base.eval.json"
   done
