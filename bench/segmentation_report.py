@@ -15,7 +15,11 @@ for line in open(os.path.join(out, "times.tsv")):
     times[(part, noise, method)] = (int(n), float(sec), float(s1), int(segs))
 rows = []
 for (part, noise, method), (n, sec, s1, segs) in sorted(times.items()):
-    e = json.load(open(os.path.join(out, part, noise, method + ".eval.json")))["segmentation"]
+    path = os.path.join(out, part, noise, method + ".eval.json")
+    if not os.path.exists(path):
+        print(f"missing {path}", file=sys.stderr)
+        continue
+    e = json.load(open(path))["segmentation"]
     rows.append(dict(part=part, noise=noise, method=method, miou=e["miou"], type=e["type_accuracy_analytic"],
                      cov=e.get("coverage"), res=e.get("residual"), sec=sec * 50000.0 / n, s1=s1,
                      segs=segs, gt=e["gt_segments"], un=e["unassigned"] / max(1, e["points"])))
