@@ -200,7 +200,11 @@ void write_result(const std::string& dir, const std::string& method, const std::
   io::write_text(dir + "/" + method + ".primitives.json", primitives_json(prims));
 }
 
-DetectionParams ga_params;  // --population, --generations, --offspring
+DetectionParams ga_params = [] {  // --population, --generations, --offspring
+  DetectionParams d;
+  d.assign_leftovers = true;
+  return d;
+}();
 
 int run_synth(Context& ctx, const std::vector<std::string>& folders, const std::string& out_dir,
               const std::vector<double>& noises, const std::vector<std::string>& methods, bool real_stage1,

@@ -100,9 +100,9 @@ TEST(Segmentation, LeftoverPointsJoinTheNearestAdjacentPrimitive) {
   Context ctx;
   LabeledCloud part = domed_box(6000, 11);
   add_noise(part, 0.005, 12);
-  DetectionParams off;
-  off.assign_leftovers = false;
-  const Outcome a = run(part, ctx, off), b = run(part, ctx);
+  DetectionParams off, on;
+  on.assign_leftovers = true;
+  const Outcome a = run(part, ctx, off), b = run(part, ctx, on);
   auto unassigned = [](const SegmentationResult& r) { return std::count(r.segment.begin(), r.segment.end(), -1); };
   EXPECT_LT(unassigned(b.result), unassigned(a.result) / 2) << unassigned(a.result);
   EXPECT_GT(b.scores.miou, a.scores.miou);

@@ -30,7 +30,11 @@ struct SegmentOptions {
   int graph_k = 8;
   bool ascii = false;
   bool knn_standin = false;
-  DetectionParams params;
+  DetectionParams params = [] {
+    DetectionParams d;
+    d.assign_leftovers = true;  // segmentation as the output: every point near a primitive labelled
+    return d;
+  }();
   ConnectivityParams stage1;
 };
 

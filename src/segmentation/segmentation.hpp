@@ -42,8 +42,9 @@ struct DetectionParams {
   int average_individuals = 1;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
-  // (default true).
-  bool assign_leftovers = true;
+  // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
+  // segment` and bench_segmentation turn it on).
+  bool assign_leftovers = false;
 
   void visit(ParamVisitor& v);
 };
