@@ -191,7 +191,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"seconds_poisson", rec.seconds_poisson},
                            {"seconds_weights", rec.seconds_weights},
                            {"seconds_rpd", rec.seconds_rpd},
-                           {"edge_flips", {{"flips", rec.flips.flips}, {"needle_flips", rec.flips.needle_flips}, {"passes", rec.flips.passes},
+                           {"edge_flips", {{"flips", rec.flips.flips}, {"needle_flips", rec.flips.needle_flips}, {"fold_flips", rec.flips.fold_flips}, {"passes", rec.flips.passes},
                                            {"dihedral_removed_rad", rec.flips.gain}}},
                            {"seconds_flips", rec.seconds_flips}};
   if (!rec.topology.closed_manifold())

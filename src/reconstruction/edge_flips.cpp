@@ -116,6 +116,32 @@ class FlipMesh {
     return true;
   }
 
+  // A face turned against its own vertices' normals is a fold (the dual's connectivity on vertices
+  // that moved from where the diagram saw them). Flips one of its edges when both new faces agree
+  // with their vertices' normals. Returns whether it flipped.
+  bool try_unfold(int f1, const std::vector<Vec3>& vertex_normals) {
+    auto agrees = [&](const Triangle& t) {
+      const Vec3 m = vertex_normals[std::size_t(t[0])] + vertex_normals[std::size_t(t[1])] +
+                     vertex_normals[std::size_t(t[2])];
+      return normal(t).dot(m) > 0;
+    };
+    const Triangle t = m_.faces[std::size_t(f1)];
+    if (agrees(t)) return false;
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
+      const auto it = edges_.find(key(a, b));
+      if (it == edges_.end() || it->second.f[1] < 0) continue;
+      const int f2 = it->second.f[0] == f1 ? it->second.f[1] : it->second.f[0];
+      int d = -1;
+      if (!opposite(f2, b, a, d) || c == d || edges_.count(key(c, d))) continue;
+      const Triangle n1{c, a, d}, n2{d, b, c};
+      if (!agrees(n1) || !agrees(n2) || shape(n1) <= 0 || shape(n2) <= 0) continue;
+      apply(a, b, c, d, f1, f2);
+      return true;
+    }
+    return false;
+  }
+
  private:
   const Vec3& v(int i) const { return m_.vertices[std::size_t(i)]; }
   // The vertex of face f opposite the directed edge (a, b), when f contains a -> b.
@@ -147,10 +173,20 @@ class FlipMesh {
 
 }  // namespace
 
-EdgeFlipResult flip_edges_to_features(TriangleMesh& mesh, const std::vector<char>& zone, const EdgeFlipParams& params) {
+EdgeFlipResult flip_edges_to_features(TriangleMesh& mesh, const std::vector<char>& zone, const EdgeFlipParams& params,
+                                      const std::vector<Vec3>& vertex_normals) {
   EdgeFlipResult r;
-  if (params.min_gain <= 0 || mesh.faces.empty()) return r;
+  if (mesh.faces.empty()) return r;
   FlipMesh fm(mesh);
+  if (vertex_normals.size() == mesh.vertices.size()) {
+    for (int pass = 0; pass < params.max_passes; ++pass) {
+      std::size_t flipped = 0;
+      for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) flipped += fm.try_unfold(int(fi), vertex_normals);
+      r.fold_flips += flipped;
+      if (flipped == 0) break;
+    }
+  }
+  if (params.min_gain <= 0) return r;
   for (r.passes = 0; r.passes < params.max_passes;) {
     ++r.passes;
     std::size_t flipped = 0;

@@ -34,6 +34,7 @@ struct EdgeFlipParams {
 struct EdgeFlipResult {
   std::size_t flips = 0;         // dihedral-lowering flips
   std::size_t needle_flips = 0;  // flips that removed a needle face in the zone
+  std::size_t fold_flips = 0;    // flips that removed a face turned against its vertices' normals
   int passes = 0;
   double gain = 0;  // total dihedral angle removed, radians
 };
@@ -42,6 +43,9 @@ struct EdgeFlipResult {
 // another patch); an edge is a candidate when one of its quad's vertices is in the zone. After the
 // dihedral passes, needle faces (shape < min_shape) in the zone are removed by flipping their
 // longest edge. Keeps the mesh 2-manifold: never creates an existing edge or a zero-area face.
-EdgeFlipResult flip_edges_to_features(TriangleMesh& mesh, const std::vector<char>& zone, const EdgeFlipParams& params);
+// First, when `vertex_normals` (one per mesh vertex) is given, faces turned against their
+// vertices' normals (folds) are removed by flipping one of their edges, anywhere in the mesh.
+EdgeFlipResult flip_edges_to_features(TriangleMesh& mesh, const std::vector<char>& zone, const EdgeFlipParams& params,
+                                      const std::vector<Vec3>& vertex_normals = {});
 
 }  // namespace primrecon

@@ -104,7 +104,9 @@ ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, 
   r.seconds_rpd = seconds_since(t0);
 
   t0 = std::chrono::steady_clock::now();
-  r.flips = flip_edges_to_features(r.mesh, feature_zone(r.mesh, cloud), params.flips);
+  std::vector<Vec3> vertex_normals;
+  for (int i : r.mesh.vertex_labels.at("point")) vertex_normals.push_back(cloud.normals[std::size_t(i)]);
+  r.flips = flip_edges_to_features(r.mesh, feature_zone(r.mesh, cloud), params.flips, vertex_normals);
   r.topology = mesh_topology(r.mesh);
   r.seconds_flips = seconds_since(t0);
   return r;
