@@ -69,28 +69,17 @@ SharpEdges sharp_edges(const TriangleMesh& m, double min_angle_deg) {
   return s;
 }
 
-class NoisyBox : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    cloud_ = new PointCloud(noisy_box(6000, 0.003, 7));
-    Context ctx;
-    ctx.set_threads(2);
-    result_ = new PipelineResult(run_pipeline(ctx, *cloud_, PipelineParams{}));
-  }
-  static void TearDownTestSuite() {
-    delete result_;
-    delete cloud_;
-  }
-  static PointCloud* cloud_;
-  static PipelineResult* result_;
-};
-PointCloud* NoisyBox::cloud_ = nullptr;
-PipelineResult* NoisyBox::result_ = nullptr;
-
 }  // namespace
 
-TEST_F(NoisyBox, MeshIsClosedAndOnThePoints) {
-  const PipelineResult& r = *result_;
+// One pipeline run (each ctest case is its own process, so a fixture would rerun it per case).
+TEST(Pipeline, NoisyBox) {
+  const PointCloud cloud = noisy_box(6000, 0.003, 7);
+  Context ctx;
+  ctx.set_threads(2);
+  const PipelineResult r = run_pipeline(ctx, cloud, PipelineParams{});
+  SCOPED_TRACE("noisy box, 6000 points");
+
+  // A closed mesh on the points ...
   const MeshTopology t = mesh_topology(r.mesh);
   EXPECT_TRUE(t.closed_manifold());
   EXPECT_EQ(t.components, 1u);
@@ -104,15 +93,12 @@ TEST_F(NoisyBox, MeshIsClosedAndOnThePoints) {
   for (const Triangle& f : r.mesh.faces)
     volume += r.mesh.vertices[f[0]].dot(r.mesh.vertices[f[1]].cross(r.mesh.vertices[f[2]])) / 6.0;
   EXPECT_NEAR(volume, 8 * kHalf.prod(), 0.01 * 8 * kHalf.prod());
-}
 
-TEST_F(NoisyBox, SixPlanes) {
-  ASSERT_EQ(result_->primitives.size(), 6u);
-  for (const Primitive& p : result_->primitives) EXPECT_EQ(p.type, PrimitiveType::plane);
-}
+  // ... made of six planes ...
+  ASSERT_EQ(r.primitives.size(), 6u);
+  for (const Primitive& p : r.primitives) EXPECT_EQ(p.type, PrimitiveType::plane);
 
-TEST_F(NoisyBox, SharpEdgesAreTheBoxEdges) {
-  const PipelineResult& r = *result_;
+  // ... whose creases are the box's edges.
   const SharpEdges s = sharp_edges(r.mesh, 30.0);
   ASSERT_FALSE(s.segments.empty());
   // Every crease of the mesh lies on a box edge ...
@@ -138,14 +124,13 @@ TEST_F(NoisyBox, SharpEdgesAreTheBoxEdges) {
           gap = std::max(gap, d);
         }
   EXPECT_LT(gap, 0.2 * r.spacing);
-}
 
-TEST_F(NoisyBox, SameSeedSameMesh) {
-  Context ctx;
-  ctx.set_threads(1);
-  const PipelineResult again = run_pipeline(ctx, *cloud_, PipelineParams{});
-  EXPECT_EQ(again.mesh.faces, result_->mesh.faces);
-  EXPECT_EQ(again.mesh.vertices, result_->mesh.vertices);
+  // The same seed gives the same mesh on one thread.
+  Context one;
+  one.set_threads(1);
+  const PipelineResult again = run_pipeline(one, cloud, PipelineParams{});
+  EXPECT_EQ(again.mesh.faces, r.mesh.faces);
+  EXPECT_EQ(again.mesh.vertices, r.mesh.vertices);
 }
 
 TEST(Pipeline, RejectsUnusableInput) {
