@@ -82,6 +82,7 @@ void register_connectivity(CLI::App& app) {
   std::vector<std::shared_ptr<ParamGroup>> groups = {
       std::make_shared<ParamGroup>(cmd, "normals", o->params.normals, "normals"),
       std::make_shared<ParamGroup>(cmd, "poisson", o->params.poisson, "poisson"),
+      std::make_shared<ParamGroup>(cmd, "poisson_resolution", o->params.resolution, "poisson"),
       std::make_shared<ParamGroup>(cmd, "rvd", o->params.rvd, "rvd")};
   cmd->callback([o, groups] { exit_status() = run_guarded([&] { run(*o, groups); }); });
 }

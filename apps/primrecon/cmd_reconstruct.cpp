@@ -111,13 +111,14 @@ void register_reconstruct(CLI::App& app) {
   PipelineParams& p = o->params;
   o->groups.emplace_back(cmd, "normals", p.connectivity.normals, "normals");
   o->groups.emplace_back(cmd, "poisson", p.connectivity.poisson, "poisson");
+  o->groups.emplace_back(cmd, "poisson_resolution", p.connectivity.resolution, "poisson");
   o->groups.emplace_back(cmd, "rvd", p.connectivity.rvd, "rvd");
   o->groups.emplace_back(cmd, "detection", p.detection, "detection");
   o->groups.emplace_back(cmd, "features", p.features, "features");
   o->groups.emplace_back(cmd, "denoise", p.denoise, "denoise");
   o->groups.emplace_back(cmd, "projection", p.projection, "projection");
   o->groups.emplace_back(cmd, "surface", p.reconstruction.poisson, "surface");
-  o->groups.emplace_back(cmd, "resolution", p.reconstruction.resolution, "surface");
+  o->groups.emplace_back(cmd, "surface_resolution", p.reconstruction.resolution, "surface");
   o->groups.emplace_back(cmd, "weights", p.reconstruction.weights, "weights");
   o->groups.emplace_back(cmd, "rpd", p.reconstruction.rpd, "rpd");
   o->groups.emplace_back(cmd, "flips", p.reconstruction.flips, "flips");

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "connectivity/connectivity.hpp"
+#include "spatial/kdtree.hpp"
 
 #include "core/errors.hpp"
 #include "core/normalize.hpp"
@@ -52,7 +53,14 @@ ConnectivityResult build_connectivity(Context& ctx, const PointCloud& raw, const
   d.seconds_normals = seconds_since(t0);
 
   t0 = std::chrono::steady_clock::now();
-  PoissonResult pr = screened_poisson(ctx, cloud, params.poisson);
+  PoissonParams poisson = params.poisson;
+  const double spacing = params.use_input_normals || !(d.normals.spacing > 0)
+                             ? average_spacing(ctx, cloud.positions)
+                             : d.normals.spacing * norm.scale;  // normalised frame
+  poisson.depth = poisson_depth_for_spacing(params.poisson, params.resolution,
+                                            bounding_box(cloud.positions).longest_side(), spacing);
+  d.poisson_depth = poisson.depth;
+  PoissonResult pr = screened_poisson(ctx, cloud, poisson);
   d.poisson = pr.diagnostics;
   d.seconds_poisson = seconds_since(t0);
 

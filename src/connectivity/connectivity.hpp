@@ -20,6 +20,9 @@ namespace primrecon {
 struct ConnectivityParams {
   NormalParams normals;
   PoissonParams poisson;
+  // Depth from δ, cells ≤ 1.0δ (default 1.0 here): depth 7 at 20k–50k points, about half the
+  // time of depth 8 at the same graph F1; 1.5δ (depth 6 at 20k) cost flange EF1 0.99 -> 0.92.
+  PoissonResolution resolution{1.0};
   RpdParams rvd;
   // Use the input's normals instead of estimating them, when it has some (default false: the
   // paper estimates them; input normals are trusted only for their sign and consistency).
@@ -31,6 +34,7 @@ struct ConnectivityDiagnostics {
   PoissonDiagnostics poisson;
   RpdDiagnostics rvd;
   MeshTopology graph_topology;        // of the returned graph
+  int poisson_depth = 0;              // the depth used
   std::size_t hidden_points = 0;      // points in no face of the graph (cell missed, or removed by the repair)
   std::size_t faces_against_normals = 0;  // graph faces whose normal opposes their vertices' mean normal
   double seconds_normals = 0, seconds_poisson = 0, seconds_rvd = 0, seconds_total = 0;

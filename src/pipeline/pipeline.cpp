@@ -101,6 +101,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   out.diagnostics["t1"] = {{"graph", topology_json(stage1.diagnostics.graph_topology)},
                            {"hidden_points", stage1.hidden_points.size()},
                            {"rvd", rpd_json(stage1.diagnostics.rvd)},
+                           {"poisson_depth", stage1.diagnostics.poisson_depth},
                            {"seconds_normals", stage1.diagnostics.seconds_normals},
                            {"seconds_poisson", stage1.diagnostics.seconds_poisson},
                            {"seconds_rvd", stage1.diagnostics.seconds_rvd}};

@@ -171,4 +171,11 @@ PoissonResult screened_poisson(Context& ctx, const PointCloud& cloud, const Pois
   return r;
 }
 
+int poisson_depth_for_spacing(const PoissonParams& params, const PoissonResolution& resolution, double longest_side,
+                              double spacing) {
+  if (!(resolution.cell_spacing > 0) || !(spacing > 0) || !(longest_side > 0)) return params.depth;
+  const double cells = params.scale * longest_side / (resolution.cell_spacing * spacing);
+  return std::clamp(int(std::ceil(std::log2(std::max(cells, 1.0)))), 5, 10);
+}
+
 }  // namespace primrecon

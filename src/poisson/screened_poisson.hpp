@@ -55,6 +55,26 @@ struct PoissonResult {
   PoissonDiagnostics diagnostics;
 };
 
+// Octree depth from the point spacing rather than a fixed number: the base surfaces of stages 1
+// and 5 only carry a restricted diagram of the points, so cells about as fine as the points are
+// enough (docs/method.md, stages 1 and 5).
+struct PoissonResolution {
+  // Octree cell size in multiples of the average spacing δ (default 1.5); the depth is the
+  // smallest whose cells are at most this large, within [5, 10]. 0 = use the fixed depth.
+  double cell_spacing = 1.5;
+
+  void visit(ParamVisitor& v) {
+    v.field("cell_spacing", cell_spacing, "Poisson octree cell size in multiples of the average spacing, sets the "
+                                          "depth (0 = use the depth parameter)");
+  }
+};
+
+// The depth PoissonResolution asks for, points of bounding-box longest side `longest_side` and
+// spacing `spacing` (same units), cube = params.scale x the box.
+int poisson_depth_for_spacing(const PoissonParams& params, const PoissonResolution& resolution, double longest_side,
+                              double spacing);
+
+
 // Needs one unit normal per point, consistently oriented outward. Throws InputError for fewer
 // than 3 points, missing or non-finite normals, or an empty reconstruction; UsageError for
 // parameters out of range.

@@ -34,13 +34,6 @@ TriangleMesh compact(const TriangleMesh& dual, std::size_t* unused) {
   return out;
 }
 
-int surface_depth(const PointCloud& cloud, double spacing, const ReconstructionParams& params) {
-  const Box3 box = bounding_box(cloud.positions);
-  const double cube = params.poisson.scale * box.extent().maxCoeff();
-  const double cells = cube / (params.resolution.cell_spacing * spacing);
-  return std::clamp(int(std::ceil(std::log2(std::max(cells, 1.0)))), 5, 10);
-}
-
 // Mesh vertices of faces that touch a feature point or span two patches: where the dual cuts
 // corners across sharp edges.
 std::vector<char> feature_zone(const TriangleMesh& mesh, const PointCloud& cloud) {
@@ -75,7 +68,8 @@ ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, 
   oriented.positions = cloud.positions;
   oriented.normals = cloud.normals;
   PoissonParams poisson = params.poisson;
-  if (params.resolution.cell_spacing > 0) poisson.depth = surface_depth(cloud, spacing, params);
+  poisson.depth = poisson_depth_for_spacing(params.poisson, params.resolution,
+                                            bounding_box(cloud.positions).longest_side(), spacing);
   r.poisson_depth = poisson.depth;
   PoissonResult base = screened_poisson(ctx, oriented, poisson);
   // Where points are sparse next to the bounding cube the indicator's iso-surface can bulge out to

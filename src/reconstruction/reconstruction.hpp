@@ -16,23 +16,10 @@
 
 namespace primrecon {
 
-// How finely the second Poisson surface is resolved. It only carries the restricted power diagram
-// (the mesh's vertices are the points themselves), so it needs cells about as fine as the points,
-// not finer: on 20k-point parts depth 6 instead of 8 took a quarter of the time at equal F1, NC
-// and EF1 (docs/method.md, stage 5).
-struct SurfaceResolution {
-  // Octree cell size in multiples of δ (default 1.5); the depth is the smallest giving cells at
-  // most this large, within [5, 10]. 0 = use the surface's own depth parameter.
-  double cell_spacing = 1.5;
-
-  void visit(ParamVisitor& v) {
-    v.field("cell_spacing", cell_spacing, "second Poisson surface: octree cell size in multiples of delta, "
-                                          "sets the depth (0 = use --surface-depth)");
-  }
-};
-
 struct ReconstructionParams {
-  SurfaceResolution resolution;
+  // The second surface's depth from δ: cells ≤ 1.5δ (on 20k-point parts depth 6 instead of 8,
+  // 4x faster at equal F1, NC and EF1).
+  PoissonResolution resolution;
   PoissonParams poisson;      // base surface (its depth is used when resolution.cell_spacing is 0)
   PowerWeightParams weights;  // equation (3.2) by default
   RpdParams rpd;              // restricted power diagram and repair of its dual
