@@ -6,6 +6,7 @@
 //   mesh (no noise) and the mesh itself is the surface (a real CAD part with sharp edges).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "core/mesh_topology.hpp"
+#include "core/surface_sampling.hpp"
 #include "io/io.hpp"
 #include "core/random.hpp"
 #include "rpd/restricted_power_diagram.hpp"
@@ -70,29 +71,6 @@ double cpu_seconds() {
   return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
 
-std::vector<Vec3> mesh_seeds(const TriangleMesh& m, std::size_t n, std::uint64_t seed) {
-  std::vector<double> cum;
-  double total = 0;
-  for (const Triangle& f : m.faces) {
-    const Vec3& a = m.vertices[std::size_t(f[0])];
-    total += 0.5 * (m.vertices[std::size_t(f[1])] - a).cross(m.vertices[std::size_t(f[2])] - a).norm();
-    cum.push_back(total);
-  }
-  Rng rng = make_rng(seed);
-  std::vector<Vec3> s;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t f = std::size_t(std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
-    const Triangle& t = m.faces[std::min(f, m.faces.size() - 1)];
-    double u = uniform01(rng), v = uniform01(rng);
-    if (u + v > 1) {
-      u = 1 - u;
-      v = 1 - v;
-    }
-    const Vec3& a = m.vertices[std::size_t(t[0])];
-    s.push_back(a + u * (m.vertices[std::size_t(t[1])] - a) + v * (m.vertices[std::size_t(t[2])] - a));
-  }
-  return s;
-}
 
 double peak_rss_mb() {
   rusage ru{};
@@ -143,7 +121,7 @@ int main(int argc, char** argv) {
               "repair_s", "total_s", "cpu_s", "peakMB", "raw", "dual", "nmrem", "holes", "added", "left", "closed");
   for (std::size_t n : sizes) {
     const TriangleMesh surface = mesh_path.empty() ? torus_mesh(2 * n) : part;
-    const std::vector<Vec3> seeds = mesh_path.empty() ? torus_seeds(n, 42) : mesh_seeds(part, n, 42);
+    const std::vector<Vec3> seeds = mesh_path.empty() ? torus_seeds(n, 42) : sample_surface(part, n, 42);
     std::vector<double> w;
     if (weighted) {
       const double sp2 = surface_area(surface) / double(n);

@@ -42,6 +42,18 @@ using namespace primrecon;
 
 namespace {
 
+// The CGAL baselines' hand-set parameters, one set for every mode.
+bench::BaselineSettings baseline_settings(double noise, double diag, double spacing, std::size_t points,
+                                          std::uint64_t seed) {
+  bench::BaselineSettings bs;
+  bs.epsilon = std::max(3 * noise * diag, 0.004 * diag);
+  bs.cluster_epsilon = 3 * spacing;
+  bs.normal_degrees = noise > 0 ? 35 : 25;
+  bs.min_points = std::max(20, int(points / 1000));
+  bs.seed = seed;
+  return bs;
+}
+
 struct Dataset {
   std::string name;
   bool analytic_only = true;
@@ -240,12 +252,7 @@ int run_synth(Context& ctx, const std::vector<std::string>& folders, const std::
       const double stage1_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
       const std::vector<Vec3>& pts = raw.positions;
       const double spacing = average_spacing(ctx, pts);
-      bench::BaselineSettings bs;
-      bs.epsilon = std::max(3 * noise * diag, 0.004 * diag);
-      bs.cluster_epsilon = 3 * spacing;
-      bs.normal_degrees = noise > 0 ? 35 : 25;
-      bs.min_points = std::max(20, int(pts.size() / 1000));
-      bs.seed = seed;
+      const bench::BaselineSettings bs = baseline_settings(noise, diag, spacing, pts.size(), seed);
       for (const std::string& method : methods) {
         std::vector<int> segment;
         std::vector<Primitive> prims;
@@ -341,12 +348,7 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < pts.size(); ++i)
         if (normals[i].dot(d.normals[i]) < 0) normals[i] = -normals[i];
       const double spacing = average_spacing(ctx, pts);
-      bench::BaselineSettings bs;
-      bs.epsilon = std::max(3 * noise * diag, 0.004 * diag);
-      bs.cluster_epsilon = 3 * spacing;
-      bs.normal_degrees = noise > 0 ? 35 : 25;
-      bs.min_points = std::max(20, int(pts.size() / 1000));
-      bs.seed = seed;
+      const bench::BaselineSettings bs = baseline_settings(noise, diag, spacing, pts.size(), seed);
       for (const std::string& method : methods) {
         Row r;
         if (method == "ga") {

@@ -4,6 +4,7 @@
 // uses every seed, with the Euler characteristic of the part.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "core/mesh_topology.hpp"
+#include "core/surface_sampling.hpp"
 #include "core/random.hpp"
 #include "io/io.hpp"
 #include "rpd/restricted_power_diagram.hpp"
@@ -18,26 +19,6 @@ namespace {
 
 const std::string repo_data = PRIMRECON_TEST_DATA "/../../data/";
 
-std::vector<Vec3> mesh_seeds(const TriangleMesh& m, std::size_t n, std::uint64_t seed) {
-  std::vector<double> cum;
-  double total = 0;
-  for (const Triangle& f : m.faces) {
-    const Vec3& a = m.vertices[std::size_t(f[0])];
-    total += 0.5 * (m.vertices[std::size_t(f[1])] - a).cross(m.vertices[std::size_t(f[2])] - a).norm();
-    cum.push_back(total);
-  }
-  Rng rng = make_rng(seed);
-  std::vector<Vec3> s;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t f = std::size_t(std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
-    const Triangle& t = m.faces[std::min(f, m.faces.size() - 1)];
-    double u = uniform01(rng), v = uniform01(rng);
-    if (u + v > 1) u = 1 - u, v = 1 - v;
-    const Vec3& a = m.vertices[std::size_t(t[0])];
-    s.push_back(a + u * (m.vertices[std::size_t(t[1])] - a) + v * (m.vertices[std::size_t(t[2])] - a));
-  }
-  return s;
-}
 
 struct Case {
   const char* file;
@@ -50,7 +31,7 @@ TEST(RpdParts, DualOfSeedsOnCadMeshesIsClosedAndUsesEverySeed) {
   for (const Case& c : {Case{"brep/tessellated/screw.off", 2, true, false}, Case{"meshes/fandisk.off", 2, false, true}}) {
     SCOPED_TRACE(c.file);
     const TriangleMesh mesh = io::read_mesh(repo_data + c.file);
-    const std::vector<Vec3> seeds = mesh_seeds(mesh, 50000, 42);  // bench_rpd --mesh's seeds
+    const std::vector<Vec3> seeds = sample_surface(mesh, 50000, 42);  // bench_rpd --mesh's seeds
     Context ctx;
     const RpdResult res = restricted_voronoi_diagram(ctx, mesh, seeds, {});
     const MeshTopology t = mesh_topology(res.dual);
