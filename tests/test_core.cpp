@@ -126,3 +126,9 @@ TEST(Random, StreamsAreReproducibleAndDistinct) {
   EXPECT_NEAR(s / n, 0.0, 0.01);
   EXPECT_NEAR(s2 / n, 1.0, 0.01);
 }
+
+TEST(Types, CountDuplicatePoints) {
+  const std::vector<Vec3> p{{0, 0, 0}, {1, 2, 3}, {-0.0, 0, 0}, {1, 2, 3}, {1, 2, 3.0000001}, {1, 2, 3}};
+  EXPECT_EQ(count_duplicate_points(p), 3u);
+  EXPECT_EQ(count_duplicate_points({}), 0u);
+}

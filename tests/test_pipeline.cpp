@@ -118,8 +118,8 @@ TEST(Pipeline, NoisyBox) {
           double d = 1e9;
           for (const auto& [a, b] : s.segments) {
             const Vec3 ab = b - a;
-            const double t = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-            d = std::min(d, (a + t * ab - q).norm());
+            const double along_ab = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+            d = std::min(d, (a + along_ab * ab - q).norm());
           }
           gap = std::max(gap, d);
         }

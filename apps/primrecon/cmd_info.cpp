@@ -25,16 +25,6 @@ struct InfoOptions {
   bool drop_invalid = false;
 };
 
-// Points exactly equal to an earlier one (same bits after sorting).
-std::size_t count_duplicates(const std::vector<Vec3>& points) {
-  std::vector<std::array<double, 3>> p(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) p[i] = {points[i].x() + 0.0, points[i].y() + 0.0, points[i].z() + 0.0};
-  std::sort(p.begin(), p.end());
-  std::size_t d = 0;
-  for (std::size_t i = 1; i < p.size(); ++i) d += p[i] == p[i - 1];
-  return d;
-}
-
 std::vector<std::string> keys(const auto& map) {
   std::vector<std::string> k;
   for (const auto& [name, v] : map) k.push_back(name);
@@ -77,7 +67,7 @@ void run_info(const InfoOptions& o) {
   j["labels"] = keys(m.vertex_labels);
   j["scalars"] = keys(m.vertex_scalars);
   j["face_labels"] = keys(m.face_labels);
-  j["duplicate_points"] = count_duplicates(m.vertices);
+  j["duplicate_points"] = count_duplicate_points(m.vertices);
   j["invalid_points_dropped"] = report.dropped_invalid_points;
   j["faces_dropped"] = report.dropped_faces;
   if (format == io::Format::stl) j["merged_vertices"] = report.merged_vertices;

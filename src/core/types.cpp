@@ -3,6 +3,9 @@
 
 #include "core/errors.hpp"
 
+#include <algorithm>
+#include <array>
+
 #include <fmt/format.h>
 
 namespace primrecon {
@@ -56,6 +59,15 @@ void TriangleMesh::check_consistent() const {
   for (const auto& [name, v] : vertex_labels) check_length("vertex label", name, v, n);
   for (const auto& [name, v] : vertex_scalars) check_length("vertex scalar", name, v, n);
   for (const auto& [name, v] : face_labels) check_length("face label", name, v, faces.size());
+}
+
+std::size_t count_duplicate_points(const std::vector<Vec3>& points) {
+  std::vector<std::array<double, 3>> p(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) p[i] = {points[i].x() + 0.0, points[i].y() + 0.0, points[i].z() + 0.0};
+  std::sort(p.begin(), p.end());
+  std::size_t d = 0;
+  for (std::size_t i = 1; i < p.size(); ++i) d += p[i] == p[i - 1];
+  return d;
 }
 
 }  // namespace primrecon

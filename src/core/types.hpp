@@ -38,6 +38,9 @@ struct Box3 {
 
 Box3 bounding_box(const std::vector<Vec3>& points);
 
+// Points exactly equal to an earlier one (-0 equals +0).
+std::size_t count_duplicate_points(const std::vector<Vec3>& points);
+
 // A point set. Optional per-point arrays are either empty or as long as `positions`.
 struct PointCloud {
   std::vector<Vec3> positions;

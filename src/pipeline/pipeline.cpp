@@ -82,6 +82,9 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   raw.check_consistent();
   const auto start = Clock::now();
   PipelineResult out;
+  // Duplicates share one power cell, so all but one stay out of the mesh: say so up front.
+  if (const std::size_t dup = count_duplicate_points(raw.positions); dup > 0)
+    out.warnings.push_back(std::to_string(dup) + " input points duplicate an earlier point; they share its mesh vertex");
 
   // Every stage runs in the paper's frame (bbox centred, longest side 1), so that defaults
   // expressed as fractions of the bounding box mean the same on every part.
