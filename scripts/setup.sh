@@ -49,7 +49,7 @@ case "$mode" in
     cmake --build build -j "$jobs"
     ;;
   sanitize)
-    cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPRIMRECON_SANITIZE=ON
+    cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g1" -DPRIMRECON_SANITIZE=ON
     cmake --build build-asan -j "$jobs"
     ;;
 esac
