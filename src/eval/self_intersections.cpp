@@ -31,7 +31,7 @@ std::vector<int> weld_exact(const std::vector<Vec3>& v) {
   return id;
 }
 
-// a and b are known to intersect (exactly); decide whether it is more than their shared part.
+// Whether a and b meet anywhere beyond the corners they share (exact).
 bool intersect_beyond_shared(const std::array<int, 3>& fa, const std::array<int, 3>& fb, const Tri& a, const Tri& b) {
   int shared = 0, ia[3], ib[3];  // ia[k]/ib[k]: positions of the k-th shared vertex in a/b
   for (int i = 0; i < 3; ++i)
@@ -41,7 +41,7 @@ bool intersect_beyond_shared(const std::array<int, 3>& fa, const std::array<int,
         ib[shared] = j;
         ++shared;
       }
-  if (shared == 0) return true;
+  if (shared == 0) return CGAL::do_intersect(a, b);
   if (shared == 3) return false;  // the same triangle twice: a duplicate face, counted elsewhere
   if (shared == 2) {
     // Two triangles on one edge overlap only if coplanar with the opposite corners on the same side.
@@ -86,8 +86,10 @@ SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std
   // Per-triangle lists, merged in order afterwards: deterministic for any thread count.
   std::vector<std::vector<int>> hits(tris.size());
   parallel_for(ctx, tris.size(), [&](std::size_t i) {
+    // Candidates by bounding box: a triangle-triangle query would first run the exact test on every
+    // neighbour sharing a corner (always true), and then intersect_beyond_shared again.
     std::vector<Tree::Primitive_id> ids;
-    tree.all_intersected_primitives(tris[i], std::back_inserter(ids));
+    tree.all_intersected_primitives(tris[i].bbox(), std::back_inserter(ids));
     for (const auto& id : ids) {
       const auto j = std::size_t(id - tris.cbegin());
       if (j <= i) continue;
