@@ -35,6 +35,8 @@ TEST(DenoiseObjective, GradientMatchesFiniteDifferences) {
     obj.n.push_back(Vec3(0.2 * uniform01(g), 0.1, 1).normalized());
     obj.w.push_back(0.5 + uniform01(g));
     obj.xi.push_back(0.01 + uniform01(g));
+    obj.lambda.push_back(i % 3 == 0 ? 0.0 : uniform01(g));  // some points without a pull
+    obj.target.push_back(uniform01(g) - 0.5);
   }
   obj.offsets.push_back(0);
   for (int i = 0; i < m; ++i) {
@@ -61,6 +63,7 @@ struct DenoiseCase {
   std::vector<Vec3> points, normals;
   std::vector<int> segment, is_feature;
   std::vector<double> rms;
+  std::vector<Primitive> prims;
 };
 
 // Noisy samples + primitive normals + stage-3 feature points, as the pipeline hands them over.
@@ -68,10 +71,10 @@ DenoiseCase make_case(const ts::Shape& s, std::size_t n, double noise) {
   Context ctx;
   DenoiseCase c;
   c.data = ts::sample(s, n, noise, 21);
-  const auto prims = ts::refit_all(s, c.data, c.rms);
-  const auto nrm = ts::primitive_normals(c.data, prims);
+  c.prims = ts::refit_all(s, c.data, c.rms);
+  const auto nrm = ts::primitive_normals(c.data, c.prims);
   const auto edges = ts::knn_graph(ctx, c.data.points);
-  const FeatureResult f = detect_features(ctx, {c.data.points, nrm, c.data.segment, prims, c.rms, edges});
+  const FeatureResult f = detect_features(ctx, {c.data.points, nrm, c.data.segment, c.prims, c.rms, edges});
   c.points = c.data.points;
   c.normals = nrm;
   c.segment = c.data.segment;
@@ -91,7 +94,7 @@ TEST(Denoise, HalfPercentNoiseEndsWithinTauOfTheSurface) {
     const DenoiseCase c = make_case(s, 20000, 0.005);
     const ts::SurfaceDistance dist(s);
     const double before = precision(dist, c.points, 0.005);
-    const DenoiseResult r = denoise(ctx, {c.points, c.normals, c.segment, c.rms, {}, c.is_feature});
+    const DenoiseResult r = denoise(ctx, {c.points, c.normals, c.segment, c.rms, {}, c.is_feature, c.prims});
     const double after = precision(dist, r.points, 0.005);
     EXPECT_LT(before, 0.6) << s.name;
     EXPECT_GT(after, 0.99) << s.name << " (noisy input: " << before << ")";
@@ -103,6 +106,60 @@ TEST(Denoise, HalfPercentNoiseEndsWithinTauOfTheSurface) {
         ASSERT_EQ(r.points[k], c.points[r.index[k]]);
       }
   }
+}
+
+TEST(Denoise, OnePercentNoiseIsPulledOntoTheFittedPrimitives) {
+  // At 1% noise a 2δ neighbourhood alone cannot reach τ; the pull onto the primitives (fitted to
+  // whole patches) can. Without it (weight 0, the paper's eq. 3.1) precision stays far lower.
+  Context ctx;
+  const ts::Shape s = ts::cone_on_cylinder();
+  const DenoiseCase c = make_case(s, 12000, 0.010);
+  const ts::SurfaceDistance dist(s);
+  const DenoiseInput in{c.points, c.normals, c.segment, c.rms, {}, c.is_feature, c.prims};
+  DenoiseParams paper;
+  paper.primitive_weight = 0;
+  const DenoiseResult with = denoise(ctx, in), without = denoise(ctx, in, paper);
+  const double p_with = precision(dist, with.points, 0.005), p_without = precision(dist, without.points, 0.005);
+  EXPECT_GT(p_with, 0.97);
+  EXPECT_GT(p_with, p_without + 0.05) << p_without;
+  EXPECT_GT(with.diagnostics.pulled, c.data.points.size() * 9 / 10);
+  EXPECT_EQ(without.diagnostics.pulled, 0u);
+  // A true primitive: its RMS is what the local noise explains (the local estimate reads ~30% low
+  // at 1% noise: a 2δ ball around a point off the surface holds more neighbours on its side).
+  EXPECT_GT(with.diagnostics.mean_fit_ratio, 0.9);
+  EXPECT_LT(with.diagnostics.mean_fit_ratio, 1.7);
+}
+
+TEST(Denoise, NoPullTowardsAPrimitiveThatOnlyApproximatesTheSurface) {
+  // A gently curved sheet (sag 0.03 over the width) labelled as one plane: the plane's RMS is many
+  // times the 0.1% noise, so the points must stay on the sheet, not move onto the plane.
+  Context ctx;
+  Rng g = make_rng(9, 0);
+  std::vector<Vec3> pts, nrm;
+  std::vector<int> seg;
+  for (int i = 0; i < 6000; ++i) {
+    const double x = uniform01(g) - 0.5, y = uniform01(g) - 0.5;
+    pts.push_back(Vec3(x, y, 0.12 * x * x + 0.001 * standard_normal(g)));
+    nrm.push_back(Vec3::UnitZ());
+    seg.push_back(0);
+  }
+  const std::vector<Primitive> plane{Primitive{PrimitiveType::plane, Vec3(0, 0, 0.01), Vec3::UnitZ(), 0, 0}};
+  const std::vector<double> rms{0.011};
+  const DenoiseResult r = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane});
+  EXPECT_EQ(r.diagnostics.pulled, 0u);
+  EXPECT_GT(r.diagnostics.mean_fit_ratio, 3.0);
+  // So the result is the paper's objective alone, and the points stay on the sheet (mean |z error|
+  // of the input: 0.8 × 0.001); the plane is 0.01 away on average.
+  DenoiseParams paper;
+  paper.primitive_weight = 0;
+  const DenoiseResult q = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane}, paper);
+  ASSERT_EQ(q.points.size(), r.points.size());
+  double err = 0;
+  for (std::size_t k = 0; k < r.points.size(); ++k) {
+    ASSERT_EQ(r.points[k], q.points[k]);
+    err += std::abs(r.points[k].z() - 0.12 * r.points[k].x() * r.points[k].x());
+  }
+  EXPECT_LT(err / double(r.points.size()), 0.0015);
 }
 
 TEST(Denoise, WellFittedPatchesMoveLeast) {
@@ -120,7 +177,7 @@ TEST(Denoise, WellFittedPatchesMoveLeast) {
   const std::vector<double> rms{0.0004, 0.004};
   DenoiseParams p;
   p.xi = 1.0;
-  const DenoiseResult r = denoise(ctx, {pts, nrm, seg, rms, {}, {}}, p);
+  const DenoiseResult r = denoise(ctx, {pts, nrm, seg, rms, {}, {}, {}}, p);
   double move[2] = {0, 0}, cnt[2] = {0, 0};
   for (std::size_t k = 0; k < r.index.size(); ++k) {
     const int s = seg[r.index[k]];
@@ -143,7 +200,7 @@ TEST(Denoise, OutliersAreRemoved) {
     pts.push_back(p);
     nrm.push_back(Vec3::UnitZ());
   }
-  const DenoiseResult r = denoise(ctx, {pts, nrm, {}, {}, {}, {}});
+  const DenoiseResult r = denoise(ctx, {pts, nrm, {}, {}, {}, {}, {}});
   std::size_t caught = 0;
   for (int i : r.removed) caught += i >= 10000;
   EXPECT_GE(caught, 95u);
@@ -166,7 +223,7 @@ TEST(Denoise, SecondStageImprovesPerturbedNormals) {
   };
   std::vector<int> all(d.points.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = int(i);
-  const DenoiseResult r = denoise(ctx, {d.points, nrm, d.segment, {}, {}, {}});
+  const DenoiseResult r = denoise(ctx, {d.points, nrm, d.segment, {}, {}, {}, {}});
   const double before = mean_error(nrm, all), after = mean_error(r.normals, r.index);
   EXPECT_LT(after, 0.5 * before) << before << " -> " << after;
   EXPECT_GT(r.diagnostics.normals_updated, d.points.size() / 2);
@@ -177,7 +234,7 @@ TEST(Denoise, SameOutputWhateverTheThreadCount) {
   Context c1, c2;
   c1.set_threads(1);
   c2.set_threads(2);
-  const DenoiseInput in{c.points, c.normals, c.segment, c.rms, {}, c.is_feature};
+  const DenoiseInput in{c.points, c.normals, c.segment, c.rms, {}, c.is_feature, c.prims};
   const DenoiseResult a = denoise(c1, in), b = denoise(c2, in);
   ASSERT_EQ(a.points.size(), b.points.size());
   for (std::size_t i = 0; i < a.points.size(); ++i) ASSERT_EQ(a.points[i], b.points[i]);
@@ -186,8 +243,8 @@ TEST(Denoise, SameOutputWhateverTheThreadCount) {
 TEST(Denoise, BadInputIsAnInputError) {
   Context ctx;
   std::vector<Vec3> pts(5, Vec3::Zero()), nrm(4, Vec3::UnitZ());
-  EXPECT_THROW(denoise(ctx, {pts, nrm, {}, {}, {}, {}}), InputError);
+  EXPECT_THROW(denoise(ctx, {pts, nrm, {}, {}, {}, {}, {}}), InputError);
   std::vector<Vec3> nrm5(5, Vec3::UnitZ());
   pts[2].x() = std::nan("");
-  EXPECT_THROW(denoise(ctx, {pts, nrm5, {}, {}, {}, {}}), InputError);
+  EXPECT_THROW(denoise(ctx, {pts, nrm5, {}, {}, {}, {}, {}}), InputError);
 }

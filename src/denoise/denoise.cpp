@@ -27,6 +27,10 @@ void DenoiseParams::visit(ParamVisitor& v) {
   v.field("outlier_k", outlier_k, "neighbours of the outlier score");
   v.field("outlier_sigma", outlier_sigma, "outlier when score > mean + this x stddev ...");
   v.field("outlier_ratio", outlier_ratio, "... and > this x median score; 0 = keep every point");
+  v.field("primitive_weight", primitive_weight, "weight of the pull towards the patch's primitive (0 = paper's eq. 3.1)");
+  v.field("primitive_max_fit_ratio", primitive_max_fit_ratio,
+          "no pull once a patch's RMS exceeds this multiple of its local noise");
+  v.field("primitive_inlier_rms", primitive_inlier_rms, "points farther from their primitive than this x patch RMS are not pulled");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
 }
 
@@ -47,9 +51,10 @@ double DenoiseObjective::operator()(Context& ctx, const std::vector<double>& x, 
       dsum += d;
       ssum += s;
     }
-    f[i] = w[i] * v.squaredNorm() + xi[i] * x[i] * x[i];
+    const double pull = lambda.empty() ? 0.0 : lambda[i], off = pull > 0 ? x[i] - target[i] : 0.0;
+    f[i] = w[i] * v.squaredNorm() + xi[i] * x[i] * x[i] + pull * off * off;
     const double vn = v.dot(n[i]);
-    gself[i] = 2 * w[i] * (ssum * vn + v.dot(dsum)) + 2 * xi[i] * x[i];
+    gself[i] = 2 * w[i] * (ssum * vn + v.dot(dsum)) + 2 * xi[i] * x[i] + 2 * pull * off;
     for (int k = offsets[i]; k < offsets[i + 1]; ++k) {
       const int j = nbr[k];
       const Vec3 d = qi - (p[j] + x[j] * n[j]);
@@ -102,6 +107,74 @@ std::vector<int> find_outliers(Context& ctx, const DenoiseInput& in, const Denoi
   for (std::size_t i = 0; i < n; ++i)
     if (score[i] > cut && (in.is_feature.empty() || !in.is_feature[i])) out.push_back(int(i));
   return out;
+}
+
+// The pull of our extended eq. (3.1): λ_i (x_i − t_i)², t_i the move along n_i that lands on the
+// primitive. Stage 2 fits each primitive to thousands of points, so where the primitive is the
+// true surface it is far less noisy than any 2δ neighbourhood average (at 1% noise the filtered
+// neighbourhood alone leaves precision at 0.87). Trust fades out where the patch's RMS exceeds
+// what its local noise explains (a primitive approximating a free-form surface, paper §3.8) and
+// for points far from their primitive (mislabelled).
+std::vector<double> primitive_pull(const DenoiseInput& in, const std::vector<int>& index, const std::vector<Vec3>& pts,
+                                   const std::vector<Vec3>& nrm, const std::vector<int>& offsets,
+                                   const std::vector<int>& nbr, int nseg, double delta, const DenoiseParams& prm,
+                                   std::vector<double>& target, DenoiseResult::Diagnostics& diag) {
+  const std::size_t m = pts.size();
+  std::vector<double> pull(m, 0.0);
+  target.assign(m, 0.0);
+  if (prm.primitive_weight <= 0 || in.primitives.empty() || in.segment.empty()) return pull;
+  const int np = std::min(nseg, int(in.primitives.size()));
+  // Local noise: each point's offset along its normal from the mean of its filtered neighbourhood
+  // (curvature adds r²/2R, negligible at r = 2δ), scaled by √(K/(K+1)) for the noise of the mean
+  // itself. Both scales are robust (1.4826 × median absolute value) so that the few mislabelled
+  // points of a real segmentation near patch borders do not decide a whole patch's trust.
+  std::vector<std::vector<double>> local(std::size_t(std::max(np, 0))), fit(local.size());
+  std::vector<double> sd(m, 0.0);
+  std::vector<char> ok(m, 0);
+  for (std::size_t i = 0; i < m; ++i) {
+    const int s = in.segment[index[i]];
+    if (s < 0 || s >= np) continue;
+    const int K = offsets[i + 1] - offsets[i];
+    if (K < 3) continue;
+    if (!in.is_feature.empty() && in.is_feature[index[i]]) continue;
+    Vec3 c = Vec3::Zero();
+    for (int k = offsets[i]; k < offsets[i + 1]; ++k) c += pts[nbr[k]];
+    c /= double(K);
+    const double off = (pts[i] - c).dot(nrm[i]);
+    const Primitive& P = in.primitives[std::size_t(s)];
+    // Signed distance measured along n_i: flip when n_i points to the primitive's inside.
+    sd[i] = signed_distance(P, pts[i]) * (normal_at(P, pts[i]).dot(nrm[i]) < 0 ? -1.0 : 1.0);
+    if (!std::isfinite(sd[i])) continue;
+    ok[i] = 1;
+    local[s].push_back(std::abs(off) * std::sqrt(double(K) / double(K + 1)));
+    fit[s].push_back(std::abs(sd[i]));
+  }
+  const auto robust_scale = [](std::vector<double>& v) {
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    return 1.4826 * v[v.size() / 2];
+  };
+  const double floor = 1e-4 * delta;  // noise-free input: both scales are ~0, the ratio means nothing
+  const double hi = prm.primitive_max_fit_ratio, lo = 0.5 * (1.0 + hi);
+  std::vector<double> trust(local.size(), 0.0), rms(local.size(), 0.0);
+  double ratio_sum = 0, ratio_n = 0;
+  for (std::size_t s = 0; s < trust.size(); ++s) {
+    if (fit[s].size() < 10) continue;
+    const double n_s = double(fit[s].size());
+    rms[s] = robust_scale(fit[s]);
+    const double ratio = (rms[s] + floor) / (robust_scale(local[s]) + floor);
+    trust[s] = hi > lo ? std::clamp((hi - ratio) / (hi - lo), 0.0, 1.0) : double(ratio <= hi);
+    ratio_sum += ratio * n_s, ratio_n += n_s;
+  }
+  diag.mean_fit_ratio = ratio_n > 0 ? ratio_sum / ratio_n : 0.0;
+  for (std::size_t i = 0; i < m; ++i) {
+    if (!ok[i]) continue;
+    const int s = in.segment[index[i]];
+    if (trust[s] <= 0 || std::abs(sd[i]) > prm.primitive_inlier_rms * rms[s] + floor) continue;
+    pull[i] = prm.primitive_weight * trust[s];
+    target[i] = -sd[i] / delta;
+    ++diag.pulled;
+  }
+  return pull;
 }
 
 }  // namespace
@@ -170,6 +243,8 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
     if (mse[s] > 0) total_err += mse[s] * count[s], total_pts += count[s];
   const double global_mse = total_pts > 0 ? total_err / total_pts : 0.0;
 
+  const std::vector<double> pull = primitive_pull(in, res.index, pts, nrm, obj.offsets, obj.nbr, nseg, delta, prm,
+                                                 obj.target, res.diagnostics);
   const double r_norm = prm.radius;  // r / δ
   obj.p.resize(m);
   obj.n = nrm;
@@ -191,7 +266,9 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
     const bool fixed = !in.is_feature.empty() && in.is_feature[res.index[i]];
     lb[i] = fixed ? 0.0 : -bound;
     ub[i] = fixed ? 0.0 : bound;
+    if (!fixed && pull[i] > 0) obj.target[i] = std::clamp(obj.target[i], -bound, bound);
   }
+  obj.lambda = pull;
 
   // Eq. (3.1) with L-BFGS-B; the best iterate is kept if the line search gives up.
   Eigen::VectorXd x = Eigen::VectorXd::Zero(Eigen::Index(m));

@@ -7,6 +7,7 @@
 #include "core/context.hpp"
 #include "core/params.hpp"
 #include "core/types.hpp"
+#include "primitives/primitive.hpp"
 
 #include <span>
 #include <vector>
@@ -26,6 +27,14 @@ struct DenoiseParams {
   int outlier_k = 8;              // neighbours, default 8: outlier score = mean distance to them
   double outlier_sigma = 3.0;     // default 3: outlier when the score > mean + this × stddev of scores ...
   double outlier_ratio = 2.0;     // default 2: ... and > this × the median score; 0 disables outlier removal
+  double primitive_weight = 1.0;  // dimensionless, default 1: weight λ of the pull of each point towards its
+                                  // patch's primitive (our addition to eq. 3.1; 0 = the paper's objective)
+  double primitive_max_fit_ratio = 3.0;  // default 3: the pull fades out linearly as a patch's RMS over its
+                                         // local noise goes from (1 + this) / 2 to this (a primitive that only
+                                         // approximates the surface fits worse than the noise explains; true
+                                         // primitives read 1.0-1.4, the local estimate runs low at 1% noise)
+  double primitive_inlier_rms = 3.0;     // × patch RMS, default 3: points farther from their primitive are
+                                         // not pulled (likely mislabelled)
   double delta = 0.0;             // length, default 0 = computed: average spacing δ
 
   void visit(ParamVisitor& v);
@@ -39,6 +48,7 @@ struct DenoiseInput {
   std::span<const double> segment_rms;  // per segment id: RMS fitting error E_p (length); may be empty
   std::span<const int> segment_points;  // per segment id: point count N_p; may be empty (counted from segment)
   std::span<const int> is_feature;      // per point, nonzero = feature point (kept in place); may be empty
+  std::span<const Primitive> primitives;  // per segment id: stage 2's primitive; may be empty (no pull)
 };
 
 struct DenoiseResult {
@@ -56,6 +66,8 @@ struct DenoiseResult {
     std::size_t normals_updated = 0;
     std::size_t outliers = 0;
     double mean_neighbours = 0;
+    std::size_t pulled = 0;            // points with a pull towards their primitive
+    double mean_fit_ratio = 0;         // patch RMS / local noise, averaged over the points of patches
   } diagnostics;
 };
 
@@ -71,6 +83,8 @@ struct DenoiseObjective {
   std::vector<int> offsets, nbr;
   std::vector<double> w;           // per-point weight of ‖M_i n_i‖²
   std::vector<double> xi;          // per-point ξ_i
+  std::vector<double> lambda;      // per-point weight of the pull (x_i − target_i)²; may be empty
+  std::vector<double> target;      // per-point x that puts the point on its primitive
   double operator()(Context& ctx, const std::vector<double>& x, std::vector<double>& grad) const;
 };
 }  // namespace detail
