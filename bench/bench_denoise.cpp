@@ -1,9 +1,12 @@
 // Denoising benchmark (paper Table 1 protocol: OCD, HD, precision at tau = 0.005 for noise 0.2 /
 // 0.5 / 1.0 % of the diagonal) of stage 4 against the noisy input and CGAL's jet and bilateral
 // smoothing, on the parts built in code; the xi ablation (Table 4); the time of stages 3 + 4.
-// Usage: bench_denoise [points=20000] [timing_points=50000] [cgal=1]
+// Usage: bench_denoise [points=20000] [timing_points=50000] [cgal=1] [sections=bat] [GT_DIR...]
+//   sections: b = parts built in code, a = xi ablation, t = timing; each GT_DIR (a `primrecon synth`
+//   folder, e.g. of data/meshes/fandisk.off) adds a table on its noisy copies with the real stages 1-2.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "bench_denoise_cgal.hpp"
+#include "bench_denoise_files.hpp"
 #include "bench_denoise_pipeline.hpp"
 
 #include <fmt/format.h>
@@ -19,15 +22,17 @@ int main(int argc, char** argv) {
   const std::size_t n = argc > 1 ? std::size_t(std::atol(argv[1])) : 20000;
   const std::size_t n_time = argc > 2 ? std::size_t(std::atol(argv[2])) : 50000;
   const bool cgal = argc > 3 ? std::atoi(argv[3]) != 0 : true;
+  const std::string sections = argc > 4 ? argv[4] : "bat";
+  std::vector<std::string> gt_dirs(argv + std::min(argc, 5), argv + argc);
   Context ctx;
   const std::vector<double> noises{0.002, 0.005, 0.010};
   const std::vector<std::string> methods{"noisy input", "CGAL jet (k=18)", "CGAL bilateral (k=30, 25°, 3 it.)",
                                          "ours (stage 4)"};
   // method -> noise -> summed metrics over the parts
   std::map<std::string, std::map<double, DenoiseMetrics>> sum;
-  const auto shapes = ts::all_shapes();
-  fmt::print("## Denoising, {} points per part, tau = 0.005 (longest side 1)\n\n", n);
-  fmt::print("| part | noise | method | OCD x1e4 | HD x1e2 | precision |\n|---|---|---|---|---|---|\n");
+  const auto shapes = sections.find('b') == std::string::npos ? std::vector<ts::Shape>{} : ts::all_shapes();
+  if (!shapes.empty()) fmt::print("## Denoising, {} points per part, tau = 0.005 (longest side 1)\n\n", n);
+  if (!shapes.empty()) fmt::print("| part | noise | method | OCD x1e4 | HD x1e2 | precision |\n|---|---|---|---|---|---|\n");
   for (const auto& s : shapes) {
     const ts::SurfaceDistance surf(s);
     for (double noise : noises) {
@@ -52,41 +57,63 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
   }
-  fmt::print("\n## Table 1 layout: mean over the {} parts\n\n", shapes.size());
-  fmt::print("| method | OCD 0.2% | OCD 0.5% | OCD 1.0% | HD 0.2% | HD 0.5% | HD 1.0% | P 0.2% | P 0.5% | P 1.0% |\n");
-  fmt::print("|---|---|---|---|---|---|---|---|---|---|\n");
-  for (const auto& m : methods) {
-    if (!sum.count(m)) continue;
-    fmt::print("| {} ", m);
-    for (double z : noises) fmt::print("| {:.3f} ", 1e4 * sum[m][z].ocd);
-    for (double z : noises) fmt::print("| {:.3f} ", 1e2 * sum[m][z].hd);
-    for (double z : noises) fmt::print("| {:.4f} ", sum[m][z].precision);
-    fmt::print("|\n");
+  const auto table1 = [&](std::map<std::string, std::map<double, DenoiseMetrics>>& mean, std::size_t parts,
+                          const char* what) {
+    fmt::print("\n## Table 1 layout: mean over the {} {}\n\n", parts, what);
+    fmt::print("| method | OCD 0.2% | OCD 0.5% | OCD 1.0% | HD 0.2% | HD 0.5% | HD 1.0% | P 0.2% | P 0.5% | P 1.0% | P mean |\n");
+    fmt::print("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const auto& m : methods) {
+      if (!mean.count(m)) continue;
+      fmt::print("| {} ", m);
+      for (double z : noises) fmt::print("| {:.3f} ", 1e4 * mean[m][z].ocd);
+      for (double z : noises) fmt::print("| {:.3f} ", 1e2 * mean[m][z].hd);
+      double pm = 0;
+      for (double z : noises) fmt::print("| {:.4f} ", mean[m][z].precision), pm += mean[m][z].precision / 3;
+      fmt::print("| {:.4f} |\n", pm);
+    }
+  };
+  if (!shapes.empty()) table1(sum, shapes.size(), "parts built in code (stage 2 = GT patches + refit)");
+
+  if (!gt_dirs.empty()) {
+    std::map<std::string, std::map<double, DenoiseMetrics>> fsum;
+    fmt::print("\n## Denoising on GT folders, real stages 1-2, OCD = mean squared distance to the GT mesh\n\n");
+    fmt::print("| part | noise | method | OCD x1e4 | HD x1e2 | precision |\n|---|---|---|---|---|---|\n");
+    for (const std::string& dir : gt_dirs)
+      for (const auto& [m, by_noise] : bench_gt_folder(ctx, dir, methods, cgal))
+        for (const auto& [z, r] : by_noise) {
+          auto& acc = fsum[m][z];
+          acc.ocd += r.ocd_sq / double(gt_dirs.size());
+          acc.hd += r.hd / double(gt_dirs.size());
+          acc.precision += r.precision / double(gt_dirs.size());
+        }
+    table1(fsum, gt_dirs.size(), "GT folders (real stages 1-2)");
   }
+  if (sections.find('a') == std::string::npos && sections.find('t') == std::string::npos) return 0;
 
   // xi ablation at 0.5% noise: positions and normals (NC = mean |n . n_true|).
-  fmt::print("\n## xi ablation, 0.5% noise, mean over the parts\n\n| xi | OCD x1e4 | HD x1e2 | precision | NC | mean normal error (deg) |\n|---|---|---|---|---|---|\n");
-  for (double xi : {1.0, 0.1, 0.01, 0.0001}) {
+  if (sections.find('a') != std::string::npos) fmt::print("\n## xi ablation, 0.5% noise, mean over the parts\n\n| xi | OCD x1e4 | HD x1e2 | precision | NC | mean normal error (deg) |\n|---|---|---|---|---|---|\n");
+  const auto all = ts::all_shapes();
+  for (double xi : sections.find('a') == std::string::npos ? std::vector<double>{} : std::vector<double>{1.0, 0.1, 0.01, 0.0001}) {
     DenoiseParams dp;
     dp.xi = xi;
     DenoiseMetrics acc;
     double nc = 0, err = 0;
-    for (const auto& s : shapes) {
+    for (const auto& s : all) {
       const ts::SurfaceDistance surf(s);
       const Prepared p = prepare(ctx, s, n, 0.005);
       const Ours o = run_ours(ctx, p, dp);
       const DenoiseMetrics d = denoise_metrics(p, surf, o.points);
-      acc.ocd += d.ocd / double(shapes.size());
-      acc.hd += d.hd / double(shapes.size());
-      acc.precision += d.precision / double(shapes.size());
+      acc.ocd += d.ocd / double(all.size());
+      acc.hd += d.hd / double(all.size());
+      acc.precision += d.precision / double(all.size());
       double c = 0, e = 0;
       for (std::size_t k = 0; k < o.points.size(); ++k) {
         const double dot = std::min(1.0, std::abs(o.normals[k].dot(p.data.normals[o.index[k]])));
         c += dot;
         e += std::acos(dot) * 180 / ts::kPi;
       }
-      nc += c / double(o.points.size()) / double(shapes.size());
-      err += e / double(o.points.size()) / double(shapes.size());
+      nc += c / double(o.points.size()) / double(all.size());
+      err += e / double(o.points.size()) / double(all.size());
     }
     fmt::print("| {} | {:.3f} | {:.3f} | {:.4f} | {:.4f} | {:.2f} |\n", xi, 1e4 * acc.ocd, 1e2 * acc.hd, acc.precision,
                nc, err);
@@ -94,9 +121,10 @@ int main(int argc, char** argv) {
   }
 
   // Time of stages 3 + 4 (medians of 3 runs).
-  fmt::print("\n## Time of stages 3 + 4, {} points, {} threads (median of 3)\n\n| part | features (s) | denoise (s) | total (s) |\n|---|---|---|---|\n",
+  if (sections.find('t') != std::string::npos) fmt::print("\n## Time of stages 3 + 4, {} points, {} threads (median of 3)\n\n| part | features (s) | denoise (s) | total (s) |\n|---|---|---|---|\n",
              n_time, ctx.arena().max_concurrency());
-  for (const auto& s : {ts::box(), ts::cone_on_cylinder()}) {
+  for (const auto& s : sections.find('t') == std::string::npos ? std::vector<ts::Shape>{}
+                                                                : std::vector<ts::Shape>{ts::box(), ts::cone_on_cylinder()}) {
     const Prepared p = prepare(ctx, s, n_time, 0.005);
     std::vector<double> tf, td, tt;
     for (int r = 0; r < 3; ++r) {

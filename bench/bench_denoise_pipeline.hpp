@@ -59,7 +59,7 @@ inline Ours run_ours(Context& ctx, const Prepared& p, const DenoiseParams& dp = 
     flag.push_back(1);
   }
   t0 = std::chrono::steady_clock::now();
-  o.denoised = denoise(ctx, {pts, nrm, seg, p.rms, {}, flag}, dp);
+  o.denoised = denoise(ctx, {pts, nrm, seg, p.rms, {}, flag, p.prims}, dp);
   o.t_denoise = seconds_since(t0);
   for (std::size_t k = 0; k < o.denoised.index.size(); ++k)
     if (std::size_t(o.denoised.index[k]) < p.data.points.size()) {

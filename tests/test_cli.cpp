@@ -9,6 +9,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -282,4 +285,123 @@ TEST_F(CliTest, SegmentRunsStageOneOnRawPoints) {
   const RunResult q = run("segment --knn-standin '" + file("box.xyz") + "' -o '" + file("q.ply") + "'");
   EXPECT_EQ(q.code, 0) << q.err;
   EXPECT_EQ(q.err.find("stage 1:"), std::string::npos) << q.err;
+}
+
+namespace {
+
+// Half-extents of testparts::box_part (centred at the origin).
+const Vec3 kBoxHalf(0.5, 0.35, 0.25);
+
+// Offsets of p from the box's three face pairs, smallest first.
+std::array<double, 3> box_offsets(const Vec3& p) {
+  std::array<double, 3> d{};
+  for (int k = 0; k < 3; ++k) d[k] = std::abs(std::abs(p[k]) - kBoxHalf[k]);
+  std::sort(d.begin(), d.end());
+  return d;
+}
+
+void write_xyz(const std::string& path, const std::vector<Vec3>& pts) {
+  std::ofstream xyz(path);
+  xyz.precision(17);
+  for (const Vec3& p : pts) xyz << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+}
+
+}  // namespace
+
+// Raw points: `features` and `denoise` run stages 1 and 2 themselves (as `segment` and
+// `reconstruct` do); feature points lie on the box's edges, denoised points nearer its faces.
+TEST_F(CliTest, FeaturesAndDenoiseRunTheEarlierStagesOnRawPoints) {
+  testparts::LabeledCloud part = testparts::box_part(4000, 3);
+  testparts::add_noise(part, 0.004, 4);
+  write_xyz(file("box.xyz"), part.points);
+
+  const RunResult f = run("--threads 2 features '" + file("box.xyz") + "' -o '" + file("f.ply") + "'");
+  ASSERT_EQ(f.code, 0) << f.err;
+  EXPECT_NE(f.err.find("running stages 1"), std::string::npos) << f.err;
+  const PointCloud fo = io::read_point_cloud(file("f.ply"));
+  ASSERT_TRUE(fo.labels.count("is_feature") && fo.labels.count("segment"));
+  std::size_t features = 0, on_edge = 0;
+  for (std::size_t i = 0; i < fo.size(); ++i)
+    if (fo.labels.at("is_feature")[i]) {
+      ++features;
+      const auto d = box_offsets(fo.positions[i]);
+      on_edge += std::hypot(d[0], d[1]) < 0.01;
+    }
+  EXPECT_GT(features, 200u);  // 12 edges, 4.4 units long, at ~0.5 δ
+  EXPECT_GT(double(on_edge), 0.9 * double(features));
+  EXPECT_GE(io::read_curves(file("f_curves.ply")).edges.size(), features / 2);
+
+  const RunResult d = run("--threads 2 denoise '" + file("box.xyz") + "' -o '" + file("d.ply") + "'");
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_NE(d.err.find("running stages 1"), std::string::npos) << d.err;
+  EXPECT_TRUE(fs::exists(file("d_curves.ply")));
+  const PointCloud dout = io::read_point_cloud(file("d.ply"));
+  ASSERT_TRUE(dout.has_normals() && dout.labels.count("is_feature"));
+  double before = 0, after = 0;
+  std::size_t kept = 0;
+  for (const Vec3& p : part.points) before += box_offsets(p)[0];
+  for (std::size_t i = 0; i < dout.size(); ++i)
+    if (!dout.labels.at("is_feature")[i]) after += box_offsets(dout.positions[i])[0], ++kept;
+  ASSERT_GT(kept, part.points.size() * 9 / 10);
+  EXPECT_LT(after / double(kept), 0.5 * before / double(part.points.size()));
+}
+
+// Segmented input (stage 2's PLY + primitives.json) is used as it is: no earlier stage runs.
+TEST_F(CliTest, FeaturesKeepAcceptingSegmentedInput) {
+  testparts::LabeledCloud part = testparts::box_part(3000, 5);
+  testparts::add_noise(part, 0.002, 6);
+  PointCloud c;
+  c.positions = part.points;
+  c.labels["segment"] = part.patch;
+  io::write_point_cloud(file("seg.ply"), c);
+  nlohmann::json list = nlohmann::json::array();
+  for (std::size_t k = 0; k < part.primitives.size(); ++k) {
+    const Primitive& p = part.primitives[k];
+    list.push_back({{"id", int(k)}, {"type", to_string(p.type)}, {"origin", {p.origin.x(), p.origin.y(), p.origin.z()}},
+                    {"axis", {p.axis.x(), p.axis.y(), p.axis.z()}}, {"radius", p.radius}, {"angle", p.angle}});
+  }
+  std::ofstream(file("primitives.json")) << nlohmann::json{{"primitives", list}}.dump();
+  const RunResult r = run("features '" + file("seg.ply") + "' --primitives '" + file("primitives.json") + "' -o '" +
+                          file("f.ply") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.find("running stages 1"), std::string::npos) << r.err;
+  const PointCloud fo = io::read_point_cloud(file("f.ply"));
+  EXPECT_GT(fo.size(), c.size() + 100);
+  const RunResult d = run("denoise '" + file("seg.ply") + "' --primitives '" + file("primitives.json") + "' -o '" +
+                          file("d.ply") + "'");
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_EQ(d.err.find("running stages 1"), std::string::npos) << d.err;
+}
+
+// Bad input: exit 3 (bad data) or 2 (bad arguments) with a message, and no output file at all.
+TEST_F(CliTest, FeaturesAndDenoiseRejectBadInputWithoutOutput) {
+  std::vector<Vec3> five(5, Vec3(0.1, 0.2, 0.3));
+  for (int i = 0; i < 5; ++i) five[std::size_t(i)].x() += 0.1 * i;
+  write_xyz(file("five.xyz"), five);
+  testparts::LabeledCloud part = testparts::box_part(500, 7);
+  part.points[17].y() = std::nan("");
+  {
+    std::ofstream xyz(file("nan.xyz"));
+    for (const Vec3& p : part.points) xyz << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  }
+  std::ofstream(file("empty.ply"));
+  const std::size_t inputs = entries();
+  for (const std::string cmd : {"features", "denoise"}) {
+    for (const std::string in : {"five.xyz", "nan.xyz", "empty.ply"}) {
+      const RunResult r = run(cmd + " '" + file(in) + "' -o '" + file("out.ply") + "'");
+      EXPECT_EQ(r.code, 3) << cmd << " " << in << ": " << r.err;
+      EXPECT_NE(r.err.find(in), std::string::npos) << cmd << " " << in << ": " << r.err;
+      EXPECT_EQ(entries(), inputs) << cmd << " " << in << " left output behind";
+    }
+    // --primitives without segment ids: the segmented path, with what to give instead.
+    std::ofstream(file("p.json")) << R"({"primitives": []})";
+    const RunResult p = run(cmd + " '" + file("five.xyz") + "' --primitives '" + file("p.json") + "' -o '" +
+                            file("out.ply") + "'");
+    EXPECT_EQ(p.code, 3) << p.err;
+    EXPECT_NE(p.err.find("segment"), std::string::npos) << p.err;
+    fs::remove(file("p.json"));
+    const RunResult w = run(cmd + " '" + file("five.xyz") + "' -o '" + file("missing/out.ply") + "'");
+    EXPECT_EQ(w.code, 2) << w.err;
+    EXPECT_EQ(entries(), inputs);
+  }
 }

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <new>
@@ -183,6 +184,12 @@ int run_guarded(const std::function<void()>& body) {
     std::fprintf(stderr, "internal error: %s\n", e.what());
     return int(ExitCode::internal);
   }
+}
+
+void check_output_directory(const std::string& path) {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir))
+    throw UsageError(path + ": cannot write: the directory '" + dir.string() + "' does not exist");
 }
 
 }  // namespace primrecon::cli

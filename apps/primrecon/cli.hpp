@@ -61,6 +61,10 @@ void configure_context(Context& ctx);
 // Runs a subcommand body, turning exceptions into messages on stderr and exit codes.
 int run_guarded(const std::function<void()>& body);
 
+// UsageError unless the directory `path` would be written in exists: fail before minutes of work,
+// not at the write.
+void check_output_directory(const std::string& path);
+
 // Subcommand bodies set this; main() returns it.
 int& exit_status();
 

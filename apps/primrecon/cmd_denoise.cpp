@@ -27,16 +27,26 @@ struct DenoiseOptions {
   bool no_features = false;
   FeatureParams features;
   DenoiseParams params;
+  EarlierStages earlier;
 };
 
-void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dgroup) {
-  const nlohmann::json config = load_config({"features", "denoise"});
+void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dgroup,
+         const std::vector<std::shared_ptr<ParamGroup>>& earlier) {
+  const nlohmann::json config = load_config({"features", "denoise", "normals", "poisson", "rvd", "segment"});
   fgroup.apply(config);
   dgroup.apply(config);
+  for (const auto& g : earlier) g->apply(config);
   Context ctx;
   configure_context(ctx);
   io::format_from_path(o.out);
-  SegmentedInput s = load_segmented(ctx, o.in, o.primitives, o.graph_k, o.label);
+  check_output_directory(o.out);
+  if (!o.no_features) {
+    const std::string curves = o.curves.empty() ? default_curves_path(o.out) : o.curves;
+    io::format_from_path(curves);
+    check_output_directory(curves);
+  }
+  if (o.graph_k < 3) throw UsageError("--graph-k must be at least 3");
+  SegmentedInput s = load_segmented(ctx, o.in, o.primitives, o.graph_k, o.label, o.earlier);
   std::optional<FeatureResult> f;
   if (!s.cloud.labels.count("is_feature") && !o.no_features) {
     f = run_features(ctx, s, o.features);
@@ -45,7 +55,7 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
   const auto flag_it = s.cloud.labels.find("is_feature");
   const std::span<const int> flags =
       flag_it == s.cloud.labels.end() ? std::span<const int>() : std::span<const int>(flag_it->second);
-  const DenoiseInput in{s.cloud.positions, s.cloud.normals, s.cloud.labels.at("segment"), s.rms, s.counts, flags};
+  const DenoiseInput in{s.cloud.positions, s.cloud.normals, s.cloud.labels.at("segment"), s.rms, s.counts, flags, s.primitives};
   const DenoiseResult r = denoise(ctx, in, o.params);
   const auto& d = r.diagnostics;
   ctx.info("denoise: {} outliers removed, {} L-BFGS-B iterations, objective {:.4g} -> {:.4g}, mean |move| {:.3g} "
@@ -81,8 +91,11 @@ void register_denoise(CLI::App& app) {
   auto o = std::make_shared<DenoiseOptions>();
   CLI::App* cmd = app.add_subcommand("denoise", "Stage 4: outlier removal, denoising along the normals (equation "
                                                 "3.1) and normal optimisation; runs stage 3 first when IN has no "
-                                                "is_feature property");
-  cmd->add_option("IN", o->in, "Segmented points (PLY with int vertex property 'segment')")->required()->check(CLI::ExistingFile);
+                                                "is_feature property, and stages 1-2 when IN is raw points");
+  cmd->add_option("IN", o->in, "Segmented points (PLY with int vertex property 'segment', with --primitives), or raw "
+                               "points: then stages 1, 2 and 3 run first")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", o->out, "Denoised points with normals and labels")->required();
   cmd->add_option("--primitives", o->primitives, "primitives.json of the segments (stage 2 / synth schema)")
       ->check(CLI::ExistingFile);
@@ -94,7 +107,10 @@ void register_denoise(CLI::App& app) {
   cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary");
   auto fgroup = std::make_shared<ParamGroup>(cmd, "features", o->features, "features");
   auto dgroup = std::make_shared<ParamGroup>(cmd, "denoise", o->params);
-  cmd->callback([o, fgroup, dgroup] { exit_status() = run_guarded([&] { run(*o, *fgroup, *dgroup); }); });
+  const auto earlier = add_earlier_stage_flags(cmd, o->earlier);
+  cmd->callback([o, fgroup, dgroup, earlier] {
+    exit_status() = run_guarded([&] { run(*o, *fgroup, *dgroup, earlier); });
+  });
 }
 
 }  // namespace primrecon::cli

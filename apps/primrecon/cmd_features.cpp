@@ -10,6 +10,7 @@
 #include "eval/primitives_json.hpp"
 #include "features/features.hpp"
 #include "io/io.hpp"
+#include "pipeline/segment_points.hpp"
 #include "spatial/kdtree.hpp"
 
 #include <nlohmann/json.hpp>
@@ -21,10 +22,51 @@
 
 namespace primrecon::cli {
 
-SegmentedInput load_segmented(Context& ctx, const std::string& in, const std::string& primitives_path, int graph_k,
-                              const std::string& label) {
+std::vector<std::shared_ptr<ParamGroup>> add_earlier_stage_flags(CLI::App* cmd, EarlierStages& p) {
+  return {std::make_shared<ParamGroup>(cmd, "normals", p.stage1.normals, "normals"),
+          std::make_shared<ParamGroup>(cmd, "poisson", p.stage1.poisson, "poisson"),
+          std::make_shared<ParamGroup>(cmd, "rvd", p.stage1.rvd, "rvd"),
+          std::make_shared<ParamGroup>(cmd, "segment", p.stage2, "segment")};
+}
+
+namespace {
+
+// Raw points: stages 1 and 2 as `primrecon reconstruct` runs them.
+SegmentedInput segment_raw(Context& ctx, const std::string& in, PointCloud cloud, const EarlierStages& earlier) {
+  if (cloud.size() < 10)
+    throw InputError(in + ": " + std::to_string(cloud.size()) + " points; stages 1-2 (run because it has no int "
+                     "vertex property 'segment') need at least 10");
+  ctx.info("{}: no segmentation; running stages 1 (point graph) and 2 (primitives) on its {} points", in, cloud.size());
+  SegmentedPoints sp;
+  try {
+    sp = segment_points(ctx, cloud, earlier.stage1, earlier.stage2);
+  } catch (const InputError& e) {
+    throw InputError(in + ": " + e.what());
+  }
+  std::size_t unassigned = 0;
+  for (int v : sp.segment) unassigned += v < 0;
+  ctx.info("stages 1-2: {} primitives, {} of {} points unassigned, {} in no graph face ({:.2f} s + {:.2f} s)",
+           sp.primitives.size(), unassigned, cloud.size(), sp.hidden_points, sp.seconds_t1, sp.seconds_t2);
   SegmentedInput s;
-  s.cloud = io::read_point_cloud(in);
+  s.cloud = std::move(cloud);
+  s.cloud.normals = std::move(sp.normals);
+  s.cloud.labels["segment"] = std::move(sp.segment);
+  s.primitives = std::move(sp.primitives);
+  s.rms = std::move(sp.segment_rms);
+  s.counts = std::move(sp.segment_size);
+  s.edges = std::move(sp.edges);
+  return s;
+}
+
+}  // namespace
+
+SegmentedInput load_segmented(Context& ctx, const std::string& in, const std::string& primitives_path, int graph_k,
+                              const std::string& label, const EarlierStages& earlier) {
+  PointCloud cloud = io::read_point_cloud(in);
+  if (!cloud.labels.count(label) && label == "segment" && primitives_path.empty() && !cloud.labels.count("is_feature"))
+    return segment_raw(ctx, in, std::move(cloud), earlier);
+  SegmentedInput s;
+  s.cloud = std::move(cloud);
   const std::size_t n = s.cloud.size();
   if (!s.cloud.labels.count(label))
     throw InputError(in + ": no int vertex property '" + label + "'. Give stage 2's segmented PLY (with --primitives "
@@ -115,17 +157,22 @@ struct FeaturesOptions {
   std::string label = "segment";
   bool ascii = false;
   FeatureParams params;
+  EarlierStages earlier;
 };
 
-void run(const FeaturesOptions& o, const ParamGroup& group) {
-  group.apply(load_config({"features", "denoise"}));
+void run(const FeaturesOptions& o, const ParamGroup& group, const std::vector<std::shared_ptr<ParamGroup>>& earlier) {
+  const nlohmann::json config = load_config({"features", "denoise", "normals", "poisson", "rvd", "segment"});
+  group.apply(config);
+  for (const auto& g : earlier) g->apply(config);
   Context ctx;
   configure_context(ctx);
   io::format_from_path(o.out);
   const std::string curves = o.curves.empty() ? default_curves_path(o.out) : o.curves;
   io::format_from_path(curves);
   if (o.graph_k < 3) throw UsageError("--graph-k must be at least 3");
-  const SegmentedInput s = load_segmented(ctx, o.in, o.primitives, o.graph_k, o.label);
+  check_output_directory(o.out);
+  check_output_directory(curves);
+  const SegmentedInput s = load_segmented(ctx, o.in, o.primitives, o.graph_k, o.label, o.earlier);
   const FeatureResult f = run_features(ctx, s, o.params);
   io::WriteOptions wo;
   wo.ascii = o.ascii;
@@ -145,8 +192,12 @@ void run(const FeaturesOptions& o, const ParamGroup& group) {
 void register_features(CLI::App& app) {
   auto o = std::make_shared<FeaturesOptions>();
   CLI::App* cmd = app.add_subcommand("features", "Stage 3: sharp feature points and curves on the intersections of "
-                                                 "neighbouring primitives of a segmented point set");
-  cmd->add_option("IN", o->in, "Segmented points (PLY with int vertex property 'segment')")->required()->check(CLI::ExistingFile);
+                                                 "neighbouring primitives of a segmented point set (raw points run "
+                                                 "stages 1-2 first)");
+  cmd->add_option("IN", o->in, "Segmented points (PLY with int vertex property 'segment', with --primitives), or raw "
+                               "points: then stages 1 and 2 run first")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", o->out, "Points + feature points (is_feature = 1), format from the extension")->required();
   cmd->add_option("--primitives", o->primitives, "primitives.json of the segments (stage 2 / synth schema)")
       ->check(CLI::ExistingFile);
@@ -156,7 +207,8 @@ void register_features(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary");
   auto group = std::make_shared<ParamGroup>(cmd, "features", o->params);
-  cmd->callback([o, group] { exit_status() = run_guarded([&] { run(*o, *group); }); });
+  const auto earlier = add_earlier_stage_flags(cmd, o->earlier);
+  cmd->callback([o, group, earlier] { exit_status() = run_guarded([&] { run(*o, *group, earlier); }); });
 }
 
 }  // namespace primrecon::cli

@@ -3,8 +3,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include "cli.hpp"
+#include "connectivity/connectivity.hpp"
 #include "core/context.hpp"
 #include "features/features.hpp"
+#include "segmentation/segmentation.hpp"
+
+#include <memory>
 
 #include <string>
 #include <vector>
@@ -20,10 +25,20 @@ struct SegmentedInput {
   std::vector<Edge> edges;            // symmetric kNN graph
 };
 
-// IN: PLY with the int vertex property `label` (stored as "segment"); primitives_path:
-// primitives.json. InputError / UsageError with what to give instead.
+// The parameters of stages 1 and 2, run when IN is raw points (flags --normals-*, --poisson-*,
+// --rvd-*, --segment-*; config groups of the same names).
+struct EarlierStages {
+  ConnectivityParams stage1;
+  DetectionParams stage2;
+};
+std::vector<std::shared_ptr<ParamGroup>> add_earlier_stage_flags(CLI::App* cmd, EarlierStages& p);
+
+// IN: PLY with the int vertex property `label` (stored as "segment") and primitives_path:
+// primitives.json; or raw points (no such property, no primitives_path, label "segment"): then
+// stages 1 and 2 run first and the point graph is stage 1's. InputError / UsageError with what to
+// give instead.
 SegmentedInput load_segmented(Context& ctx, const std::string& in, const std::string& primitives_path, int graph_k,
-                              const std::string& label = "segment");
+                              const std::string& label, const EarlierStages& earlier);
 FeatureResult run_features(Context& ctx, const SegmentedInput& s, const FeatureParams& p);
 std::string default_curves_path(const std::string& out);
 

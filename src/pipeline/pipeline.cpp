@@ -161,7 +161,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   if (dparams.delta <= 0) dparams.delta = delta;
   const std::vector<int>& is_feature = augmented.labels.at("is_feature");
   DenoiseInput din{augmented.positions, augmented.normals, augmented.labels.at("segment"), seg.segment_rms,
-                   seg.segment_size, is_feature};
+                   seg.segment_size, is_feature, seg.primitives};
   DenoiseResult den = denoise(ctx, din, dparams);
   PointCloud points;
   points.positions = den.points;
