@@ -7,10 +7,13 @@
 //                      [--population P] [--generations G] [--offspring O]   (GA settings)
 // Synth mode (ground truth from `primrecon synth` folders, metrics by `primrecon eval`):
 //   bench_segmentation --synth GT1,GT2,... --out DIR [--noise 0,0.005,0.01] [--stage1 real|standin]
+//                      [--stage1-cache DIR]
 // reads each folder's points.ply (noise 0) or noisy_<0.2|0.5|1.0>.ply, positions only, runs stage 1
 // (build_connectivity; "standin": PCA normals + kNN graph), then each method on the same normals,
 // and writes DIR/<part>/<noise>/<method>.ply (int "segment", "primitive_type") and
 // <method>.primitives.json, plus one line per run in DIR/times.tsv (seconds of stage 2 alone).
+// --stage1-cache keeps each input's stage-1 normals and graph (DIR/<part>/<noise>.<stage1>.bin,
+// checked against the positions), so that repeated stage-2 runs skip stage 1.
 // bench/segmentation_synth.sh runs it, `primrecon eval --primitives` on every output, and the tables.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "bench_segmentation_cgal.hpp"
@@ -32,6 +35,7 @@
 #include <filesystem>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -212,6 +216,47 @@ void write_result(const std::string& dir, const std::string& method, const std::
   io::write_text(dir + "/" + method + ".primitives.json", primitives_json(prims));
 }
 
+// Stage-1 cache file: magic, point count, a hash of the positions, normals, CSR graph.
+std::uint64_t positions_hash(const std::vector<Vec3>& pts) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const Vec3& p : pts)
+    for (int k = 0; k < 3; ++k) {
+      std::uint64_t b;
+      const double v = p[k];
+      std::memcpy(&b, &v, sizeof b);
+      h = (h ^ b) * 1099511628211ull;
+    }
+  return h;
+}
+
+bool load_stage1(const std::string& file, const std::vector<Vec3>& pts, std::vector<Vec3>& normals, PointGraph& graph) {
+  std::ifstream in(file, std::ios::binary);
+  std::uint64_t head[3];
+  if (!in.read(reinterpret_cast<char*>(head), sizeof head)) return false;
+  if (head[0] != 0x31534750ull || head[1] != pts.size() || head[2] != positions_hash(pts)) return false;
+  normals.resize(pts.size());
+  graph.offset.resize(pts.size() + 1);
+  in.read(reinterpret_cast<char*>(normals.data()), std::streamsize(normals.size() * sizeof(Vec3)));
+  in.read(reinterpret_cast<char*>(graph.offset.data()), std::streamsize(graph.offset.size() * sizeof(int)));
+  if (!in) return false;
+  graph.neighbor.resize(std::size_t(graph.offset.back()));
+  in.read(reinterpret_cast<char*>(graph.neighbor.data()), std::streamsize(graph.neighbor.size() * sizeof(int)));
+  return bool(in);
+}
+
+void save_stage1(const std::string& file, const std::vector<Vec3>& pts, const std::vector<Vec3>& normals,
+                 const PointGraph& graph) {
+  std::filesystem::create_directories(std::filesystem::path(file).parent_path());
+  std::ofstream out(file, std::ios::binary);
+  const std::uint64_t head[3] = {0x31534750ull, pts.size(), positions_hash(pts)};
+  out.write(reinterpret_cast<const char*>(head), sizeof head);
+  out.write(reinterpret_cast<const char*>(normals.data()), std::streamsize(normals.size() * sizeof(Vec3)));
+  out.write(reinterpret_cast<const char*>(graph.offset.data()), std::streamsize(graph.offset.size() * sizeof(int)));
+  out.write(reinterpret_cast<const char*>(graph.neighbor.data()), std::streamsize(graph.neighbor.size() * sizeof(int)));
+}
+
+std::string stage1_cache;  // --stage1-cache
+
 DetectionParams ga_params = [] {  // --population, --generations, --offspring
   DetectionParams d;
   d.assign_leftovers = true;
@@ -241,7 +286,11 @@ int run_synth(Context& ctx, const std::vector<std::string>& folders, const std::
       const auto t1 = std::chrono::steady_clock::now();
       std::vector<Vec3> normals;
       PointGraph graph;
-      if (real_stage1) {
+      const std::string cached =
+          stage1_cache.empty() ? "" : stage1_cache + "/" + part + "/" + tag + (real_stage1 ? ".real" : ".standin") + ".bin";
+      const bool hit = !cached.empty() && load_stage1(cached, raw.positions, normals, graph);
+      if (hit) {
+      } else if (real_stage1) {
         const ConnectivityResult s1 = build_connectivity(ctx, raw, {});
         normals = s1.normals;
         graph = connect_isolated(ctx, raw.positions, graph_from_mesh(s1.graph), 8);
@@ -249,6 +298,7 @@ int run_synth(Context& ctx, const std::vector<std::string>& folders, const std::
         normals = pca_normals_standin(ctx, raw.positions, 16);
         graph = knn_graph(ctx, raw.positions, 8);
       }
+      if (!hit && !cached.empty()) save_stage1(cached, raw.positions, normals, graph);
       const double stage1_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
       const std::vector<Vec3>& pts = raw.positions;
       const double spacing = average_spacing(ctx, pts);
@@ -310,8 +360,10 @@ int main(int argc, char** argv) {
     else if (k == "--population") ga_params.population = std::stoi(v);
     else if (k == "--generations") ga_params.generations = std::stoi(v);
     else if (k == "--offspring") ga_params.offspring = std::stoi(v);
+    else if (k == "--merge-equivalent") ga_params.merge_equivalent = v != "0";
     else if (k == "--out") out_dir = v;
     else if (k == "--stage1") real_stage1 = v != "standin";
+    else if (k == "--stage1-cache") stage1_cache = v;
     else if (k == "--noise") {
       noises.clear();
       for (const std::string& t : split(v, ',')) noises.push_back(std::stod(t));

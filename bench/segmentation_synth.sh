@@ -1,7 +1,8 @@
 #!/bin/bash
 # Issue 5's benchmark on `primrecon synth` ground truth: the GA beside CGAL Efficient RANSAC and
 # CGAL region growing, every output scored by `primrecon eval --primitives` (docs/metrics.md).
-#   bench/segmentation_synth.sh BUILD_DIR OUT_DIR GT_FOLDER...   (env: NOISE=0,0.005,0.01 STAGE1=real|standin)
+#   bench/segmentation_synth.sh BUILD_DIR OUT_DIR GT_FOLDER...   (env: NOISE=0,0.005,0.01 STAGE1=real|standin
+#                                                                  STAGE1_CACHE=DIR METHODS=ga,ransac,rg)
 # Writes OUT_DIR/<part>/<noise>/<method>.{ply,primitives.json,eval.json}, OUT_DIR/times.tsv and
 # OUT_DIR/report.md (per part and mean, per noise level and method).
 # SPDX-License-Identifier: GPL-3.0-or-later
@@ -13,7 +14,8 @@ mkdir -p "$out"
 rm -f "$out/times.tsv"
 printf '%s\n' "$@" > "$out/gts.txt"
 "$build/bench/bench_segmentation" --synth "$gts" --out "$out" --noise "${NOISE:-0,0.005,0.01}" \
-  --stage1 "${STAGE1:-real}" --threads "${THREADS:-0}"
+  --stage1 "${STAGE1:-real}" --threads "${THREADS:-0}" --methods "${METHODS:-ga,ransac,rg}" \
+  ${STAGE1_CACHE:+--stage1-cache "$STAGE1_CACHE"}
 for gt in "$@"; do
   part=$(basename "$gt")
   for ply in "$out/$part"/*/*.ply; do

@@ -24,6 +24,9 @@ struct Problem {
   double truncation = 9;   // T
   double patch_cost = 12, edge_cost = 0.15, w_error = 1, w_prior = 1;
   int min_size = 12;
+  // Final merge of equivalent patches: on each part, the union's primitive may raise the mean ρ
+  // by at most this much.
+  double equivalence_slack = 0.5;
   FitParams fit;
   std::vector<double> flatness;  // per point: local PCA residual (length), for seed order
 
@@ -88,6 +91,11 @@ std::vector<int> seed_order(const Problem& pb, Rng* perturb);
 // refresh() to the caller, so patch indices stay valid; the others end with refresh().
 bool merge_adjacent(const Problem& pb, Chromosome& ch, int patch);  // greedy: only if E drops
 void merge_sweep(const Problem& pb, Chromosome& ch);
+// Merges adjacent patches whose union one primitive explains as well as each part is explained by
+// its own (mean ρ of the union refit ≤ equivalence_ratio × the larger part's + slack), whatever
+// E_fit says: large fragments of one surface, split where their fits exploit a local bias, cost
+// more residual than a patch's prior when joined, so the energy alone keeps them apart.
+void merge_equivalent(const Problem& pb, Chromosome& ch);
 void dissolve_small(const Problem& pb, Chromosome& ch);
 void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
 void contract_patch(const Problem& pb, Chromosome& ch, int patch);

@@ -33,6 +33,8 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("average_individuals", average_individuals, "individuals from the average initialisation");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
+  v.field("merge_equivalent", merge_equivalent,
+          "after the generations, merge adjacent patches one primitive explains as well as the parts");
 }
 
 namespace {
@@ -237,6 +239,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
 
   seg::Chromosome& best = pop[best_of()];
   seg::dissolve_small(pb, best);
+  if (params.merge_equivalent) seg::merge_equivalent(pb, best);
   seg::fine_tune_boundaries(pb, best, 2);
   diag.final_energy = best.energy;
   if (params.assign_leftovers) seg::assign_leftovers(pb, best);

@@ -137,6 +137,69 @@ bool merge_adjacent(const Problem& pb, Chromosome& ch, int a) {
   return true;
 }
 
+// One primitive for the union of a and b that explains each part almost as well as its own
+// primitive: per part, the mean ρ under the union's refit exceeds the part's own mean ρ by at most
+// pb.equivalence_slack.
+bool equivalent_union(const Problem& pb, const Patch& a, const Patch& b, const std::vector<int>& uni, Primitive& out,
+                      double& union_cost) {
+  const Fit f = fit_patch(pb, uni);
+  if (!f.valid) return false;
+  const PreparedPrimitive pu(f.primitive);
+  const double ca = cost_on(pb, a.members, pu), cb = cost_on(pb, b.members, pu);
+  if (ca > a.cost + pb.equivalence_slack * double(a.members.size())) return false;
+  if (cb > b.cost + pb.equivalence_slack * double(b.members.size())) return false;
+  out = f.primitive;
+  union_cost = ca + cb;
+  return true;
+}
+
+void merge_equivalent(const Problem& pb, Chromosome& ch) {
+  for (int sweep = 0; sweep < 8; ++sweep) {
+    // Adjacent pairs with the graph edges they share, most shared first (deterministic order).
+    std::map<std::pair<int, int>, int> shared;
+    for (std::size_t i = 0; i < pb.size(); ++i) {
+      const int a = ch.label[i];
+      if (a < 0) continue;
+      for (int j : pb.graph.neighbors(i)) {
+        const int b = ch.label[std::size_t(j)];
+        if (b > a) ++shared[{a, b}];
+      }
+    }
+    std::vector<std::pair<std::pair<int, int>, int>> pairs(shared.begin(), shared.end());
+    std::stable_sort(pairs.begin(), pairs.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
+    std::vector<char> touched(ch.patches.size(), 0);
+    bool merged = false;
+    for (const auto& [ab, count] : pairs) {
+      const auto [a, b] = ab;
+      if (touched[std::size_t(a)] || touched[std::size_t(b)]) continue;
+      const Patch& pa = ch.patches[std::size_t(a)];
+      const Patch& pbb = ch.patches[std::size_t(b)];
+      if (pa.members.empty() || pbb.members.empty()) continue;
+      std::vector<int> uni = pa.members;
+      uni.insert(uni.end(), pbb.members.begin(), pbb.members.end());
+      Primitive prim;
+      double cost = 0;
+      if (!equivalent_union(pb, pa, pbb, uni, prim, cost)) continue;
+      for (int i : pbb.members) ch.label[std::size_t(i)] = a;
+      Patch& ta = ch.patches[std::size_t(a)];
+      ta.prim = PreparedPrimitive(prim);
+      ta.members = std::move(uni);
+      ta.cost = cost;
+      ta.cost_valid = true;
+      ta.dirty = false;
+      ta.fitted_size = ta.members.size();
+      Patch& tb = ch.patches[std::size_t(b)];
+      tb.members.clear();
+      tb.dirty = false;
+      tb.cost_valid = false;
+      touched[std::size_t(a)] = touched[std::size_t(b)] = 1;
+      merged = true;
+    }
+    refresh(pb, ch);
+    if (!merged) break;
+  }
+}
+
 void merge_sweep(const Problem& pb, Chromosome& ch) {
   // Largest patches first: they have the most reliable primitives to absorb their neighbours into.
   std::vector<int> order(ch.patches.size());

@@ -45,6 +45,10 @@ struct DetectionParams {
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
   // segment` and bench_segmentation turn it on).
   bool assign_leftovers = false;
+  // After the generations: merge adjacent patches whose union one refitted primitive explains
+  // almost as well as each part's own (on each part, mean residual ρ up by at most 0.5), whatever
+  // E_fit says (default true).
+  bool merge_equivalent = true;
 
   void visit(ParamVisitor& v);
 };
