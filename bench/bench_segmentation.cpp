@@ -260,6 +260,7 @@ std::string stage1_cache;  // --stage1-cache
 DetectionParams ga_params = [] {  // --population, --generations, --offspring
   DetectionParams d;
   d.assign_leftovers = true;
+  d.merge_equivalent = true;  // as `primrecon segment`
   return d;
 }();
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Stage 2 on built-in parts made of the four primitive types, against their ground truth.
 #include "core/errors.hpp"
+#include "segmentation/chromosome.hpp"
 #include "segmentation/segmentation.hpp"
 #include "test_segmentation_parts.hpp"
 #include "test_segmentation_util.hpp"
@@ -118,6 +119,45 @@ TEST(Segmentation, LeftoverPointsJoinTheNearestAdjacentPrimitive) {
       }
     }
   }
+}
+
+// The final merge of equivalent patches: a face of a noisy box split in two halves becomes one patch
+// again, while faces meeting at sharp edges stay apart.
+TEST(Segmentation, EquivalentPatchesMergeAndSharpEdgesStay) {
+  Context ctx;
+  LabeledCloud part = box_part(3000, 5);
+  add_noise(part, 0.005, 6);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  seg::Problem pb{part.points, part.normals, graph};
+  pb.sigma = 0.005;
+  pb.sigma_a = 3 * kPi / 180;
+  pb.fit.noise = pb.sigma;
+  pb.fit.normal_noise = pb.sigma_a;
+  seg::Chromosome ch;
+  ch.label = part.patch;
+  const int faces = *std::max_element(part.patch.begin(), part.patch.end()) + 1;
+  // Split face 0 at the median of its widest coordinate.
+  std::vector<int> f0;
+  for (std::size_t i = 0; i < part.points.size(); ++i)
+    if (part.patch[i] == 0) f0.push_back(int(i));
+  Vec3 lo = part.points[std::size_t(f0[0])], hi = lo;
+  for (int i : f0) lo = lo.cwiseMin(part.points[std::size_t(i)]), hi = hi.cwiseMax(part.points[std::size_t(i)]);
+  int axis;
+  (hi - lo).maxCoeff(&axis);
+  std::vector<double> c;
+  for (int i : f0) c.push_back(part.points[std::size_t(i)][axis]);
+  std::nth_element(c.begin(), c.begin() + std::ptrdiff_t(c.size() / 2), c.end());
+  const double cut = c[c.size() / 2];
+  for (int i : f0)
+    if (part.points[std::size_t(i)][axis] > cut) ch.label[std::size_t(i)] = faces;
+  ch.patches.resize(std::size_t(faces + 1));
+  seg::refresh(pb, ch);
+  ASSERT_EQ(ch.patches.size(), std::size_t(faces + 1));
+  seg::merge_equivalent(pb, ch);
+  ASSERT_EQ(ch.patches.size(), std::size_t(faces));
+  for (std::size_t i = 0; i < part.points.size(); ++i)
+    for (std::size_t j = i + 1; j < part.points.size(); j += 97)
+      EXPECT_EQ(part.patch[i] == part.patch[j], ch.label[i] == ch.label[j]) << i << " " << j;
 }
 
 TEST(Segmentation, RejectsBadInput) {

@@ -33,6 +33,7 @@ struct SegmentOptions {
   DetectionParams params = [] {
     DetectionParams d;
     d.assign_leftovers = true;  // segmentation as the output: every point near a primitive labelled
+    d.merge_equivalent = true;  // and one patch per surface where one primitive explains both parts
     return d;
   }();
   ConnectivityParams stage1;

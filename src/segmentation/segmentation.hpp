@@ -47,8 +47,9 @@ struct DetectionParams {
   bool assign_leftovers = false;
   // After the generations: merge adjacent patches whose union one refitted primitive explains
   // almost as well as each part's own (on each part, mean residual ρ up by at most 0.5), whatever
-  // E_fit says (default true).
-  bool merge_equivalent = true;
+  // E_fit says (default false: on stepped_shaft it joins two wrong spheres and stage 5's mesh
+  // opens; `primrecon segment` and bench_segmentation turn it on).
+  bool merge_equivalent = false;
 
   void visit(ParamVisitor& v);
 };
