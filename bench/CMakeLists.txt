@@ -3,7 +3,7 @@
 find_package(CGAL QUIET)
 if(CGAL_FOUND)
   add_executable(bench_normals bench_normals.cpp bench_normals_cgal.cpp)
-  target_link_libraries(bench_normals PRIVATE primrecon::connectivity CGAL::CGAL)
+  target_link_libraries(bench_normals PRIVATE primrecon::connectivity primrecon::io CGAL::CGAL)
   primrecon_warnings(bench_normals)
 endif()
 # Stage 1: screened Poisson time / memory / thread pinning, and build_connectivity end to end.

@@ -1,18 +1,23 @@
 // Normal orientation against exact ground truth on analytic parts, side by side with CGAL's
 // mst_orient_normals. Prints one row per (part, noise, method): share of normals whose sign
 // agrees with the truth, mean unsigned angle error, time.
-//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=32] [orient_k=12]
+//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=5]
+// With parts = gt:DIR1,DIR2,... the parts are `primrecon synth` folders instead: points.ply (noise 0),
+// noisy_0.5.ply and noisy_1.0.ply, whose normals are the exact ones (points = 0 there).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "analytic_shapes.hpp"
 #include "bench_normals_cgal.hpp"
 
 #include "connectivity/normals.hpp"
+#include "io/io.hpp"
 #include "spatial/kdtree.hpp"
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <functional>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -33,6 +38,7 @@ bool has(const std::vector<std::string>& v, const std::string& x) {
 
 struct Score {
   double correct = 0, angle_deg = 0;
+  std::size_t wrong = 0;  // normals whose sign disagrees with the truth
 };
 Score score(const std::vector<Vec3>& n, const std::vector<Vec3>& truth) {
   std::size_t good = 0;
@@ -42,7 +48,7 @@ Score score(const std::vector<Vec3>& n, const std::vector<Vec3>& truth) {
     good += d > 0;
     angle += std::acos(std::min(1.0, std::abs(d)));
   }
-  return {100.0 * double(good) / double(n.size()), angle / double(n.size()) * 180 / std::numbers::pi};
+  return {100.0 * double(good) / double(n.size()), angle / double(n.size()) * 180 / std::numbers::pi, n.size() - good};
 }
 
 }  // namespace
@@ -53,44 +59,58 @@ int main(int argc, char** argv) {
   const auto parts = argc > 3 && std::string(argv[3]) != "all" ? split(argv[3]) : std::vector<std::string>{};
   const int k = argc > 4 ? std::atoi(argv[4]) : NormalParams{}.k;
   const int orient_k = argc > 5 ? std::atoi(argv[5]) : NormalParams{}.orient_k;
+  const int passes = argc > 6 ? std::atoi(argv[6]) : NormalParams{}.consistency_passes;
+  const double tolerance = argc > 7 ? std::atof(argv[7]) : NormalParams{}.offset_tolerance;
   Context ctx;
   std::printf("%zu points per part, PCA k=%d (CGAL: k for PCA and graph), orientation graph k=%d, noise sigma = "
               "fraction of the bbox diagonal\n", n, k, orient_k);
-  std::printf("%-11s %6s %-12s %9s %9s %8s\n", "part", "noise", "method", "correct%", "angle_deg", "time_s");
+  std::printf("%-13s %6s %-12s %9s %7s %9s %8s\n", "part", "noise", "method", "correct%", "wrong", "angle_deg", "time_s");
+  auto run = [&](const std::string& name, double noise, const shapes::Sample& s) {
+    for (const auto& m : methods) {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::vector<Vec3> normals;
+      std::string detail;
+      if (m == "cgal") {
+        normals = bench::cgal_normals(s.points, nullptr, k);
+      } else if (m == "cgal_ourpca") {
+        NormalParams p;
+        p.k = k;
+        p.offset_tolerance = tolerance;
+        const auto pca = pca_normals(ctx, s.points, p, 0);
+        normals = bench::cgal_normals(s.points, &pca, k);
+      } else {
+        NormalParams p;
+        p.k = k;
+        p.orient_k = orient_k;
+        p.consistency_passes = passes;
+        p.offset_tolerance = tolerance;
+        p.orientation = m;
+        auto r = estimate_normals(ctx, s.points, p);
+        normals = std::move(r.normals);
+        detail = " pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
+                 std::to_string(r.diagnostics.orient_seconds) + " s, relaxed " + std::to_string(r.diagnostics.relaxed);
+      }
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const Score sc = score(normals, s.normals);
+      std::printf("%-13s %5.1f%% %-12s %9.3f %7zu %9.2f %8.3f%s\n", name.c_str(), noise * 100, m.c_str(), sc.correct,
+                  sc.wrong, sc.angle_deg, t, detail.c_str());
+      std::fflush(stdout);
+    }
+  };
+  if (argc > 3 && std::string(argv[3]).rfind("gt:", 0) == 0) {
+    for (const auto& dir : split(std::string(argv[3]).substr(3))) {
+      const std::string name = std::filesystem::path(dir).filename().string();
+      for (const auto& [file, noise] : {std::pair{"points.ply", 0.0}, {"noisy_0.5.ply", 0.005}, {"noisy_1.0.ply", 0.01}}) {
+        const PointCloud c = io::read_point_cloud(dir + "/" + file);
+        run(name, noise, shapes::Sample{c.positions, c.normals});
+      }
+    }
+    return 0;
+  }
   for (const auto& shape : shapes::builtin_shapes()) {
     if (!has(parts, shape.name)) continue;
     const double diag = shapes::bbox_diagonal(shapes::sample(shape.patches, 20000, 0, 1).points);
-    for (double noise : {0.0, 0.005, 0.01}) {
-      const auto s = shapes::sample(shape.patches, n, noise * diag, 42);
-      for (const auto& m : methods) {
-        if (!has(methods, m)) continue;
-        const auto t0 = std::chrono::steady_clock::now();
-        std::vector<Vec3> normals;
-        std::string detail;
-        if (m == "cgal") {
-          normals = bench::cgal_normals(s.points, nullptr, k);
-        } else if (m == "cgal_ourpca") {
-          NormalParams p;
-          p.k = k;
-          const auto pca = pca_normals(ctx, s.points, p, 0);
-          normals = bench::cgal_normals(s.points, &pca, k);
-        } else {
-          NormalParams p;
-          p.k = k;
-          p.orient_k = orient_k;
-          p.orientation = m;
-          auto r = estimate_normals(ctx, s.points, p);
-          normals = std::move(r.normals);
-          detail = " pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
-                   std::to_string(r.diagnostics.orient_seconds) + " s";
-        }
-        const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const Score sc = score(normals, s.normals);
-        std::printf("%-11s %5.1f%% %-12s %9.3f %9.2f %8.3f%s\n", shape.name.c_str(), noise * 100, m.c_str(),
-                    sc.correct, sc.angle_deg, t, detail.c_str());
-        std::fflush(stdout);
-      }
-    }
+    for (double noise : {0.0, 0.005, 0.01}) run(shape.name, noise, shapes::sample(shape.patches, n, noise * diag, 42));
   }
   return 0;
 }

@@ -19,12 +19,18 @@
 namespace primrecon {
 
 void NormalParams::visit(ParamVisitor& v) {
-  v.field("k", k, "PCA neighbourhood size: the k nearest points, itself included (default 48)");
+  v.field("k", k, "PCA neighbourhood size: the point and its k nearest neighbours (default 48)");
+  v.field("offset_tolerance", offset_tolerance,
+          "PCA refit tolerance in multiples of the noise level σ: neighbours farther than this from the plane "
+          "stop pulling it (default 12)");
   v.field("radius", radius, "PCA neighbourhood radius in multiples of the average spacing δ; 0 = use k (default 0)");
   v.field("orientation", orientation,
           "orientation method: mst (spanning tree over mirrored-normal confidence, default), bfs (paper), "
           "hoppe (spanning tree over 1-|ni.nj|), none");
   v.field("orient_k", orient_k, "neighbours per point in the orientation graph (default 12)");
+  v.field("consistency_passes", consistency_passes,
+          "consistency passes after the orientation: a point flips when the sum of n_i.n_j over its PCA "
+          "neighbourhood is negative (default 3; 0 = off)");
 }
 
 namespace {
@@ -43,8 +49,12 @@ void check_points(const std::vector<Vec3>& points) {
 
 void check_params(const NormalParams& p) {
   if (p.k < 3) throw UsageError(fmt::format("normals: k must be at least 3 (got {})", p.k));
+  if (!(p.offset_tolerance > 0))
+    throw UsageError(fmt::format("normals: offset_tolerance must be > 0 (got {})", p.offset_tolerance));
   if (p.radius < 0) throw UsageError(fmt::format("normals: radius must be >= 0 (got {})", p.radius));
   if (p.orient_k < 1) throw UsageError(fmt::format("normals: orient_k must be at least 1 (got {})", p.orient_k));
+  if (p.consistency_passes < 0)
+    throw UsageError(fmt::format("normals: consistency_passes must be >= 0 (got {})", p.consistency_passes));
   if (p.orientation != "mst" && p.orientation != "bfs" && p.orientation != "hoppe" && p.orientation != "none")
     throw UsageError(fmt::format("normals: unknown orientation '{}' (use mst, bfs, hoppe or none)", p.orientation));
 }
@@ -230,22 +240,28 @@ std::vector<std::vector<int>> components(const Graph& g) {
 
 enum class Method { mst, hoppe, bfs };
 
+double edge_agreement(const std::vector<Vec3>& points, const std::vector<Vec3>& normals, std::size_t i, std::size_t j,
+                      Method method, double noise) {
+  return method == Method::mst ? mirrored_agreement(points[i], normals[i], points[j], normals[j], noise)
+                               : normals[i].dot(normals[j]);
+}
+
+// Vote weight of one neighbour: its agreement times its confidence |agreement| (the paper's plain
+// sum for bfs).
+double vote_weight(double s, Method method) { return method == Method::bfs ? s : s * std::abs(s); }
+
 // Orients the component of `seed` (already oriented). Decisions use only already visited
 // neighbours (the paper's "visited points weigh more", taken to the limit).
 void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, const Graph& g, std::size_t seed,
                Method method, double noise, std::vector<char>& visited, NormalsDiagnostics& diag, ProgressScope& progress) {
-  auto agreement = [&](std::size_t i, std::size_t j) {
-    return method == Method::mst ? mirrored_agreement(points[i], normals[i], points[j], normals[j], noise)
-                                 : normals[i].dot(normals[j]);
-  };
+  auto agreement = [&](std::size_t i, std::size_t j) { return edge_agreement(points, normals, i, j, method, noise); };
   // Sign vote of the visited neighbours of j, each weighted by its confidence |a|.
   auto settle = [&](std::size_t j, double tree_agreement) {
     double vote = 0;
     for (std::size_t a = g.start[j]; a < g.start[j + 1]; ++a) {
       const auto i = std::size_t(g.adj[a]);
       if (!visited[i]) continue;
-      const double s = agreement(i, j);
-      vote += method == Method::bfs ? s : s * std::abs(s);
+      vote += vote_weight(agreement(i, j), method);
     }
     if (std::abs(tree_agreement) < 0.5) ++diag.low_confidence;
     if (vote < 0) {
@@ -291,6 +307,53 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
   }
 }
 
+// The traversal decides each sign from the neighbours visited before it, through one tree
+// edge's worth of evidence; under noise, points whose normal is nearly perpendicular to the
+// truth (near sharp edges) then get a sign that is a coin toss. Each pass re-decides every sign
+// by the sum of n_i·n_j over its whole PCA neighbourhood (the graph when there is no kNN table),
+// i.e. by the side of the neighbours' mean oriented normal: ~4x more votes than the tree's one.
+// Neighbours vote with the PCA refit's weight exp(-(offset/h)²), h = max(tolerance × σ, 0.1 ×
+// reach), so that the other sheet of a clean thin wall, which did not pull the plane, does not
+// vote either; under noise h is wide and every neighbour votes. Plain dot products, not the
+// mirrored rule: with noise-level offsets the mirror term only adds noise (measured, see
+// docs/method.md). Jacobi passes: decisions use the previous pass's signs, so the result does
+// not depend on the thread count.
+std::size_t consistency_passes(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
+                               const Graph& g, const KnnTable* table, double sigma, double tolerance, int passes) {
+  const std::size_t n = normals.size();
+  const bool use_table = table && table->index.size() == n * std::size_t(table->k);
+  std::vector<char> flip(n, 0);
+  std::size_t total = 0;
+  for (int pass = 0; pass < passes; ++pass) {
+    parallel_for(ctx, n, [&](std::size_t i) {
+      thread_local std::vector<int> nb;
+      nb.clear();
+      if (use_table) {
+        const int* row = table->row(i);
+        for (int c = 0; c < table->k; ++c)
+          if (row[c] >= 0 && std::size_t(row[c]) != i) nb.push_back(row[c]);
+      } else {
+        nb.assign(g.adj.begin() + long(g.start[i]), g.adj.begin() + long(g.start[i + 1]));
+      }
+      double reach2 = 0;
+      for (int j : nb) reach2 = std::max(reach2, (points[std::size_t(j)] - points[i]).squaredNorm());
+      const double h = std::max(tolerance * sigma, 0.1 * std::sqrt(reach2));
+      double vote = 0;
+      for (int j : nb) {
+        const double off = h > 0 ? normals[i].dot(points[std::size_t(j)] - points[i]) / h : 0.0;
+        vote += std::exp(-off * off) * normals[std::size_t(j)].dot(normals[i]);
+      }
+      flip[i] = vote < 0;
+    }, 1024);
+    std::size_t count = 0;
+    for (std::size_t j = 0; j < n; ++j)
+      if (flip[j]) normals[j] = -normals[j], ++count;
+    total += count;
+    if (count == 0) break;
+  }
+  return total;
+}
+
 }  // namespace
 
 namespace {
@@ -312,7 +375,7 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
       tree.radius(points[i], r, idx);
       if (idx.size() < 3) {  // too sparse here: fall back to the k nearest
         thread_local std::vector<double> d;
-        tree.knn(points[i], params.k, idx, d);
+        tree.knn(points[i], params.k + 1, idx, d);
       }
       const PlaneFit f = fit_plane(points, idx.data(), idx.size());
       normals[i] = f.normal;
@@ -327,7 +390,9 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
   // larger total weight wins. Points of another sheet (thin walls) or another face (sharp edges)
   // then stop pulling the plane; under noise (h = 5 sigma) the k-point fit wins and the result
   // stays an ordinary PCA of the k nearest.
-  const int k = std::min<int>(params.k, int(n));
+  // k neighbours besides the point itself (CGAL's convention, so that the benchmark's k = 48
+  // compares equal neighbourhoods).
+  const int k = std::min<int>(params.k + 1, int(n));
   const int k0 = std::min(k, 10);
   KnnTable table = tree.knn_all(ctx, points, k);
   const KnnTable& t = table;
@@ -338,7 +403,7 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
   parallel_for(ctx, n, [&](std::size_t i) {
     const int* row = t.row(i);
     const double reach = std::sqrt(t.row_sq_distance(i)[k - 1]);
-    const double h = std::max(5.0 * sigma, 0.1 * (std::isfinite(reach) ? reach : 0.0));
+    const double h = std::max(params.offset_tolerance * sigma, 0.1 * (std::isfinite(reach) ? reach : 0.0));
     PlaneFit best;
     double best_support = -1;
     for (int start : {k, k0}) {
@@ -415,6 +480,8 @@ void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3
     const std::size_t seed = choose_seed(points, normals, members);
     propagate(centres, normals, g, seed, method, noise, visited, diag, progress);
   }
+  diag.relaxed = consistency_passes(ctx, points, normals, g, pca_table, diag.noise, params.offset_tolerance,
+                                    params.consistency_passes);
   progress.done();
   diag.orient_seconds = seconds_since(t0);
 }

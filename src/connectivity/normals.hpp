@@ -13,10 +13,15 @@
 namespace primrecon {
 
 struct NormalParams {
-  // PCA neighbourhood: the k nearest points, the point itself included (default 48: on 50k
-  // points at 0.5% noise k = 16 / 32 / 48 leave 23 / 11 / 8 degrees of mean error on a box; the
-  // offset weighting keeps sharp edges and thin walls crisp; see docs/method.md).
+  // PCA neighbourhood: the point and its k nearest neighbours (CGAL's convention; default 48: on
+  // 50k points at 0.5% noise k = 16 / 32 / 48 leave 23 / 11 / 8 degrees of mean error on a box;
+  // the offset weighting keeps sharp edges and thin walls crisp; see docs/method.md).
   int k = 48;
+  // Offset weighting of the PCA refit: tolerance h = max(offset_tolerance × σ, 0.1 × distance to
+  // the k-th neighbour), σ = the cloud's noise level (median 10-point fit residual); unitless
+  // multiple of σ (default 12: under noise the refit then keeps the whole neighbourhood, which
+  // orients better near sharp edges than 5; clean parts are governed by the 0.1 × reach term).
+  double offset_tolerance = 12.0;
   // PCA neighbourhood by radius instead, in multiples of the average spacing δ (default 0 = use k).
   double radius = 0.0;
   // Orientation method (default "mst"): "mst" = minimum spanning tree over the kNN graph with the
@@ -25,6 +30,10 @@ struct NormalParams {
   std::string orientation = "mst";
   // Neighbours per point of the orientation graph (default 12; the graph is made symmetric).
   int orient_k = 12;
+  // Consistency passes after the traversal (default 3): every point re-decides its sign by the
+  // sum of n_i·n_j over its whole PCA neighbourhood and flips when it is negative; stops early
+  // when a pass flips nothing. 0 = off (the traversal's signs).
+  int consistency_passes = 3;
 
   void visit(ParamVisitor& v);
 };
@@ -35,6 +44,7 @@ struct NormalsDiagnostics {
   std::size_t components = 0;     // connected components of the orientation graph (one seed each)
   std::size_t flipped = 0;        // normals whose PCA sign was flipped by the orientation
   std::size_t low_confidence = 0; // tree edges whose sign decision had confidence < 0.5
+  std::size_t relaxed = 0;        // sign flips made by the consistency passes (`flipped` counts the traversal's)
   double noise = 0;               // median rms offset of neighbours from the tangent plane, input units
   double pca_seconds = 0;
   double orient_seconds = 0;

@@ -14,7 +14,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
 #include <thread>
+#include <tuple>
+#include <vector>
+
+#include <unistd.h>
 
 namespace primrecon {
 
@@ -46,6 +56,76 @@ void check(const PointCloud& cloud, const PoissonParams& p) {
     if (!cloud.positions[i].allFinite()) throw InputError(fmt::format("poisson: point {} is not finite", i));
     if (!cloud.normals[i].allFinite() || cloud.normals[i].norm() < 1e-12)
       throw InputError(fmt::format("poisson: the normal of point {} is zero or not finite", i));
+  }
+}
+
+// Open3D's copy of PoissonRecon writes its warnings ("bad average roots: N", "Found bad data")
+// straight to the console, past Open3D's verbosity level; the library must print nothing. While
+// the solver runs, the process's stdout and stderr descriptors point at a temporary file, whose
+// lines then go to the logger. Descriptors are process-wide: a mutex serialises the captures,
+// and whatever another thread prints meanwhile reaches the log instead of the console, not the
+// void. If a descriptor cannot be redirected, nothing is captured (output passes through).
+class ConsoleCapture {
+ public:
+  ConsoleCapture() : lock_(mutex()) {
+    file_ = std::tmpfile();
+    if (!file_) return;
+    flush_all();
+    saved_out_ = ::dup(STDOUT_FILENO);
+    saved_err_ = ::dup(STDERR_FILENO);
+    if (saved_out_ < 0 || saved_err_ < 0 || ::dup2(::fileno(file_), STDOUT_FILENO) < 0 ||
+        ::dup2(::fileno(file_), STDERR_FILENO) < 0)
+      restore();
+  }
+  ConsoleCapture(const ConsoleCapture&) = delete;
+  ConsoleCapture& operator=(const ConsoleCapture&) = delete;
+  ~ConsoleCapture() {
+    restore();
+    if (file_) std::fclose(file_);
+  }
+
+  // Restores the console and returns what was written meanwhile.
+  std::string finish() {
+    restore();
+    std::string text;
+    if (!file_) return text;
+    std::rewind(file_);
+    char buf[4096];
+    for (std::size_t got; (got = std::fread(buf, 1, sizeof buf, file_)) > 0;) text.append(buf, got);
+    return text;
+  }
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static void flush_all() {
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(stdout);
+    std::fflush(stderr);
+  }
+  void restore() {
+    if (saved_out_ < 0 && saved_err_ < 0) return;
+    flush_all();
+    if (saved_out_ >= 0) ::dup2(saved_out_, STDOUT_FILENO), ::close(saved_out_);
+    if (saved_err_ >= 0) ::dup2(saved_err_, STDERR_FILENO), ::close(saved_err_);
+    saved_out_ = saved_err_ = -1;
+  }
+
+  std::lock_guard<std::mutex> lock_;
+  std::FILE* file_ = nullptr;
+  int saved_out_ = -1, saved_err_ = -1;
+};
+
+// PoissonRecon's notes are numerical remarks (ambiguous iso-crossings), not problems of the
+// user's data that the diagnostics do not already show: debug level, one line each.
+void log_solver_output(Context& ctx, const std::string& text) {
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (!line.empty()) ctx.debug("poisson (PoissonRecon): {}", line);
   }
 }
 
@@ -113,8 +193,14 @@ PoissonResult screened_poisson(Context& ctx, const PointCloud& cloud, const Pois
   const int ctx_threads = ctx.threads() > 0 ? ctx.threads() : int(std::max(1u, std::thread::hardware_concurrency()));
   d.threads = params.threads > 0 ? std::min(params.threads, ctx_threads) : ctx_threads;
   open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Error);  // the library prints nothing
-  auto [o3d_mesh, o3d_density] = open3d::geometry::TriangleMesh::CreateFromPointCloudPoisson(
-      pcd, std::size_t(params.depth), 0.0f, float(params.scale), params.linear_fit, d.threads);
+  std::shared_ptr<open3d::geometry::TriangleMesh> o3d_mesh;
+  std::vector<double> o3d_density;
+  {
+    ConsoleCapture capture;
+    std::tie(o3d_mesh, o3d_density) = open3d::geometry::TriangleMesh::CreateFromPointCloudPoisson(
+        pcd, std::size_t(params.depth), 0.0f, float(params.scale), params.linear_fit, d.threads);
+    log_solver_output(ctx, capture.finish());
+  }
   ctx.report("poisson", 0.8);
   if (!o3d_mesh || o3d_mesh->triangles_.empty())
     throw InputError("poisson: the reconstruction is empty (are the normals oriented consistently?)");
