@@ -407,3 +407,14 @@ TEST_F(CliTest, FeaturesAndDenoiseRejectBadInputWithoutOutput) {
     }
   }
 }
+
+// The library prints nothing by itself: Open3D's PoissonRecon writes its warnings straight to
+// the console unless the wrapper captures them, and --quiet leaves nothing else to print.
+TEST_F(CliTest, QuietPoissonPrintsNothing) {
+  const auto r = run("--quiet poisson '" + repo_data + "examples/fandisk_noisy.ply' -o '" + file("mesh.ply") +
+                     "' --depth 6");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err, "");
+  EXPECT_TRUE(fs::exists(file("mesh.ply")));
+}
