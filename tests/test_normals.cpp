@@ -77,6 +77,25 @@ TEST(Normals, NoisySphereIsOrientedAndAccurate) {
   EXPECT_LT(mean_angle_deg(r.normals, s.normals), 15.0);
 }
 
+// Under heavy noise the traversal leaves coin-toss signs where normals are poor; the consistency
+// passes re-decide them by the whole PCA neighbourhood and must remove errors, not add them.
+TEST(Normals, ConsistencyPassesRemoveNoiseSignErrors) {
+  Context ctx;
+  const auto shape = shapes::box(Vec3(-0.5, -0.4, -0.3), Vec3(0.5, 0.4, 0.3));
+  const double diag = std::sqrt(1.0 + 0.64 + 0.36);
+  const auto s = shapes::sample(shape, 20000, 0.01 * diag, 14);
+  NormalParams p;
+  p.consistency_passes = 0;
+  const auto before = estimate_normals(ctx, s.points, p);
+  p.consistency_passes = 3;
+  const auto after = estimate_normals(ctx, s.points, p);
+  EXPECT_GT(after.diagnostics.relaxed, 0u);
+  const double share_before = correct_share(before.normals, s.normals);
+  const double share_after = correct_share(after.normals, s.normals);
+  EXPECT_GT(share_after, share_before) << share_before << " -> " << share_after;
+  EXPECT_GT(share_after, 0.99);
+}
+
 TEST(Normals, DisconnectedPartsGetOneSeedEach) {
   Context ctx;
   auto a = shapes::sample(shapes::sphere(0.3), 3000, 0, 14);
