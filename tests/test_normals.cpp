@@ -83,7 +83,8 @@ TEST(Normals, ConsistencyPassesRemoveNoiseSignErrors) {
   Context ctx;
   const auto shape = shapes::box(Vec3(-0.5, -0.4, -0.3), Vec3(0.5, 0.4, 0.3));
   const double diag = std::sqrt(1.0 + 0.64 + 0.36);
-  const auto s = shapes::sample(shape, 20000, 0.01 * diag, 14);
+  // 1.6% of the diagonal at 20k points: the same noise per spacing as 1% at 50k.
+  const auto s = shapes::sample(shape, 20000, 0.016 * diag, 14);
   NormalParams p;
   p.consistency_passes = 0;
   const auto before = estimate_normals(ctx, s.points, p);
