@@ -101,8 +101,13 @@ int main(int argc, char** argv) {
       params.seed_component_only = false;
     } else if (arg == "--weights") {
       weighted = true;
-    } else {
+    } else if (arg.find_first_not_of("0123456789") == std::string::npos && std::atoll(arg.c_str()) > 0) {
       sizes.push_back(std::size_t(std::atoll(arg.c_str())));
+    } else {
+      std::fprintf(stderr,
+                   "usage: bench_rpd [SEEDS...] [--threads N] [--mesh FILE] [--sheet-angle DEG] [--max-hole N] "
+                   "[--all-pieces] [--weights]\n(default seeds: 10000 50000 100000 1000000)\n");
+      return arg == "--help" || arg == "-h" ? 0 : 2;
     }
   }
   if (sizes.empty()) sizes = {10000, 50000, 100000, 1000000};
