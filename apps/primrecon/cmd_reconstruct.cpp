@@ -5,6 +5,7 @@
 #include "commands.hpp"
 
 #include "core/errors.hpp"
+#include "core/memory.hpp"
 #include "io/io.hpp"
 #include "pipeline/pipeline.hpp"
 #include "pipeline/report.hpp"
@@ -13,7 +14,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <sys/resource.h>
 
 namespace primrecon::cli {
 
@@ -28,23 +28,6 @@ struct ReconstructOptions {
   PipelineParams params;
   std::vector<ParamGroup> groups;
 };
-
-// Peak resident memory of this process image. VmHWM (/proc/self/status) first: ru_maxrss survives
-// exec, so a primrecon started by a large parent (a Python benchmark driver) would report the
-// parent's size at fork.
-double peak_rss_mb() {
-  if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
-    char line[256];
-    double kb = -1;
-    while (std::fgets(line, sizeof line, f))
-      if (std::sscanf(line, "VmHWM: %lf kB", &kb) == 1) break;
-    std::fclose(f);
-    if (kb >= 0) return kb / 1024.0;
-  }
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_maxrss) / 1024.0;  // kilobytes on Linux
-}
 
 void run_reconstruct(ReconstructOptions& o) {
   std::vector<std::string> names;
@@ -89,10 +72,10 @@ void run_reconstruct(ReconstructOptions& o) {
   nlohmann::json params = nlohmann::json::object();
   for (const ParamGroup& g : o.groups) params[g.group()] = g.to_json();
   report["parameters"] = params;
-  report["peak_memory_mb"] = peak_rss_mb();
+  report["peak_memory_mb"] = peak_resident_memory_mb();
   io::write_text((fs::path(o.output_dir) / "report.json").string(), report.dump(2));
 
-  if (!globals().quiet) std::fputs(pipeline_summary(r, mesh_path, peak_rss_mb()).c_str(), stderr);
+  if (!globals().quiet) std::fputs(pipeline_summary(r, mesh_path, peak_resident_memory_mb()).c_str(), stderr);
 }
 
 }  // namespace

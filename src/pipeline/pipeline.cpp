@@ -2,6 +2,7 @@
 #include "pipeline/pipeline.hpp"
 
 #include "core/errors.hpp"
+#include "core/memory.hpp"
 #include "core/normalize.hpp"
 #include "eval/mesh_validity.hpp"
 #include "spatial/kdtree.hpp"
@@ -101,6 +102,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   auto t0 = Clock::now();
   ConnectivityResult stage1 = build_connectivity(ctx, cloud, params.connectivity);
   out.times.t1 = seconds_since(t0);
+  out.peak_memory_mb.t1 = peak_resident_memory_mb();
   out.diagnostics["t1"] = {{"graph", topology_json(stage1.diagnostics.graph_topology)},
                            {"hidden_points", stage1.hidden_points.size()},
                            {"rvd", rpd_json(stage1.diagnostics.rvd)},
@@ -116,6 +118,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   const PointGraph graph = graph_from_mesh(stage1.graph);
   SegmentationResult seg = detect_primitives(ctx, cloud.positions, stage1.normals, graph, params.detection);
   out.times.t2 = seconds_since(t0);
+  out.peak_memory_mb.t2 = peak_resident_memory_mb();
   std::size_t unassigned = 0;
   for (int s : seg.segment) unassigned += s < 0;
   out.diagnostics["t2"] = {{"segments", seg.primitives.size()},
@@ -148,6 +151,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   }
   PointCloud augmented = augment_with_features(segmented, feats);
   out.times.t3 = seconds_since(t0);
+  out.peak_memory_mb.t3 = peak_resident_memory_mb();
   out.diagnostics["t3"] = {{"feature_points", feats.size()},
                            {"curves", feats.diagnostics.curve_count},
                            {"corners", feats.diagnostics.corner_count},
@@ -173,6 +177,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
     type.push_back(s >= 0 ? int(seg.primitives[std::size_t(s)].type) : -1);
   const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, feats, delta, params.projection);
   out.times.t4 = seconds_since(t0);
+  out.peak_memory_mb.t4 = peak_resident_memory_mb();
   out.diagnostics["t4"] = {{"outliers_removed", den.removed.size()},
                            {"projected_onto_primitives", projected.moved},
                            {"relabelled_onto_neighbour_primitive", projected.relabelled},
@@ -187,6 +192,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   t0 = Clock::now();
   ReconstructionResult rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
   out.times.t5 = seconds_since(t0);
+  out.peak_memory_mb.t5 = peak_resident_memory_mb();
   out.diagnostics["t5"] = {{"mesh", topology_json(rec.topology)},
                            {"unused_points", rec.unused_points},
                            {"rpd", rpd_json(rec.rpd)},

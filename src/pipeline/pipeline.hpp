@@ -32,6 +32,12 @@ struct PipelineTimes {
   double t1 = 0, t2 = 0, t3 = 0, t4 = 0, t5 = 0, total = 0;  // seconds, as in the paper's §3.5
 };
 
+// The process's resident-memory high-water mark (MB) at the end of each stage: the stage whose
+// value first reaches the final peak is the one that needed it.
+struct PipelinePeakMemory {
+  double t1 = 0, t2 = 0, t3 = 0, t4 = 0, t5 = 0;
+};
+
 struct PipelineResult {
   // Denoised input points followed by the feature points, in the input frame: normals; labels
   // "segment" (-1 none), "primitive_type" (-1 none), "is_feature", "source_index" (-1 for feature
@@ -44,6 +50,7 @@ struct PipelineResult {
   std::vector<double> segment_rms;   // input length units
   double spacing = 0;                // δ of the input, input length units
   PipelineTimes times;
+  PipelinePeakMemory peak_memory_mb;
   std::vector<std::string> warnings;
   nlohmann::json diagnostics;        // per stage, for report.json
 };
