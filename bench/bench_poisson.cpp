@@ -1,12 +1,13 @@
 // Screened Poisson time and memory on analytic parts, per depth and solver thread count; and
 // the whole of stage 1 (normals -> Poisson -> RVD -> repaired dual) per step.
 //   bench_poisson [points=50000] [depths=7,8,9] [threads=1,2] [parts=box,sphere,...|all] [stage1=1]
-// Peak RSS (getrusage ru_maxrss) only grows, so the runs go from small to large depth; the
+// Peak RSS (the high-water mark) only grows, so the runs go from small to large depth; the
 // CPU/wall ratio shows whether the solver really uses the threads it was given.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "analytic_shapes.hpp"
 
 #include "connectivity/connectivity.hpp"
+#include "core/memory.hpp"
 #include "poisson/screened_poisson.hpp"
 
 #include <sys/resource.h>
@@ -32,11 +33,6 @@ double cpu_seconds() {
   rusage r{};
   getrusage(RUSAGE_SELF, &r);
   return double(r.ru_utime.tv_sec + r.ru_stime.tv_sec) + 1e-6 * double(r.ru_utime.tv_usec + r.ru_stime.tv_usec);
-}
-double peak_rss_mb() {
-  rusage r{};
-  getrusage(RUSAGE_SELF, &r);
-  return double(r.ru_maxrss) / 1024.0;
 }
 
 }  // namespace
@@ -67,7 +63,7 @@ int main(int argc, char** argv) {
         const PoissonResult r = screened_poisson(ctx, cloud, p);
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
         std::printf("%-11s %5d %7d %8.3f %8.3f %9.1f %8zu %8s %zu\n", shape.name.c_str(), p.depth, r.diagnostics.threads,
-                    wall, cpu_seconds() - c0, peak_rss_mb(), r.diagnostics.faces,
+                    wall, cpu_seconds() - c0, peak_resident_memory_mb(), r.diagnostics.faces,
                     r.diagnostics.topology.closed_manifold() ? "yes" : "NO", r.diagnostics.topology.components);
         std::fflush(stdout);
       }

@@ -5,6 +5,7 @@
 //   default sizes 10000 50000 100000 1000000; with --mesh, seeds are sampled area-uniformly on that
 //   mesh (no noise) and the mesh itself is the surface (a real CAD part with sharp edges).
 // SPDX-License-Identifier: GPL-3.0-or-later
+#include "core/memory.hpp"
 #include "core/mesh_topology.hpp"
 #include "core/surface_sampling.hpp"
 #include "io/io.hpp"
@@ -71,13 +72,6 @@ double cpu_seconds() {
   return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
 
-
-double peak_rss_mb() {
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return double(ru.ru_maxrss) / 1024.0;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -141,7 +135,7 @@ int main(int argc, char** argv) {
     const MeshTopology topo = mesh_topology(res.dual);
     const RpdDiagnostics& d = res.diagnostics;
     std::printf("%9zu %9zu %8.3f %8.3f %8.3f %8.3f %8.3f %9.0f %8zu %8zu %6zu %6zu %6zu %6zu %7s\n", n,
-                surface.faces.size(), d.seconds_projection, d.seconds_cells, d.seconds_repair, total, cpu, peak_rss_mb(),
+                surface.faces.size(), d.seconds_projection, d.seconds_cells, d.seconds_repair, total, cpu, peak_resident_memory_mb(),
                 d.dual_raw, res.dual.faces.size(), d.nonmanifold_removed + d.nonmanifold_vertex_removed,
                 d.holes_filled, d.hole_triangles_added, d.holes_left, topo.closed_manifold() ? "yes" : "NO");
     std::printf("#   exact fallbacks %zu, ties %zu, refetches %zu, hidden %zu, isolated %zu, flips %zu, "
