@@ -45,6 +45,7 @@ TEST(DenoiseObjective, GradientMatchesFiniteDifferences) {
     obj.offsets.push_back(int(obj.nbr.size()));
   }
   ASSERT_GT(obj.nbr.size(), 100u);
+  obj.prepare();
   std::vector<double> x(m), grad, tmp;
   for (double& v : x) v = uniform01(g) - 0.5;
   obj(ctx, x, grad);

@@ -2,10 +2,12 @@
 #include "core/errors.hpp"
 #include "core/random.hpp"
 #include "spatial/kdtree.hpp"
+#include "spatial/spatial_order.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 
 using namespace primrecon;
 
@@ -119,4 +121,36 @@ TEST(AverageSpacing, AgreesWithBruteForce) {
 
 TEST(KdTree, RejectsNaN) {
   EXPECT_THROW(KdTree({Vec3(0, 0, std::nan(""))}), InputError);
+}
+
+TEST(MortonOrder, VisitsEachOctantOfAGridBeforeTheNext) {
+  // A shuffled 4×4×4 grid: the Z-order visits every aligned 2×2×2 cube as one run of 8 points,
+  // and the first run is the cube at the origin.
+  std::vector<Vec3> pts;
+  for (int x = 0; x < 4; ++x)
+    for (int y = 0; y < 4; ++y)
+      for (int z = 0; z < 4; ++z) pts.emplace_back(x, y, z);
+  Rng g = make_rng(9, 0);
+  std::shuffle(pts.begin(), pts.end(), g);
+  const std::vector<int> order = morton_order(pts);
+  ASSERT_EQ(order.size(), pts.size());
+  std::vector<int> sorted = order;
+  std::sort(sorted.begin(), sorted.end());
+  for (int i = 0; i < int(sorted.size()); ++i) ASSERT_EQ(sorted[i], i);
+  for (std::size_t run = 0; run < 8; ++run) {
+    const Vec3 corner = pts[order[run * 8]];
+    for (std::size_t k = 0; k < 8; ++k) {
+      const Vec3 d = pts[order[run * 8 + k]] - corner;
+      EXPECT_TRUE(d.cwiseAbs().maxCoeff() <= 1.0 && d.minCoeff() >= 0.0) << "run " << run << " entry " << k;
+    }
+  }
+  EXPECT_EQ(pts[order[0]], Vec3(0, 0, 0));
+  EXPECT_EQ(pts[order[63]], Vec3(3, 3, 3));
+}
+
+TEST(MortonOrder, KeepsDuplicatesInIndexOrderAndPutsNonFinitePointsLast) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<Vec3> pts = {{1, 1, 1}, {nan, 0, 0}, {0, 0, 0}, {1, 1, 1}, {0, 0, 0}};
+  EXPECT_EQ(morton_order(pts), (std::vector<int>{2, 4, 0, 3, 1}));
+  EXPECT_TRUE(morton_order({}).empty());
 }

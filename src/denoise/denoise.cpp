@@ -9,6 +9,7 @@
 #include <LBFGSB.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -36,35 +37,51 @@ void DenoiseParams::visit(ParamVisitor& v) {
 
 namespace detail {
 
-double DenoiseObjective::operator()(Context& ctx, const std::vector<double>& x, std::vector<double>& grad) const {
+void DenoiseObjective::prepare() {
   const std::size_t m = p.size();
-  std::vector<double> f(m), gself(m), gnb(nbr.size());
+  in_offsets.assign(m + 1, 0);
+  for (int j : nbr) ++in_offsets[std::size_t(j) + 1];
+  for (std::size_t j = 0; j < m; ++j) in_offsets[j + 1] += in_offsets[j];
+  in_owner.resize(nbr.size());
+  std::vector<int> fill(in_offsets.begin(), in_offsets.end() - 1);
+  for (std::size_t i = 0; i < m; ++i)
+    for (int k = offsets[i]; k < offsets[i + 1]; ++k) in_owner[std::size_t(fill[std::size_t(nbr[k])]++)] = int(i);
+  q.resize(m);
+  v.resize(m);
+  f.resize(m);
+  gself.resize(m);
+}
+
+double DenoiseObjective::operator()(Context& ctx, const std::vector<double>& x, std::vector<double>& grad) {
+  const std::size_t m = p.size();
+  assert(in_offsets.size() == m + 1 && "DenoiseObjective::prepare() not called");
+  parallel_for(ctx, m, [&](std::size_t i) { q[i] = p[i] + x[i] * n[i]; });
   parallel_for(ctx, m, [&](std::size_t i) {
-    const Vec3 qi = p[i] + x[i] * n[i];
-    Vec3 v = Vec3::Zero(), dsum = Vec3::Zero();
+    Vec3 vi = Vec3::Zero(), dsum = Vec3::Zero();
     double ssum = 0;
     for (int k = offsets[i]; k < offsets[i + 1]; ++k) {
-      const int j = nbr[k];
-      const Vec3 d = qi - (p[j] + x[j] * n[j]);
+      const Vec3 d = q[i] - q[nbr[k]];
       const double s = d.dot(n[i]);
-      v += s * d;
+      vi += s * d;
       dsum += d;
       ssum += s;
     }
+    v[i] = vi;
     const double pull = lambda.empty() ? 0.0 : lambda[i], off = pull > 0 ? x[i] - target[i] : 0.0;
-    f[i] = w[i] * v.squaredNorm() + xi[i] * x[i] * x[i] + pull * off * off;
-    const double vn = v.dot(n[i]);
-    gself[i] = 2 * w[i] * (ssum * vn + v.dot(dsum)) + 2 * xi[i] * x[i] + 2 * pull * off;
-    for (int k = offsets[i]; k < offsets[i + 1]; ++k) {
-      const int j = nbr[k];
-      const Vec3 d = qi - (p[j] + x[j] * n[j]);
-      const double s = d.dot(n[i]);
-      gnb[k] = -2 * w[i] * (n[j].dot(n[i]) * v.dot(d) + s * v.dot(n[j]));
-    }
+    f[i] = w[i] * vi.squaredNorm() + xi[i] * x[i] * x[i] + pull * off * off;
+    gself[i] = 2 * w[i] * (ssum * vi.dot(n[i]) + vi.dot(dsum)) + 2 * xi[i] * x[i] + 2 * pull * off;
   });
-  grad.assign(gself.begin(), gself.end());
-  for (std::size_t i = 0; i < m; ++i)
-    for (int k = offsets[i]; k < offsets[i + 1]; ++k) grad[nbr[k]] += gnb[k];
+  grad.resize(m);
+  parallel_for(ctx, m, [&](std::size_t j) {
+    double g = gself[j];
+    for (int t = in_offsets[j]; t < in_offsets[j + 1]; ++t) {
+      const int i = in_owner[t];
+      const Vec3 d = q[i] - q[j];
+      const double s = d.dot(n[i]);
+      g -= 2 * w[i] * (n[j].dot(n[i]) * v[i].dot(d) + s * v[i].dot(n[j]));
+    }
+    grad[j] = g;
+  });
   return std::accumulate(f.begin(), f.end(), 0.0);
 }
 
@@ -269,6 +286,7 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
     if (!fixed && pull[i] > 0) obj.target[i] = std::clamp(obj.target[i], -bound, bound);
   }
   obj.lambda = pull;
+  obj.prepare();
 
   // Eq. (3.1) with L-BFGS-B; the best iterate is kept if the line search gives up.
   Eigen::VectorXd x = Eigen::VectorXd::Zero(Eigen::Index(m));

@@ -85,7 +85,17 @@ struct DenoiseObjective {
   std::vector<double> xi;          // per-point ξ_i
   std::vector<double> lambda;      // per-point weight of the pull (x_i − target_i)²; may be empty
   std::vector<double> target;      // per-point x that puts the point on its primitive
-  double operator()(Context& ctx, const std::vector<double>& x, std::vector<double>& grad) const;
+  // Builds the transposed neighbourhoods the gradient gathers over; call once after filling nbr.
+  void prepare();
+  double operator()(Context& ctx, const std::vector<double>& x, std::vector<double>& grad);
+
+ private:
+  // Who lists j as a neighbour: the points i with j in their range of nbr. The
+  // gradient then gathers per variable instead of scattering per edge, so no per-edge buffer
+  // (hundreds of MB at 1M points) is rewritten on every evaluation.
+  std::vector<int> in_offsets, in_owner;
+  std::vector<Vec3> q, v;          // scratch: moved positions, Σ s·d per point
+  std::vector<double> f, gself;    // scratch: per-point objective and own-term gradient
 };
 }  // namespace detail
 
