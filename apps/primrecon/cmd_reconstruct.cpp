@@ -105,6 +105,7 @@ void register_reconstruct(CLI::App& app) {
   o->groups.emplace_back(cmd, "weights", p.reconstruction.weights, "weights");
   o->groups.emplace_back(cmd, "rpd", p.reconstruction.rpd, "rpd");
   o->groups.emplace_back(cmd, "flips", p.reconstruction.flips, "flips");
+  o->groups.emplace_back(cmd, "untangle", p.untangle, "untangle");
   cmd->callback([o] { exit_status() = run_guarded([&] { run_reconstruct(*o); }); });
 }
 

@@ -20,8 +20,10 @@ struct SelfIntersections {
 // Face pairs whose triangles intersect other than along what they share. Vertices are matched
 // by exact position, so an unwelded copy of a vertex does not make its fan intersect. Faces
 // with a repeated index or zero area are skipped (they are counted as degenerate). Exact
-// predicates (CGAL Epick). At most `max_examples` pairs are listed.
-SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std::size_t max_examples = 20);
+// predicates (CGAL Epick). At most `max_examples` pairs are listed. With `active_faces` (one flag
+// per face), only the pairs with at least one active face are tested and counted.
+SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std::size_t max_examples = 20,
+                                     const std::vector<char>& active_faces = {});
 
 // Faces with three distinct indices whose corners are collinear (exact predicate).
 std::size_t count_zero_area_faces(const TriangleMesh& mesh);

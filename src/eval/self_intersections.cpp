@@ -59,8 +59,11 @@ bool intersect_beyond_shared(const std::array<int, 3>& fa, const std::array<int,
 
 }  // namespace
 
-SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std::size_t max_examples) {
+SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std::size_t max_examples,
+                                     const std::vector<char>& active_faces) {
   const int nv = int(mesh.vertices.size());
+  if (!active_faces.empty() && active_faces.size() != mesh.faces.size())
+    throw InternalError("self-intersections: one active flag per face expected");
   const std::vector<int> weld = weld_exact(mesh.vertices);
   std::vector<Tri> tris;
   std::vector<std::array<int, 3>> corners;  // welded ids
@@ -78,6 +81,7 @@ SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std
     corners.push_back(w);
     face_of.push_back(int(f));
   }
+  const auto active = [&](std::size_t t) { return active_faces.empty() || active_faces[std::size_t(face_of[t])]; };
   SelfIntersections out;
   if (tris.empty()) return out;
   Tree tree(tris.begin(), tris.end());
@@ -86,13 +90,14 @@ SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std
   // Per-triangle lists, merged in order afterwards: deterministic for any thread count.
   std::vector<std::vector<int>> hits(tris.size());
   parallel_for(ctx, tris.size(), [&](std::size_t i) {
+    if (!active(i)) return;
     // Candidates by bounding box: a triangle-triangle query would first run the exact test on every
     // neighbour sharing a corner (always true), and then intersect_beyond_shared again.
     std::vector<Tree::Primitive_id> ids;
     tree.all_intersected_primitives(tris[i].bbox(), std::back_inserter(ids));
     for (const auto& id : ids) {
       const auto j = std::size_t(id - tris.cbegin());
-      if (j <= i) continue;
+      if (j == i || (j < i && active(j))) continue;  // each pair once, from its first active face
       if (intersect_beyond_shared(corners[i], corners[j], tris[i], tris[j])) hits[i].push_back(int(j));
     }
     std::sort(hits[i].begin(), hits[i].end());
@@ -100,7 +105,8 @@ SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std
   for (std::size_t i = 0; i < hits.size(); ++i) {
     out.pairs += hits[i].size();
     for (int j : hits[i])
-      if (out.examples.size() < max_examples) out.examples.emplace_back(face_of[i], face_of[std::size_t(j)]);
+      if (out.examples.size() < max_examples)
+        out.examples.emplace_back(std::minmax(face_of[i], face_of[std::size_t(j)]));
   }
   std::sort(out.examples.begin(), out.examples.end());
   return out;

@@ -216,15 +216,23 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   out.points = std::move(points);
   out.mesh = std::move(rec.mesh);
   invert(frame, out.mesh);
-  // The repairs guarantee topology, not geometry: count what is left so it is never silent.
+  // The repairs guarantee topology, not geometry: smooth away what self-intersections they can
+  // (feature points last), and count what is left so it is never silent.
   t0 = Clock::now();  // on the mesh as written, in the input frame
-  const SelfIntersections crossings = self_intersections(ctx, out.mesh, 0);
+  std::vector<char> on_feature(out.mesh.vertices.size(), 0);
+  if (auto it = out.mesh.vertex_labels.find("point"); it != out.mesh.vertex_labels.end())
+    for (std::size_t v = 0; v < on_feature.size(); ++v)
+      on_feature[v] = char(out.points.labels.at("is_feature")[std::size_t(it->second[v])] != 0);
+  const UntangleResult crossings = untangle_self_intersections(ctx, out.mesh, on_feature, params.untangle);
   const std::size_t zero_area = count_zero_area_faces(out.mesh);
-  out.diagnostics["t5"]["self_intersecting_pairs"] = crossings.pairs;
+  out.diagnostics["t5"]["self_intersecting_pairs"] = crossings.pairs_after;
+  out.diagnostics["t5"]["untangle"] = {{"pairs_before", crossings.pairs_before},
+                                       {"rounds", crossings.rounds},
+                                       {"vertices_moved", crossings.vertices_moved}};
   out.diagnostics["t5"]["zero_area_faces"] = zero_area;
   out.diagnostics["t5"]["seconds_validity"] = seconds_since(t0);
-  if (crossings.pairs > 0)
-    out.warnings.push_back("stage 5: " + std::to_string(crossings.pairs) + " pairs of mesh faces intersect");
+  if (crossings.pairs_after > 0)
+    out.warnings.push_back("stage 5: " + std::to_string(crossings.pairs_after) + " pairs of mesh faces intersect");
   if (zero_area > 0) out.warnings.push_back("stage 5: " + std::to_string(zero_area) + " mesh faces have zero area");
   out.feature_curves = std::move(feats.curves);
   invert(frame, out.feature_curves);

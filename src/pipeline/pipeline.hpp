@@ -10,6 +10,7 @@
 #include "features/features.hpp"
 #include "reconstruction/reconstruction.hpp"
 #include "pipeline/projection.hpp"
+#include "pipeline/untangle.hpp"
 #include "segmentation/segmentation.hpp"
 
 #include <nlohmann/json.hpp>
@@ -26,6 +27,7 @@ struct PipelineParams {
   DenoiseParams denoise;             // T4
   ProjectionParams projection;       // T4, last step
   ReconstructionParams reconstruction;  // T5
+  UntangleParams untangle;           // T5, last step
 };
 
 struct PipelineTimes {

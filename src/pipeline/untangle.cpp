@@ -1,0 +1,90 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "pipeline/untangle.hpp"
+
+#include "eval/mesh_validity.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace primrecon {
+
+namespace {
+
+std::vector<std::vector<int>> vertex_rings(const TriangleMesh& mesh) {
+  std::vector<std::vector<int>> ring(mesh.vertices.size());
+  for (const Triangle& t : mesh.faces)
+    for (int c = 0; c < 3; ++c) {
+      ring[std::size_t(t[c])].push_back(t[(c + 1) % 3]);
+      ring[std::size_t(t[c])].push_back(t[(c + 2) % 3]);
+    }
+  for (auto& r : ring) {
+    std::sort(r.begin(), r.end());
+    r.erase(std::unique(r.begin(), r.end()), r.end());
+  }
+  return ring;
+}
+
+using FacePairs = std::vector<std::pair<int, int>>;
+
+// The intersecting pairs after some faces moved: the first check's pairs between faces that did
+// not move, plus a check of the pairs with a moved face. A round then costs a fraction of a
+// whole-mesh check.
+FacePairs recheck(Context& ctx, const TriangleMesh& mesh, const std::vector<char>& face_moved, const FacePairs& initial) {
+  FacePairs out = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max(), face_moved).examples;
+  for (const auto& [a, b] : initial)
+    if (!face_moved[std::size_t(a)] && !face_moved[std::size_t(b)]) out.emplace_back(a, b);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
+                                           const UntangleParams& params) {
+  UntangleResult res;
+  const FacePairs initial = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
+  res.pairs_before = res.pairs_after = initial.size();
+  if (initial.empty() || params.max_rounds <= 0) return res;
+  const std::vector<std::vector<int>> ring = vertex_rings(mesh);
+  const std::size_t nv = mesh.vertices.size();
+  const std::vector<Vec3> original = mesh.vertices;
+  std::vector<Vec3> best = original;
+  bool widen = false;  // after a round without progress: fixed vertices and the 1-ring move too
+  std::size_t last = initial.size();
+  FacePairs pairs = initial;
+  std::vector<char> face_moved(mesh.faces.size(), 0);
+  for (int round = 0; round < params.max_rounds && !pairs.empty(); ++round) {
+    std::vector<char> pick(nv, 0);
+    for (const auto& [a, b] : pairs)
+      for (int f : {a, b})
+        for (int v : mesh.faces[std::size_t(f)])
+          if (widen || fixed.empty() || !fixed[std::size_t(v)]) pick[std::size_t(v)] = 1;
+    if (widen) {
+      const std::vector<char> core = pick;
+      for (std::size_t v = 0; v < nv; ++v)
+        if (core[v])
+          for (int u : ring[v]) pick[std::size_t(u)] = 1;
+    }
+    std::vector<Vec3> next = mesh.vertices;  // Jacobi: the result does not depend on the order
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (!pick[v] || ring[v].empty()) continue;
+      Vec3 mean = Vec3::Zero();
+      for (int u : ring[v]) mean += mesh.vertices[std::size_t(u)];
+      mean /= double(ring[v].size());
+      next[v] += params.step * (mean - mesh.vertices[v]);
+    }
+    mesh.vertices = std::move(next);
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f)
+      for (int v : mesh.faces[f]) face_moved[f] |= pick[std::size_t(v)];
+    pairs = recheck(ctx, mesh, face_moved, initial);
+    res.rounds = round + 1;
+    if (pairs.size() < res.pairs_after) res.pairs_after = pairs.size(), best = mesh.vertices;
+    widen = pairs.size() >= last;
+    last = pairs.size();
+  }
+  mesh.vertices = std::move(best);
+  for (std::size_t v = 0; v < nv; ++v) res.vertices_moved += mesh.vertices[v] != original[v];
+  return res;
+}
+
+}  // namespace primrecon

@@ -1,0 +1,77 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "core/errors.hpp"
+#include "eval/mesh_validity.hpp"
+#include "eval_test_meshes.hpp"
+#include "pipeline/untangle.hpp"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+using namespace primrecon;
+
+namespace {
+
+// An icosphere with vertex 0 pushed through the sphere and out the other side: its fan of faces
+// pierces the opposite cap.
+TriangleMesh pierced_sphere() {
+  TriangleMesh m = test::icosphere(2);
+  m.vertices[0] = -1.4 * m.vertices[0];
+  return m;
+}
+
+std::size_t pairs_with_active_face(const SelfIntersections& all, const std::vector<char>& active) {
+  std::size_t n = 0;
+  for (const auto& [a, b] : all.examples) n += active[std::size_t(a)] || active[std::size_t(b)];
+  return n;
+}
+
+}  // namespace
+
+TEST(SelfIntersections, ActiveFacesCountOnlyTheirOwnPairs) {
+  Context ctx;
+  const TriangleMesh m = pierced_sphere();
+  const SelfIntersections all = self_intersections(ctx, m, std::numeric_limits<std::size_t>::max());
+  ASSERT_GT(all.pairs, 4u);
+  std::vector<char> fan(m.faces.size(), 0), none(m.faces.size(), 0);
+  for (std::size_t f = 0; f < m.faces.size(); ++f)
+    for (int v : m.faces[f]) fan[f] |= v == 0;
+  const SelfIntersections part = self_intersections(ctx, m, std::numeric_limits<std::size_t>::max(), fan);
+  EXPECT_EQ(part.pairs, pairs_with_active_face(all, fan));
+  EXPECT_EQ(part.pairs, all.pairs);  // every crossing involves the pushed vertex's fan
+  EXPECT_EQ(self_intersections(ctx, m, 0, none).pairs, 0u);
+  EXPECT_THROW(self_intersections(ctx, m, 0, std::vector<char>(3, 1)), InternalError);
+}
+
+TEST(Untangle, SmoothsAPiercingVertexBackAndKeepsTheConnectivity) {
+  Context ctx;
+  const TriangleMesh ref = test::icosphere(2);
+  for (const bool fix_it : {false, true}) {
+    TriangleMesh m = pierced_sphere();
+    std::vector<char> fixed(m.vertices.size(), 0);
+    fixed[0] = fix_it;  // a feature point: moves only once the others cannot untangle alone
+    const UntangleResult r = untangle_self_intersections(ctx, m, fixed, {});
+    EXPECT_GT(r.pairs_before, 4u) << fix_it;
+    EXPECT_EQ(r.pairs_after, 0u) << fix_it;
+    EXPECT_EQ(self_intersections(ctx, m).pairs, 0u) << fix_it;
+    EXPECT_EQ(m.faces, ref.faces);
+    // Back inside the sphere: it stops where nothing crosses any more (a dent, not the sphere).
+    EXPECT_LT(m.vertices[0].norm(), 0.5) << fix_it;
+    EXPECT_LT((m.vertices[0] - ref.vertices[0]).norm(), 0.6 * (pierced_sphere().vertices[0] - ref.vertices[0]).norm());
+    EXPECT_LT(r.vertices_moved, 40u) << fix_it;  // local: the sphere has 162 vertices
+  }
+}
+
+TEST(Untangle, LeavesACleanMeshAndADisabledStepAlone) {
+  Context ctx;
+  TriangleMesh m = test::icosphere(2);
+  const UntangleResult r = untangle_self_intersections(ctx, m, {}, {});
+  EXPECT_EQ(r.pairs_before, 0u);
+  EXPECT_EQ(m.vertices, test::icosphere(2).vertices);
+  TriangleMesh p = pierced_sphere();
+  UntangleParams off;
+  off.max_rounds = 0;
+  const UntangleResult q = untangle_self_intersections(ctx, p, {}, off);
+  EXPECT_GT(q.pairs_after, 0u);
+  EXPECT_EQ(p.vertices, pierced_sphere().vertices);
+}
