@@ -160,6 +160,49 @@ TEST(Segmentation, EquivalentPatchesMergeAndSharpEdgesStay) {
       EXPECT_EQ(part.patch[i] == part.patch[j], ch.label[i] == ch.label[j]) << i << " " << j;
 }
 
+// A narrow 45° band that the plane next to it swallowed (the stage-1 normals blend across such a
+// band, so growth from the plane takes it): the split gives the band a patch of its own.
+TEST(Segmentation, SplitGivesASwallowedNarrowBandItsOwnPatch) {
+  Context ctx;
+  const double w = 0.06 / std::sqrt(2.0);  // band: 0.06 wide, about 4.5 point spacings
+  LabeledCloud part = sample("plane_and_band",
+                             {rect(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3::UnitZ()),
+                              rect(Vec3(1, 0, 0), Vec3(w, 0, -w), Vec3(0, 1, 0), Vec3(1, 0, 1))},
+                             6000, 3);
+  add_noise(part, 0.003, 4);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  seg::Problem pb{part.points, part.normals, graph};
+  pb.sigma = 0.003 * bounding_box(part.points).diagonal();
+  pb.sigma_a = 3 * kPi / 180;
+  pb.fit.noise = pb.sigma;
+  pb.fit.normal_noise = pb.sigma_a;
+  seg::Chromosome ch;
+  ch.label.assign(part.points.size(), 0);
+  ch.patches.resize(1);
+  seg::refresh(pb, ch);
+  ASSERT_EQ(ch.patches.size(), 1u);
+  ASSERT_TRUE(seg::split_misfit(pb, ch, 0));
+  seg::refresh(pb, ch);
+  ASSERT_GE(ch.patches.size(), 2u);
+  // The plane keeps label 0; most of the band leaves it, almost none of the plane does.
+  std::size_t band = 0, band_out = 0, plane = 0, plane_out = 0;
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    const bool out = ch.label[i] != 0;
+    if (part.patch[i] == 1) ++band, band_out += out;
+    else ++plane, plane_out += out;
+  }
+  EXPECT_GT(double(band_out), 0.6 * double(band)) << band_out << " of " << band;
+  EXPECT_LT(double(plane_out), 0.02 * double(plane)) << plane_out << " of " << plane;
+  // A patch on one surface has nothing to split off.
+  seg::Chromosome flat;
+  flat.label.assign(part.points.size(), -1);
+  for (std::size_t i = 0; i < part.points.size(); ++i)
+    if (part.patch[i] == 0) flat.label[i] = 0;
+  flat.patches.resize(1);
+  seg::refresh(pb, flat);
+  EXPECT_FALSE(seg::split_misfit(pb, flat, 0));
+}
+
 TEST(Segmentation, RejectsBadInput) {
   Context ctx;
   const LabeledCloud part = box_part(500, 1);
@@ -171,6 +214,9 @@ TEST(Segmentation, RejectsBadInput) {
   EXPECT_THROW(detect_primitives(ctx, pts, part.normals, g), InputError);
   DetectionParams p;
   p.population = 0;
+  EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
+  p = DetectionParams{};
+  p.split_offset = -1;
   EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
   EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, knn_graph(ctx, few, 3)), InputError);
 }

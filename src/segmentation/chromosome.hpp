@@ -27,6 +27,9 @@ struct Problem {
   // Final merge of equivalent patches: on each part, the union's primitive may raise the mean ρ
   // by at most this much.
   double equivalence_slack = 0.5;
+  // split_misfit: neighbourhood-averaged signed distance (σ units) beyond which points are off
+  // their patch's primitive; 0 = no splits.
+  double split_offset = 1.0;
   FitParams fit;
   std::vector<double> flatness;  // per point: local PCA residual (length), for seed order
 
@@ -91,6 +94,12 @@ std::vector<int> seed_order(const Problem& pb, Rng* perturb);
 // refresh() to the caller, so patch indices stay valid; the others end with refresh().
 bool merge_adjacent(const Problem& pb, Chromosome& ch, int patch);  // greedy: only if E drops
 void merge_sweep(const Problem& pb, Chromosome& ch);
+// Splits off, as new patches, the connected pieces of a patch whose neighbourhood-averaged signed
+// distance to its primitive exceeds pb.split_offset σ on one side: a surface the patch swallowed
+// (a narrow band next to it, the other sheet of a thin plate). Leaves the refresh() to the caller.
+bool split_misfit(const Problem& pb, Chromosome& ch, int patch);
+// split_misfit on every patch, then boundaries, noise and merges settle; kept only when E_fit drops.
+void split_sweep(const Problem& pb, Chromosome& ch);
 // Merges adjacent patches whose union one primitive explains as well as each part is explained by
 // its own (mean ρ of the union refit ≤ equivalence_ratio × the larger part's + slack), whatever
 // E_fit says: large fragments of one surface, split where their fits exploit a local bias, cost

@@ -31,6 +31,8 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("stagnation", stagnation, "stop after this many generations without improvement");
   v.field("crossover", crossover, "probability that an offspring starts from a crossover");
   v.field("average_individuals", average_individuals, "individuals from the average initialisation");
+  v.field("split_offset", split_offset,
+          "split off pieces of a patch whose neighbourhood-mean signed distance exceeds this (sigma; 0 = off)");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -60,6 +62,7 @@ void validate(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
   };
   positive(p.truncation, "truncation");
   positive(p.w_error, "w_error");
+  if (p.split_offset < 0) throw UsageError("segmentation: split_offset must be >= 0 (0 turns the split off)");
   if (p.noise < 0 || p.normal_noise < 0 || p.patch_cost < 0 || p.edge_cost < 0 || p.w_prior < 0 || p.min_size < 0)
     throw UsageError("segmentation: noise, normal_noise, patch_cost, edge_cost, w_prior and min_size must be >= 0");
   if (p.population < 1 || p.offspring < 1 || p.generations < 0 || p.stagnation < 1 || p.average_individuals < 0)
@@ -122,7 +125,9 @@ seg::Chromosome offspring_of(const seg::Problem& pb, const std::vector<seg::Chro
   }
   if (child.patches.empty()) return child;
   const int patch = int(std::min(child.patches.size() - 1, std::size_t(uniform01(rng) * double(child.patches.size()))));
-  switch (int(uniform01(rng) * 5)) {
+  // The split mutation joins the paper's five when it is enabled.
+  const int n_ops = pb.split_offset > 0 ? 6 : 5;
+  switch (int(uniform01(rng) * n_ops)) {
     case 0:
       seg::merge_adjacent(pb, child, patch);
       seg::refresh(pb, child);
@@ -137,7 +142,13 @@ seg::Chromosome offspring_of(const seg::Problem& pb, const std::vector<seg::Chro
       seg::refresh(pb, child);
       seg::absorb_noise(pb, child);
       break;
-    default: seg::fine_tune_boundaries(pb, child, 1); break;
+    case 4: seg::fine_tune_boundaries(pb, child, 1); break;
+    default:
+      if (seg::split_misfit(pb, child, patch)) {
+        seg::refresh(pb, child);
+        seg::fine_tune_boundaries(pb, child, 1);
+      }
+      break;
   }
   return child;
 }
@@ -165,6 +176,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   pb.edge_cost = params.edge_cost;
   pb.w_error = params.w_error;
   pb.w_prior = params.w_prior;
+  pb.split_offset = params.split_offset;
   pb.min_size = params.min_size > 0 ? params.min_size : std::max(12, int(points.size() / 5000));
   pb.fit.noise = pb.sigma;
   pb.fit.normal_noise = pb.sigma_a;
@@ -175,7 +187,11 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
     // underestimate the noise: measure it against the primitives of a provisional greedy
     // segmentation grown with a generous σ_a instead. The angle error is Rayleigh-like, whose
     // median is 1.18 σ.
-    const seg::Chromosome probe = seg::greedy_expansion(pb, seg::seed_order(pb, nullptr));
+    // The probe skips the split sweep: σ_a describes the normals, not how far the
+    // initialisation is refined (measured: with it, σ_a drops by ~10 % and flange loses a hole).
+    seg::Problem probe_pb = pb;
+    probe_pb.split_offset = 0;
+    const seg::Chromosome probe = seg::greedy_expansion(probe_pb, seg::seed_order(probe_pb, nullptr));
     std::vector<double> angles;
     for (const seg::Patch& p : probe.patches)
       for (int i : p.members) {

@@ -141,6 +141,7 @@ Chromosome greedy_expansion(const Problem& pb, const std::vector<int>& order) {
   merge_sweep(pb, ch);
   absorb_noise(pb, ch);
   fine_tune_boundaries(pb, ch, 2);
+  if (pb.split_offset > 0) split_sweep(pb, ch);
   return ch;
 }
 

@@ -200,6 +200,62 @@ void merge_equivalent(const Problem& pb, Chromosome& ch) {
   }
 }
 
+bool split_misfit(const Problem& pb, Chromosome& ch, int a) {
+  const std::vector<int> ma = current_members(ch, a);
+  const std::size_t m = std::size_t(std::max(pb.min_size, 4));
+  if (ma.size() < 2 * m) return false;
+  const PreparedPrimitive prim = ch.patches[std::size_t(a)].prim;
+  // Signed distances in units of σ, averaged over the point and its graph neighbours in the
+  // patch: noise averages out (to ≈ σ/√7 on a 6-neighbour graph) while the offset of a surface
+  // the primitive does not describe stays.
+  std::vector<double> d(pb.size(), 0.0);
+  for (int i : ma) d[std::size_t(i)] = prim.distance(pb.points[std::size_t(i)]) / pb.sigma;
+  std::vector<signed char> side(pb.size(), 0);
+  for (int i : ma) {
+    double s = d[std::size_t(i)];
+    int c = 1;
+    for (int j : pb.graph.neighbors(std::size_t(i)))
+      if (ch.label[std::size_t(j)] == a) s += d[std::size_t(j)], ++c;
+    s /= c;
+    side[std::size_t(i)] = s > pb.split_offset ? 1 : s < -pb.split_offset ? -1 : 2;
+  }
+  // Connected pieces of each offset side become patches of their own.
+  bool split = false;
+  std::vector<int> piece;
+  for (int i0 : ma) {
+    const signed char sd = side[std::size_t(i0)];
+    if (sd != 1 && sd != -1) continue;
+    piece.assign(1, i0);
+    side[std::size_t(i0)] = 0;
+    for (std::size_t h = 0; h < piece.size(); ++h)
+      for (int j : pb.graph.neighbors(std::size_t(piece[h])))
+        if (side[std::size_t(j)] == sd && ch.label[std::size_t(j)] == a) {
+          side[std::size_t(j)] = 0;
+          piece.push_back(j);
+        }
+    if (piece.size() < m || piece.size() * 2 > ma.size()) continue;
+    const int l = int(ch.patches.size());
+    ch.patches.emplace_back();
+    for (int i : piece) ch.set(i, l);
+    split = true;
+  }
+  return split;
+}
+
+void split_sweep(const Problem& pb, Chromosome& ch) {
+  Chromosome before = ch;
+  bool any = false;
+  const std::size_t K = ch.patches.size();
+  for (std::size_t k = 0; k < K; ++k) any |= split_misfit(pb, ch, int(k));
+  if (!any) return;
+  refresh(pb, ch);
+  fine_tune_boundaries(pb, ch, 2);
+  absorb_noise(pb, ch);
+  merge_sweep(pb, ch);
+  fine_tune_boundaries(pb, ch, 2);
+  if (!(ch.energy < before.energy)) ch = std::move(before);
+}
+
 void merge_sweep(const Problem& pb, Chromosome& ch) {
   // Largest patches first: they have the most reliable primitives to absorb their neighbours into.
   std::vector<int> order(ch.patches.size());

@@ -40,6 +40,11 @@ struct DetectionParams {
   // Individuals initialised by the "average" scheme (graph Voronoi cells of farthest-point seeds)
   // instead of greedy primitive expansion (default 1).
   int average_individuals = 1;
+  // Split (departure, docs/method.md): pieces of a patch whose signed distance to its primitive,
+  // averaged over each point's graph neighbours in the patch, exceeds this on one side become
+  // patches of their own, in the initialisation (kept when E_fit drops) and as a sixth mutation;
+  // it recovers narrow bands a neighbour swallowed (σ units, default 1; 0 = off).
+  double split_offset = 1.0;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
