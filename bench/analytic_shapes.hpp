@@ -102,6 +102,21 @@ inline std::vector<Patch> l_shape(double a, double t, double d) {
   return p;
 }
 
+// Two cones of radius r and height h joined at their bases (z = 0): with h < r the rim is an
+// acute edge (h = 0.3 r: a 33° wedge, outward normals 147° apart), the case where every sign rule
+// that compares neighbouring normals carries the wrong sign across.
+inline std::vector<Patch> bicone(double r, double h) {
+  auto cone = [=](double sign) {
+    return Patch{std::numbers::pi * r * std::hypot(r, h), [=](double u, double v, double, Vec3& p, Vec3& n) {
+                   const double rho = r * std::sqrt(u), phi = 2 * std::numbers::pi * v;
+                   p = Vec3(rho * std::cos(phi), rho * std::sin(phi), sign * h * (1 - rho / r));
+                   n = Vec3(h / r * std::cos(phi), h / r * std::sin(phi), sign).normalized();
+                   return true;
+                 }};
+  };
+  return {cone(1), cone(-1)};
+}
+
 // n samples uniform by area, then isotropic Gaussian noise of standard deviation sigma.
 inline Sample sample(const std::vector<Patch>& patches, std::size_t n, double sigma, std::uint64_t seed) {
   double total = 0;

@@ -1,7 +1,7 @@
 // Normal orientation against exact ground truth on analytic parts, side by side with CGAL's
 // mst_orient_normals. Prints one row per (part, noise, method): share of normals whose sign
 // agrees with the truth, mean unsigned angle error, time.
-//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=5]
+//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=12] [slab_share=0.25] [visibility=1] [thin_tolerance=3] [thin_gain=1.25]
 // With parts = gt:DIR1,DIR2,... the parts are `primrecon synth` folders instead: points.ply (noise 0),
 // noisy_0.5.ply and noisy_1.0.ply, whose normals are the exact ones (points = 0 there).
 // SPDX-License-Identifier: GPL-3.0-or-later
@@ -9,6 +9,7 @@
 #include "bench_normals_cgal.hpp"
 
 #include "connectivity/normals.hpp"
+#include "connectivity/visibility.hpp"
 #include "io/io.hpp"
 #include "spatial/kdtree.hpp"
 
@@ -61,6 +62,10 @@ int main(int argc, char** argv) {
   const int orient_k = argc > 5 ? std::atoi(argv[5]) : NormalParams{}.orient_k;
   const int passes = argc > 6 ? std::atoi(argv[6]) : NormalParams{}.consistency_passes;
   const double tolerance = argc > 7 ? std::atof(argv[7]) : NormalParams{}.offset_tolerance;
+  const double slab_share = argc > 8 ? std::atof(argv[8]) : NormalParams{}.slab_share;
+  const bool visibility = argc > 9 ? std::atoi(argv[9]) != 0 : NormalParams{}.visibility;
+  const double thin_tolerance = argc > 10 ? std::atof(argv[10]) : NormalParams{}.thin_tolerance;
+  const double thin_gain = argc > 11 ? std::atof(argv[11]) : NormalParams{}.thin_gain;
   Context ctx;
   std::printf("%zu points per part, PCA k=%d (CGAL: k for PCA and graph), orientation graph k=%d, noise sigma = "
               "fraction of the bbox diagonal\n", n, k, orient_k);
@@ -70,6 +75,20 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       std::vector<Vec3> normals;
       std::string detail;
+      if (m == "vis") {
+        // Accuracy of the visibility votes alone, on our oriented normals.
+        NormalParams p;
+        auto r = estimate_normals(ctx, s.points, p);
+        const double delta = average_spacing(ctx, s.points);
+        const auto v = visibility_votes(ctx, s.points, r.normals, delta, r.diagnostics.noise);
+        std::size_t sure = 0, bad = 0;
+        for (std::size_t i = 0; i < v.vote.size(); ++i)
+          if (v.vote[i] != 0) ++sure, bad += double(v.vote[i]) * r.normals[i].dot(s.normals[i]) < 0;
+        std::printf("%-13s %5.1f%% %-12s decided %zu of %zu, wrong %zu, interior voxels %zu, voxel %.5f, noise %.5f\n",
+                    name.c_str(), noise * 100, m.c_str(), sure, v.vote.size(), bad, v.interior_voxels, v.voxel,
+                    r.diagnostics.noise);
+        continue;
+      }
       if (m == "cgal") {
         normals = bench::cgal_normals(s.points, nullptr, k);
       } else if (m == "cgal_ourpca") {
@@ -84,6 +103,10 @@ int main(int argc, char** argv) {
         p.orient_k = orient_k;
         p.consistency_passes = passes;
         p.offset_tolerance = tolerance;
+        p.slab_share = slab_share;
+        p.visibility = visibility;
+        p.thin_tolerance = thin_tolerance;
+        p.thin_gain = thin_gain;
         p.orientation = m;
         auto r = estimate_normals(ctx, s.points, p);
         normals = std::move(r.normals);

@@ -2,7 +2,9 @@
 #include "../bench/analytic_shapes.hpp"
 
 #include "connectivity/normals.hpp"
+#include "connectivity/visibility.hpp"
 #include "core/errors.hpp"
+#include "spatial/kdtree.hpp"
 
 #include <gtest/gtest.h>
 
@@ -95,6 +97,52 @@ TEST(Normals, ConsistencyPassesRemoveNoiseSignErrors) {
   const double share_after = correct_share(after.normals, s.normals);
   EXPECT_GT(share_after, share_before) << share_before << " -> " << share_after;
   EXPECT_GT(share_after, 0.99);
+}
+
+// The occupancy grid's inside/outside test must never give a wrong sign: on a closed part with
+// an acute rim (where sign rules comparing neighbouring normals can carry the wrong sign across)
+// it decides most points, all rightly; on an open sheet nothing is enclosed and it abstains.
+TEST(Normals, VisibilityVotesAreRightOrAbstain) {
+  Context ctx;
+  // A 62° rim wedge (outward normals 118° apart, as on the freeform part's caps); noise σ = one
+  // spacing (0.75% of the diagonal at 15k points), as 0.5% is on freeform at 50k.
+  const auto s = shapes::sample(shapes::bicone(0.5, 0.3), 15000, 0.0075 * std::sqrt(2.0 + 0.36), 15);
+  NormalParams p;
+  p.visibility = false;
+  const auto r = estimate_normals(ctx, s.points, p);
+  const auto v = visibility_votes(ctx, s.points, r.normals, average_spacing(ctx, s.points), r.diagnostics.noise);
+  std::size_t decided = 0, wrong = 0;
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    if (v.vote[i] != 0) ++decided, wrong += double(v.vote[i]) * r.normals[i].dot(s.normals[i]) < 0;
+  EXPECT_GT(v.interior_voxels, 0u);
+  EXPECT_GT(decided, s.points.size() * 4 / 10);
+  EXPECT_EQ(wrong, 0u);
+  p.visibility = true;
+  const auto with = estimate_normals(ctx, s.points, p);
+  EXPECT_EQ(with.diagnostics.visibility_seeds, decided);
+  EXPECT_GT(correct_share(with.normals, s.normals), 0.98) << correct_share(with.normals, s.normals);
+
+  const auto sheet = shapes::sample({shapes::rectangle(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1))},
+                                    5000, 0.002, 16);
+  const auto rs = estimate_normals(ctx, sheet.points, NormalParams{});
+  EXPECT_EQ(rs.diagnostics.visibility_seeds, 0u);
+  EXPECT_GT(correct_share(rs.normals, sheet.normals), 0.999);
+}
+
+// A wall 6.5σ thick puts both sheets inside one PCA neighbourhood; the wide refit then tilts
+// towards the mid-plane of the slab, the tight one keeps its own sheet.
+TEST(Normals, ThinWallUnderNoiseKeepsItsSheet) {
+  Context ctx;
+  const auto s = shapes::sample(shapes::box(Vec3(-0.5, -0.4, -0.02), Vec3(0.5, 0.4, 0.02)), 20000, 0.04 / 6.5, 16);
+  NormalParams p;
+  p.thin_tolerance = 0;
+  const auto wide = estimate_normals(ctx, s.points, p);
+  p.thin_tolerance = NormalParams{}.thin_tolerance;
+  const auto tight = estimate_normals(ctx, s.points, p);
+  EXPECT_LT(mean_angle_deg(tight.normals, s.normals), mean_angle_deg(wide.normals, s.normals) - 0.5)
+      << mean_angle_deg(wide.normals, s.normals) << " -> " << mean_angle_deg(tight.normals, s.normals);
+  EXPECT_GE(correct_share(tight.normals, s.normals), correct_share(wide.normals, s.normals))
+      << correct_share(wide.normals, s.normals) << " -> " << correct_share(tight.normals, s.normals);
 }
 
 TEST(Normals, DisconnectedPartsGetOneSeedEach) {

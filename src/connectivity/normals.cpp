@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "connectivity/normals.hpp"
 
+#include "connectivity/visibility.hpp"
+
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
 #include "spatial/kdtree.hpp"
@@ -23,14 +25,25 @@ void NormalParams::visit(ParamVisitor& v) {
   v.field("offset_tolerance", offset_tolerance,
           "PCA refit tolerance in multiples of the noise level σ: neighbours farther than this from the plane "
           "stop pulling it (default 12)");
+  v.field("thin_tolerance", thin_tolerance,
+          "tight PCA refit width in multiples of σ, used where it keeps thin_gain times the support of the "
+          "wide fit at that width (thin walls under noise; default 3; 0 = off)");
+  v.field("thin_gain", thin_gain, "support ratio that selects the tight refit (default 1.1)");
   v.field("radius", radius, "PCA neighbourhood radius in multiples of the average spacing δ; 0 = use k (default 0)");
   v.field("orientation", orientation,
           "orientation method: mst (spanning tree over mirrored-normal confidence, default), bfs (paper), "
           "hoppe (spanning tree over 1-|ni.nj|), none");
+  v.field("visibility", visibility,
+          "seed the orientation with every point whose outward side an occupancy grid of the points tells "
+          "(flood fill of the exterior; default true)");
   v.field("orient_k", orient_k, "neighbours per point in the orientation graph (default 12)");
   v.field("consistency_passes", consistency_passes,
           "consistency passes after the orientation: a point flips when the sum of n_i.n_j over its PCA "
           "neighbourhood is negative (default 3; 0 = off)");
+  v.field("slab_share", slab_share,
+          "two-sheet rule of the consistency passes: where agreeing and opposed neighbours each carry at least "
+          "this share of the weight and lie on their normals' side, a point takes the sign of its side of the "
+          "mid-plane (default 0.25; 0 = off)");
 }
 
 namespace {
@@ -53,6 +66,12 @@ void check_params(const NormalParams& p) {
     throw UsageError(fmt::format("normals: offset_tolerance must be > 0 (got {})", p.offset_tolerance));
   if (p.radius < 0) throw UsageError(fmt::format("normals: radius must be >= 0 (got {})", p.radius));
   if (p.orient_k < 1) throw UsageError(fmt::format("normals: orient_k must be at least 1 (got {})", p.orient_k));
+  if (!(p.slab_share >= 0 && p.slab_share <= 0.5))
+    throw UsageError(fmt::format("normals: slab_share must be in [0, 0.5] (got {})", p.slab_share));
+  if (p.thin_tolerance < 0)
+    throw UsageError(fmt::format("normals: thin_tolerance must be >= 0 (got {})", p.thin_tolerance));
+  if (!(p.thin_gain >= 1))
+    throw UsageError(fmt::format("normals: thin_gain must be >= 1 (got {})", p.thin_gain));
   if (p.consistency_passes < 0)
     throw UsageError(fmt::format("normals: consistency_passes must be >= 0 (got {})", p.consistency_passes));
   if (p.orientation != "mst" && p.orientation != "bfs" && p.orientation != "hoppe" && p.orientation != "none")
@@ -252,8 +271,11 @@ double vote_weight(double s, Method method) { return method == Method::bfs ? s :
 
 // Orients the component of `seed` (already oriented). Decisions use only already visited
 // neighbours (the paper's "visited points weigh more", taken to the limit).
-void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, const Graph& g, std::size_t seed,
-               Method method, double noise, std::vector<char>& visited, NormalsDiagnostics& diag, ProgressScope& progress) {
+// `seeds` are oriented already and not yet marked visited; points visited before the call stay
+// as they are.
+void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, const Graph& g,
+               const std::vector<std::size_t>& seeds, Method method, double noise, std::vector<char>& visited,
+               NormalsDiagnostics& diag, ProgressScope& progress) {
   auto agreement = [&](std::size_t i, std::size_t j) { return edge_agreement(points, normals, i, j, method, noise); };
   // Sign vote of the visited neighbours of j, each weighted by its confidence |a|.
   auto settle = [&](std::size_t j, double tree_agreement) {
@@ -271,10 +293,9 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
     visited[j] = 1;
     progress.advance();
   };
-  visited[seed] = 1;
-  progress.advance();
+  for (std::size_t seed : seeds) visited[seed] = 1, progress.advance();
   if (method == Method::bfs) {
-    std::deque<std::size_t> queue{seed};
+    std::deque<std::size_t> queue(seeds.begin(), seeds.end());
     while (!queue.empty()) {
       const std::size_t i = queue.front();
       queue.pop_front();
@@ -297,7 +318,7 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
       if (!visited[j]) heap.emplace(1.0 - std::abs(agreement(i, j)), int(j), int(i));
     }
   };
-  push_neighbours(seed);
+  for (std::size_t seed : seeds) push_neighbours(seed);
   while (!heap.empty()) {
     const auto [w, j, parent] = heap.top();
     heap.pop();
@@ -319,13 +340,15 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
 // docs/method.md). Jacobi passes: decisions use the previous pass's signs, so the result does
 // not depend on the thread count.
 std::size_t consistency_passes(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
-                               const Graph& g, const KnnTable* table, double sigma, double tolerance, int passes) {
+                               const Graph& g, const KnnTable* table, double sigma, double tolerance, int passes,
+                               double slab_share, const std::vector<std::int8_t>& fixed) {
   const std::size_t n = normals.size();
   const bool use_table = table && table->index.size() == n * std::size_t(table->k);
   std::vector<char> flip(n, 0);
   std::size_t total = 0;
   for (int pass = 0; pass < passes; ++pass) {
     parallel_for(ctx, n, [&](std::size_t i) {
+      if (fixed[i] != 0) return void(flip[i] = 0);
       thread_local std::vector<int> nb;
       nb.clear();
       if (use_table) {
@@ -339,11 +362,28 @@ std::size_t consistency_passes(Context& ctx, const std::vector<Vec3>& points, st
       for (int j : nb) reach2 = std::max(reach2, (points[std::size_t(j)] - points[i]).squaredNorm());
       const double h = std::max(tolerance * sigma, 0.1 * std::sqrt(reach2));
       double vote = 0;
+      // Sheets: the neighbours whose normal agrees with n_i (+) and those opposed (−), each
+      // weighted by |n_i·n_j|, with their mean offset along n_i.
+      double wp = 0, wm = 0, op = 0, om = 0;
       for (int j : nb) {
-        const double off = h > 0 ? normals[i].dot(points[std::size_t(j)] - points[i]) / h : 0.0;
-        vote += std::exp(-off * off) * normals[std::size_t(j)].dot(normals[i]);
+        const double o = normals[i].dot(points[std::size_t(j)] - points[i]);
+        const double d = normals[std::size_t(j)].dot(normals[i]);
+        const double off = h > 0 ? o / h : 0.0;
+        vote += std::exp(-off * off) * d;
+        // Only near-parallel planes count as sheets: a tilted neighbour (another face at a
+        // sharp edge, or a point whose PCA normal is off) says nothing about a mid-plane.
+        if (d > 0.5) wp += d, op += d * o;
+        else if (d < -0.5) wm -= d, om -= d * o;
       }
-      flip[i] = vote < 0;
+      const double need = slab_share * double(nb.size());
+      if (slab_share > 0 && wp > 0 && wm > 0 && wp >= need && wm >= need && op / wp > om / wm) {
+        // Two sheets with outward normals, each on its normal's side (a thin wall, or the two faces
+        // of an acute edge): the point belongs to the sheet on its side of the mid-plane between
+        // their mean offsets, the best any rule of position can do when noise mixes the sheets.
+        flip[i] = 0.5 * (op / wp + om / wm) > 0;
+      } else {
+        flip[i] = vote < 0;
+      }
     }, 1024);
     std::size_t count = 0;
     for (std::size_t j = 0; j < n; ++j)
@@ -404,6 +444,27 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
     const int* row = t.row(i);
     const double reach = std::sqrt(t.row_sq_distance(i)[k - 1]);
     const double h = std::max(params.offset_tolerance * sigma, 0.1 * (std::isfinite(reach) ? reach : 0.0));
+    // Fit from the `start` nearest, refit twice with offset weights of width hw; support = total
+    // weight at width hs of the final plane.
+    auto refine = [&](int start, double hw, double hs, double& support) {
+      PlaneFit f = fit_plane(points, row, std::size_t(start));
+      for (int iter = 0; iter < 2 && hw > 0; ++iter) {
+        const Vec3 nn = f.normal, c = f.centre;
+        auto weight = [&](std::size_t j) {
+          const double off = nn.dot(points[std::size_t(row[j])] - c) / hw;
+          return std::exp(-off * off);
+        };
+        f = fit_plane(points, row, std::size_t(k), weight);
+      }
+      support = 0;
+      if (hs > 0)
+        for (int j = 0; j < k; ++j)
+          if (row[j] >= 0) {
+            const double off = f.normal.dot(points[std::size_t(row[j])] - f.centre) / hs;
+            support += std::exp(-off * off);
+          }
+      return f;
+    };
     PlaneFit best;
     double best_support = -1;
     for (int start : {k, k0}) {
@@ -423,6 +484,22 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
       if (support > best_support + 1e-9) best_support = support, best = f;
       if (start == k0) break;
     }
+    if (params.thin_tolerance > 0 && sigma > 0) {
+      // A second sheet or face inside the neighbourhood (a thin wall under noise) leaves the wide
+      // plane with little support at a tight width; a plane refit at that width from the few
+      // nearest points then keeps its own sheet.
+      const double ht = std::max(params.thin_tolerance * sigma, 0.1 * (std::isfinite(reach) ? reach : 0.0));
+      if (ht < h) {
+        double wide = 0, tight = 0;
+        const PlaneFit f = refine(k0, ht, ht, tight);
+        for (int j = 0; j < k; ++j)
+          if (row[j] >= 0) {
+            const double off = best.normal.dot(points[std::size_t(row[j])] - best.centre) / ht;
+            wide += std::exp(-off * off);
+          }
+        if (tight > params.thin_gain * wide) best = f;
+      }
+    }
     normals[i] = best.normal;
     if (planarity) (*planarity)[i] = best.planarity;
     progress.advance();
@@ -440,7 +517,7 @@ void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3
     throw InternalError(fmt::format("orient_normals: {} normals for {} points", normals.size(), points.size()));
   NormalsDiagnostics local;
   NormalsDiagnostics& diag = diag_out ? *diag_out : local;
-  diag.flipped = diag.low_confidence = diag.components = 0;
+  diag.flipped = diag.low_confidence = diag.components = diag.visibility_seeds = 0;
   if (params.orientation == "none") return;
   const auto t0 = std::chrono::steady_clock::now();
   const Method method = params.orientation == "bfs" ? Method::bfs
@@ -476,12 +553,39 @@ void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3
   diag.noise = offset[offset.size() / 2];
   std::vector<char> visited(points.size(), 0);
   ProgressScope progress(ctx, "normals: orientation", points.size());
+  // Seeds: every point whose outward side the occupancy grid tells (it needs no sign), so that
+  // the traversal never has to carry a sign across an acute edge or a thin wall where those
+  // are known; components without any such point start from their extreme point.
+  std::vector<std::int8_t> vote(points.size(), 0);
+  if (params.visibility) {
+    // δ from the PCA's kNN table when there is one (its rows are sorted by distance, self first).
+    double spacing = 0;
+    if (pca_table && pca_table->k > 6 && pca_table->index.size() == points.size() * std::size_t(pca_table->k)) {
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const double* d2 = pca_table->row_sq_distance(i);
+        double s = 0;
+        for (int c = 1; c <= 6; ++c) s += std::isfinite(d2[c]) ? std::sqrt(d2[c]) : 0.0;
+        spacing += s / 6;
+      }
+      spacing /= double(points.size());
+    } else {
+      spacing = average_spacing(ctx, points);
+    }
+    vote = visibility_votes(ctx, points, normals, spacing, diag.noise).vote;
+  }
   for (const auto& members : comps) {
-    const std::size_t seed = choose_seed(points, normals, members);
-    propagate(centres, normals, g, seed, method, noise, visited, diag, progress);
+    std::vector<std::size_t> seeds;
+    for (int m : members)
+      if (vote[std::size_t(m)] != 0) {
+        if (vote[std::size_t(m)] < 0) normals[std::size_t(m)] = -normals[std::size_t(m)], ++diag.flipped;
+        seeds.push_back(std::size_t(m));
+      }
+    diag.visibility_seeds += seeds.size();
+    if (seeds.empty()) seeds.push_back(choose_seed(points, normals, members));
+    propagate(centres, normals, g, seeds, method, noise, visited, diag, progress);
   }
   diag.relaxed = consistency_passes(ctx, points, normals, g, pca_table, diag.noise, params.offset_tolerance,
-                                    params.consistency_passes);
+                                    params.consistency_passes, params.slab_share, vote);
   progress.done();
   diag.orient_seconds = seconds_since(t0);
 }

@@ -22,18 +22,36 @@ struct NormalParams {
   // multiple of σ (default 12: under noise the refit then keeps the whole neighbourhood, which
   // orients better near sharp edges than 5; clean parts are governed by the 0.1 × reach term).
   double offset_tolerance = 12.0;
+  // Tight refit for thin walls: a third candidate plane, fitted from the 10 nearest and refit
+  // with width h_t = max(thin_tolerance × σ, 0.1 × reach) (unitless multiple of σ, default 3;
+  // 0 = off), replaces the wide fit where its support at width h_t (total weight) exceeds
+  // thin_gain (default 1.1, unitless) times the wide plane's support at that width: a wall
+  // a few σ thick puts both sheets inside one neighbourhood, and the wide fit then tilts.
+  double thin_tolerance = 3.0;
+  double thin_gain = 1.1;
   // PCA neighbourhood by radius instead, in multiples of the average spacing δ (default 0 = use k).
   double radius = 0.0;
   // Orientation method (default "mst"): "mst" = minimum spanning tree over the kNN graph with the
   // mirrored-normal confidence as weight, plus the paper's visited-neighbour vote; "bfs" = the
   // paper's breadth-first propagation; "none" = leave the PCA signs.
   std::string orientation = "mst";
+  // Visibility seeds (default true): an occupancy grid of the points (voxel 2δ), its exterior by
+  // flood fill, and for each point whether +n or −n leads outside; every point that the grid
+  // decides is a seed of the traversal with that sign (acute edges, where every sign rule based
+  // on neighbouring normals flips the far face, are then decided by the grid). Points the grid
+  // cannot decide (thin walls, open or leaking shells) are oriented by the traversal as before.
+  bool visibility = true;
   // Neighbours per point of the orientation graph (default 12; the graph is made symmetric).
   int orient_k = 12;
   // Consistency passes after the traversal (default 3): every point re-decides its sign by the
   // sum of n_i·n_j over its whole PCA neighbourhood and flips when it is negative; stops early
   // when a pass flips nothing. 0 = off (the traversal's signs).
   int consistency_passes = 3;
+  // Two-sheet rule of the consistency passes (default 0.25, unitless share; 0 = off): where both
+  // the PCA neighbours whose normal agrees with n_i and those opposed carry at least this share of
+  // the |n_i·n_j| weight, and each group lies on its normals' side (a thin wall or an acute edge,
+  // oriented outward), the point takes the sign of its side of the mid-plane between the groups.
+  double slab_share = 0.25;
 
   void visit(ParamVisitor& v);
 };
@@ -44,6 +62,7 @@ struct NormalsDiagnostics {
   std::size_t components = 0;     // connected components of the orientation graph (one seed each)
   std::size_t flipped = 0;        // normals whose PCA sign was flipped by the orientation
   std::size_t low_confidence = 0; // tree edges whose sign decision had confidence < 0.5
+  std::size_t visibility_seeds = 0;  // points whose sign the occupancy grid decided
   std::size_t relaxed = 0;        // sign flips made by the consistency passes (`flipped` counts the traversal's)
   double noise = 0;               // median rms offset of neighbours from the tangent plane, input units
   double pca_seconds = 0;
