@@ -133,7 +133,7 @@ TEST(Normals, VisibilityVotesAreRightOrAbstain) {
 // towards the mid-plane of the slab, the tight one keeps its own sheet.
 TEST(Normals, ThinWallUnderNoiseKeepsItsSheet) {
   Context ctx;
-  const auto s = shapes::sample(shapes::box(Vec3(-0.5, -0.4, -0.02), Vec3(0.5, 0.4, 0.02)), 20000, 0.04 / 6.5, 16);
+  const auto s = shapes::sample(shapes::box(Vec3(-0.5, -0.4, -0.02), Vec3(0.5, 0.4, 0.02)), 12000, 0.04 / 6.5, 16);
   NormalParams p;
   p.thin_tolerance = 0;
   const auto wide = estimate_normals(ctx, s.points, p);

@@ -30,9 +30,10 @@ void run(NormalsOptions& o, const ParamGroup& group) {
   wo.ascii = o.ascii;
   io::write_point_cloud(o.out, cloud, wo);
   const auto& d = r.diagnostics;
-  ctx.info("{} points, {} orientation component(s), {} flipped, {} low-confidence tree edges; PCA {:.3f} s, "
-           "orientation {:.3f} s; wrote {}",
-           d.points, d.components, d.flipped, d.low_confidence, d.pca_seconds, d.orient_seconds, o.out);
+  ctx.info("{} points, {} orientation component(s), {} signed by the inside/outside grid, {} flipped, {} "
+           "low-confidence tree edges; PCA {:.3f} s, orientation {:.3f} s; wrote {}",
+           d.points, d.components, d.visibility_seeds, d.flipped, d.low_confidence, d.pca_seconds,
+           d.orient_seconds, o.out);
 }
 
 }  // namespace
