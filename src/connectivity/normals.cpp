@@ -269,10 +269,9 @@ double edge_agreement(const std::vector<Vec3>& points, const std::vector<Vec3>& 
 // sum for bfs).
 double vote_weight(double s, Method method) { return method == Method::bfs ? s : s * std::abs(s); }
 
-// Orients the component of `seed` (already oriented). Decisions use only already visited
-// neighbours (the paper's "visited points weigh more", taken to the limit).
-// `seeds` are oriented already and not yet marked visited; points visited before the call stay
-// as they are.
+// Orients the component of `seeds` (already oriented, not yet marked visited; points visited
+// before the call stay as they are). Decisions use only already visited neighbours (the paper's
+// "visited points weigh more", taken to the limit).
 void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, const Graph& g,
                const std::vector<std::size_t>& seeds, Method method, double noise, std::vector<char>& visited,
                NormalsDiagnostics& diag, ProgressScope& progress) {
@@ -337,8 +336,10 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
 // reach), so that the other sheet of a clean thin wall, which did not pull the plane, does not
 // vote either; under noise h is wide and every neighbour votes. Plain dot products, not the
 // mirrored rule: with noise-level offsets the mirror term only adds noise (measured, see
-// docs/method.md). Jacobi passes: decisions use the previous pass's signs, so the result does
-// not depend on the thread count.
+// docs/method.md). Where the neighbourhood holds two outward sheets (the two-sheet rule,
+// `slab_share`) the side of their mid-plane decides instead. Points with a `fixed` (visibility)
+// sign are not re-decided. Jacobi passes: decisions use the previous pass's signs, so the result
+// does not depend on the thread count.
 std::size_t consistency_passes(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
                                const Graph& g, const KnnTable* table, double sigma, double tolerance, int passes,
                                double slab_share, const std::vector<std::int8_t>& fixed) {
