@@ -50,9 +50,14 @@ if(CGAL_FOUND)
                         bench_denoise_cgal bench_segmentation_cgal)
   primrecon_warnings(baseline_cgal)
 endif()
+# Issue 7 diagnosis: where a reconstructed mesh is farther than tau from the ground truth, by GT
+# face and by the status of the output points there (feature / projected / left by eq. 3.1).
+add_executable(bench_mesh_errors bench_mesh_errors.cpp)
+target_link_libraries(bench_mesh_errors PRIVATE primrecon::eval primrecon::io)
+primrecon_warnings(bench_mesh_errors)
 # `cmake --build build --target benchmarks` builds every benchmark above.
 add_custom_target(benchmarks)
-foreach(b bench_normals bench_poisson bench_rpd bench_denoise bench_features bench_io bench_segmentation
+foreach(b bench_normals bench_poisson bench_rpd bench_denoise bench_features bench_io bench_segmentation bench_mesh_errors
           baseline_cgal)
   if(TARGET ${b})
     add_dependencies(benchmarks ${b})
