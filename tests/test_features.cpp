@@ -183,6 +183,69 @@ TEST(Features, SmoothSurfaceSplitIntoPlanesIsNotAFeature) {
   EXPECT_EQ(res.size(), 0u);
 }
 
+namespace {
+
+// A convex 90° edge along y (material at x <= 0, z <= 0) whose corner is cut by a 45° chamfer of
+// leg c, at noise sigma: the top face z = 0 and the side face x = 0 are patches 0 and 1, and the
+// chamfer's points go to the nearer of the two, as the GA does with a band 2–5δ wide. Returns the
+// feature points found with `params`, and how many lie within c/2 of the corner of the two planes.
+std::pair<std::size_t, std::size_t> chamfer_features(double c, const FeatureParams& params) {
+  Context ctx;
+  Rng g = make_rng(4, 0);
+  std::vector<Vec3> pts;
+  std::vector<int> segment;
+  const double sigma = 0.005;
+  auto add = [&](const Vec3& p, int s) {
+    pts.push_back(p + sigma * Vec3(standard_normal(g), standard_normal(g), standard_normal(g)));
+    segment.push_back(s);
+  };
+  const double band = c * std::sqrt(2.0);
+  const double total = 2 * (0.5 - c) + band;
+  for (int i = 0; i < 12000; ++i) {
+    const double u = uniform01(g) * total, y = uniform01(g) - 0.5;
+    if (u < 0.5 - c) add(Vec3(-c - u, y, 0), 0);  // top face
+    else if (u < 0.5 - c + band) {
+      const double t = (u - (0.5 - c)) / band;  // 0 at the top face, 1 at the side face
+      add(Vec3(-c + t * c, y, -t * c), t < 0.5 ? 0 : 1);
+    } else add(Vec3(0, y, -c - (u - (0.5 - c + band))), 1);  // side face
+  }
+  const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
+                                     ts::make_plane(Vec3::Zero(), Vec3::UnitX())};
+  std::vector<double> rms(2, 0.0), count(2, 0.0);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double d = signed_distance(prims[std::size_t(segment[i])], pts[i]);
+    rms[std::size_t(segment[i])] += d * d, count[std::size_t(segment[i])] += 1;
+  }
+  for (int s = 0; s < 2; ++s) rms[s] = std::sqrt(rms[s] / count[s]);
+  std::vector<Vec3> normals;
+  for (int s : segment) normals.push_back(prims[std::size_t(s)].axis);
+  const auto edges = ts::knn_graph(ctx, pts);
+  FeatureInput in{pts, normals, segment, prims, rms, edges};
+  const FeatureResult res = detect_features(ctx, in, params);
+  std::size_t at_corner = 0;
+  for (const Vec3& y : res.positions) at_corner += std::hypot(y.x(), y.z()) < 0.5 * c + 1e-9;
+  return {res.size(), at_corner};
+}
+
+}  // namespace
+
+TEST(Features, CornerOfPlanesAcrossAnAbsorbedChamferIsDropped) {
+  // δ ≈ 0.009 here, so a chamfer of leg 0.03 is a band about 5δ wide: the two planes still meet
+  // at a sharp angle in the data, but their corner lies 0.021 (4σ) off the part.
+  FeatureParams off;
+  off.support_rms = 0;
+  const auto [found_off, corner_off] = chamfer_features(0.03, off);
+  EXPECT_GT(corner_off, 100u);  // without the test: a feature curve at the corner of the planes
+  const auto [found, corner] = chamfer_features(0.03, FeatureParams{});
+  EXPECT_LT(corner, corner_off / 10);
+  // A real edge (no chamfer) keeps its curve.
+  const auto [edge_off, edge_corner_off] = chamfer_features(0.0, off);
+  const auto [edge, edge_corner] = chamfer_features(0.0, FeatureParams{});
+  EXPECT_GT(edge_off, 100u);
+  EXPECT_GE(double(edge), 0.95 * double(edge_off));
+  (void)found_off, (void)found, (void)edge_corner_off, (void)edge_corner;
+}
+
 TEST(Features, SameOutputWhateverTheThreadCount) {
   const ts::Shape s = ts::cone_on_cylinder();
   Context c1, c2;

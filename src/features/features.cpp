@@ -29,6 +29,12 @@ void FeatureParams::visit(ParamVisitor& v) {
   v.field("min_data_angle_deg", min_data_angle_deg, "median data normal angle a real edge needs (degrees)");
   v.field("max_rms_ratio", max_rms_ratio, "patch RMS / median RMS above which a patch is a free-form approximation");
   v.field("corner_radius", corner_radius, "corner seed merge radius and largest corner move (x delta)");
+  v.field("support_rms", support_rms, "drop feature samples whose nearest points lie beyond the primitives' corner "
+                                      "by more than this x the patches' RMS on average (0 = keep all)");
+  v.field("support_k", support_k, "nearest points of the data support test");
+  v.field("support_min_run", support_min_run, "fewest consecutive unsupported curve samples that are dropped");
+  v.field("support_window", support_window, "data support scores are averaged over this many curve samples on "
+                                            "either side");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
 }
 
@@ -68,6 +74,7 @@ struct PairWork {
   bool accepted = false;
   double data_angle = 0;
   std::vector<Vec3> projected;  // side points moved onto the curve
+  std::size_t unsupported = 0;  // curve samples dropped for lack of data support
 };
 
 struct Sample {
@@ -151,6 +158,86 @@ void trim_unsupported(std::vector<Sample>& s) {
   std::size_t first = 0;
   while (first < s.size() && s[first].corner < 0 && !s[first].supported) ++first;
   s.erase(s.begin(), s.begin() + std::ptrdiff_t(first));
+}
+
+// How far the data near y lies on the missing-material side of the corner that primitives a and
+// b form there (length; <= 0 when the data fills the corner). With outward-oriented signed
+// distances d_a, d_b the solid near a convex edge is {max(d_a, d_b) <= 0} and near a concave one
+// {min(d_a, d_b) <= 0}; on a real edge the nearest points are on that surface up to the noise, but
+// where the patches' true junction is a band the GA absorbed (a chamfer, an end cap) the corner
+// of the two extended primitives lies off the data by the band's depth.
+double missing_support(const FeatureInput& in, const std::vector<double>& sign, const KdTree& tree, int a, int b,
+                       const Vec3& y, int k, std::vector<int>& idx, std::vector<double>& d2) {
+  // Only the two patches' own points: a third patch's near a corner lies inside both primitives
+  // without any band, and the GA gives an absorbed band's points to the two patches.
+  tree.knn(y, 2 * k, idx, d2);
+  std::erase_if(idx, [&](int j) { return in.segment[std::size_t(j)] != a && in.segment[std::size_t(j)] != b; });
+  if (idx.size() > std::size_t(k)) idx.resize(std::size_t(k));
+  if (idx.empty()) return 0.0;
+  const Primitive& pa = in.primitives[std::size_t(a)];
+  const Primitive& pb = in.primitives[std::size_t(b)];
+  Vec3 c = Vec3::Zero();
+  for (int j : idx) c += in.points[std::size_t(j)];
+  c /= double(idx.size());
+  // Convex when the data's centroid is inside both primitives.
+  const bool convex = sign[a] * signed_distance(pa, c) + sign[b] * signed_distance(pb, c) < 0;
+  double sum = 0;
+  for (int j : idx) {
+    const Vec3& x = in.points[std::size_t(j)];
+    const double da = sign[a] * signed_distance(pa, x), db = sign[b] * signed_distance(pb, x);
+    sum += convex ? -std::max(da, db) : std::min(da, db);
+  }
+  return sum / double(idx.size());
+}
+
+// Un-drops runs of fewer than min_run consecutive dropped samples (noise along a real edge; an
+// absorbed band runs along the whole edge); returns how many stay dropped.
+std::size_t keep_short_gaps(std::vector<char>& keep, bool closed, std::size_t min_run) {
+  const std::size_t n = keep.size();
+  if (n == 0) return 0;
+  std::size_t start = 0;
+  if (closed) {  // start at a kept sample so that a run across the seam is counted whole
+    while (start < n && !keep[start]) ++start;
+    if (start == n) return n;
+  }
+  std::size_t dropped = 0;
+  for (std::size_t t = 0; t < n;) {
+    if (keep[(start + t) % n]) {
+      ++t;
+      continue;
+    }
+    std::size_t len = 0;
+    while (t + len < n && !keep[(start + t + len) % n]) ++len;
+    if (len < min_run)
+      for (std::size_t q = 0; q < len; ++q) keep[(start + t + q) % n] = 1;
+    else
+      dropped += len;
+    t += len;
+  }
+  return dropped;
+}
+
+// Splits a curve at its samples without data support; pieces keep at least two own samples.
+std::vector<Curve> split_unsupported(const Curve& cv, const std::vector<char>& keep) {
+  const std::size_t n = cv.samples.size();
+  if (std::all_of(keep.begin(), keep.end(), [](char k) { return k; })) return {cv};
+  std::size_t start = 0;
+  if (cv.closed)  // start right after a dropped sample so that the run across the seam stays whole
+    while (keep[start]) ++start;
+  std::vector<Curve> out;
+  Curve piece{cv.seg, {}, false};
+  auto flush = [&] {
+    const auto own = std::count_if(piece.samples.begin(), piece.samples.end(), [](const Sample& q) { return q.corner < 0; });
+    if (own >= 2) out.push_back(piece);
+    piece.samples.clear();
+  };
+  for (std::size_t t = 0; t < n; ++t) {
+    const std::size_t i = (start + t) % n;
+    if (keep[i]) piece.samples.push_back(cv.samples[i]);
+    else flush();
+  }
+  flush();
+  return out;
 }
 
 }  // namespace
@@ -350,6 +437,50 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     }
   });
   ctx.report("features", 0.9);
+
+  // Data support: drop the samples of curves that run where the data does not (the corner of two
+  // extended primitives across a band the GA absorbed into them).
+  if (params.support_rms > 0) {
+    parallel_for(ctx, pairs.size(), [&](std::size_t k) {
+      if (pair_curves[k].empty()) return;
+      const auto [a, b] = pairs[k].seg;
+      const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
+      const double limit = params.support_rms * std::max(noise, 0.05 * delta);
+      std::vector<int> idx;
+      std::vector<double> d2;
+      std::vector<Curve> kept;
+      std::size_t dropped = 0;
+      for (const Curve& cv : pair_curves[k]) {
+        // Scores averaged over a window along the curve: a band the GA absorbed runs along the
+        // edge, the noise of one sample's neighbourhood does not.
+        const std::size_t ns = cv.samples.size();
+        std::vector<double> score(ns, 0.0);
+        std::vector<char> own(ns, 0);
+        for (std::size_t i = 0; i < ns; ++i)
+          if (cv.samples[i].corner < 0)
+            own[i] = 1, score[i] = missing_support(in, sign, tree, a, b, cv.samples[i].pos, params.support_k, idx, d2);
+        std::vector<char> keep(ns, 1);
+        const auto w = std::ptrdiff_t(std::max(0, params.support_window));
+        for (std::size_t i = 0; i < ns; ++i) {
+          if (!own[i]) continue;
+          double sum = 0;
+          int count = 0;
+          for (std::ptrdiff_t o = -w; o <= w; ++o) {
+            std::ptrdiff_t j = std::ptrdiff_t(i) + o;
+            if (cv.closed) j = (j % std::ptrdiff_t(ns) + std::ptrdiff_t(ns)) % std::ptrdiff_t(ns);
+            if (j < 0 || j >= std::ptrdiff_t(ns) || !own[std::size_t(j)]) continue;
+            sum += score[std::size_t(j)], ++count;
+          }
+          if (sum / count > limit) keep[i] = 0;
+        }
+        dropped += keep_short_gaps(keep, cv.closed, std::size_t(std::max(1, params.support_min_run)));
+        for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
+      }
+      pair_curves[k] = std::move(kept);
+      pairs[k].unsupported = dropped;
+    });
+    for (const PairWork& pw : pairs) res.diagnostics.unsupported_samples += pw.unsupported;
+  }
 
   // Assemble: corners first, then the curves' own samples, in pair order (deterministic).
   auto add_point = [&](const Vec3& p, int sa, int sb, int sc, int curve) {

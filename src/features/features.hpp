@@ -27,6 +27,17 @@ struct FeatureParams {
   double max_rms_ratio = 4.0;    // default 4: a patch whose RMS fit error exceeds this × the median patch RMS
                                  // is a free-form approximation: its edges need the data angle ≥ min_angle_deg
   double corner_radius = 3.0;    // × δ, default 3: corner seeds closer than this merge; largest corner move
+  // Data support (our addition): a curve sample is dropped when its support_k nearest input points
+  // lie on average more than support_rms × the two patches' RMS fit error (at least 0.05δ) on the
+  // missing-material side of the primitives' corner (outside both at a convex edge, inside both at
+  // a concave one): the GA absorbed a narrow band (chamfer, end cap) into the two patches and
+  // their extended primitives meet off the part.
+  double support_rms = 0.3;      // × patch RMS, default 0.3; 0 disables the test
+  int support_k = 16;            // points, default 16
+  int support_min_run = 8;       // samples, default 8 (4δ): shorter runs of unsupported samples are noise
+                                 // along a real edge and stay
+  int support_window = 3;        // samples, default 3: the score is averaged over this many samples on
+                                 // either side along the curve
   double delta = 0.0;            // length, default 0 = computed: average spacing δ (spatial/kdtree.hpp)
 
   void visit(ParamVisitor& v);
@@ -63,6 +74,7 @@ struct FeatureResult {
     std::size_t projected = 0;         // side points that reached an intersection curve
     std::size_t curve_count = 0;
     std::size_t corner_count = 0;
+    std::size_t unsupported_samples = 0;  // curve samples dropped by the data support test
   } diagnostics;
 
   std::size_t size() const { return positions.size(); }

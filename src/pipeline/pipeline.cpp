@@ -161,7 +161,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"corners", feats.diagnostics.corner_count},
                            {"candidate_edges", feats.diagnostics.candidate_edges},
                            {"patch_pairs", feats.diagnostics.pairs},
-                           {"pairs_rejected", feats.diagnostics.pairs_rejected}};
+                           {"pairs_rejected", feats.diagnostics.pairs_rejected},
+                           {"unsupported_samples", feats.diagnostics.unsupported_samples}};
 
   // T4: denoising and normal optimisation (feature points stay on their curves).
   t0 = Clock::now();
