@@ -32,6 +32,7 @@ void FeatureParams::visit(ParamVisitor& v) {
   v.field("support_rms", support_rms, "drop feature samples whose nearest points lie beyond the primitives' corner "
                                       "by more than this x the patches' RMS on average (0 = keep all)");
   v.field("support_k", support_k, "nearest points of the data support test");
+  v.field("support_min_noise", support_min_noise, "the data support test uses at least this x delta as the patches' RMS");
   v.field("support_min_run", support_min_run, "fewest consecutive unsupported curve samples that are dropped");
   v.field("support_window", support_window, "data support scores are averaged over this many curve samples on "
                                             "either side");
@@ -445,7 +446,9 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
       if (pair_curves[k].empty()) return;
       const auto [a, b] = pairs[k].seg;
       const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
-      const double limit = params.support_rms * std::max(noise, 0.05 * delta);
+      // On clean input the patches' RMS is their primitives' approximation error, not noise: the
+      // floor keeps the test from cutting curves between primitives that approximate a fillet.
+      const double limit = params.support_rms * std::max(noise, params.support_min_noise * delta);
       std::vector<int> idx;
       std::vector<double> d2;
       std::vector<Curve> kept;

@@ -28,12 +28,13 @@ struct FeatureParams {
                                  // is a free-form approximation: its edges need the data angle ≥ min_angle_deg
   double corner_radius = 3.0;    // × δ, default 3: corner seeds closer than this merge; largest corner move
   // Data support (our addition): a curve sample is dropped when its support_k nearest input points
-  // lie on average more than support_rms × the two patches' RMS fit error (at least 0.05δ) on the
+  // lie on average more than support_rms × the two patches' RMS fit error (at least support_min_noise × δ) on the
   // missing-material side of the primitives' corner (outside both at a convex edge, inside both at
   // a concave one): the GA absorbed a narrow band (chamfer, end cap) into the two patches and
   // their extended primitives meet off the part.
   double support_rms = 0.3;      // × patch RMS, default 0.3; 0 disables the test
   int support_k = 16;            // points, default 16
+  double support_min_noise = 1.0;  // × δ, default 1: the RMS used by the test is at least this (clean input)
   int support_min_run = 8;       // samples, default 8 (4δ): shorter runs of unsupported samples are noise
                                  // along a real edge and stay
   int support_window = 3;        // samples, default 3: the score is averaged over this many samples on
