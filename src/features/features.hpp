@@ -34,7 +34,7 @@ struct FeatureParams {
   // their extended primitives meet off the part.
   double support_rms = 0.3;      // × patch RMS, default 0.3; 0 disables the test
   int support_k = 16;            // points, default 16
-  double support_min_noise = 1.0;  // × δ, default 1: the RMS used by the test is at least this (clean input)
+  double support_min_noise = 0.5;  // × δ, default 0.5: the RMS used by the test is at least this (clean input)
   int support_min_run = 8;       // samples, default 8 (4δ): shorter runs of unsupported samples are noise
                                  // along a real edge and stay
   int support_window = 3;        // samples, default 3: the score is averaged over this many samples on
