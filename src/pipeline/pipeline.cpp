@@ -180,21 +180,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   type.clear();
   for (int s : points.labels.at("segment"))
     type.push_back(s >= 0 ? int(seg.primitives[std::size_t(s)].type) : -1);
-  // The projection trusts a patch by its RMS; a few hundred points of a neighbouring face absorbed
-  // by the GA can triple it. Judge it by the robust scale of its own points' residuals instead.
-  SegmentationResult robust_seg = seg;
-  {
-    std::vector<std::vector<double>> res(seg.primitives.size());
-    for (std::size_t i = 0; i < cloud.size(); ++i)
-      if (const int s = seg.segment[i]; s >= 0 && std::size_t(s) < res.size())
-        res[std::size_t(s)].push_back(std::abs(signed_distance(seg.primitives[std::size_t(s)], cloud.positions[i])));
-    for (std::size_t s = 0; s < res.size() && s < robust_seg.segment_rms.size(); ++s) {
-      if (res[s].size() < 10) continue;
-      std::nth_element(res[s].begin(), res[s].begin() + long(res[s].size() / 2), res[s].end());
-      robust_seg.segment_rms[s] = std::min(robust_seg.segment_rms[s], 1.4826 * res[s][res[s].size() / 2]);
-    }
-  }
-  const ProjectionCounts projected = project_onto_primitives(ctx, points, robust_seg, feats, delta, params.projection);
+  const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, robust_patch_scale(cloud.positions, seg),
+                                                             feats, delta, params.projection);
   out.times.t4 = seconds_since(t0);
   out.peak_memory_mb.t4 = peak_resident_memory_mb();
   out.diagnostics["t4"] = {{"outliers_removed", den.removed.size()},

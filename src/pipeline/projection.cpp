@@ -25,11 +25,11 @@ namespace {
 //  3. the projection.
 // Points left off their surface put creases into flat faces: on box at 0.5% noise the GA's
 // unassigned points were in 77% of the mesh's false sharp edges.
-ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const SegmentationResult& seg, double delta,
-                                    const ProjectionParams& p) {
+ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const SegmentationResult& seg,
+                                    const std::vector<double>& scale, double delta, const ProjectionParams& p) {
   ProjectionCounts counts;
-  if (p.max_rms_ratio <= 0 || seg.segment_rms.empty()) return counts;
-  std::vector<double> rms = seg.segment_rms;
+  if (p.max_rms_ratio <= 0 || scale.empty()) return counts;
+  std::vector<double> rms = scale;
   std::nth_element(rms.begin(), rms.begin() + long(rms.size() / 2), rms.end());
   const double median = rms[rms.size() / 2];
   std::vector<int>& segment = points.labels.at("segment");
@@ -37,12 +37,12 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
   const std::vector<int>& is_feature = points.labels.at("is_feature");
   const std::size_t n = points.size();
   // A patch is trusted when it fits well; a point may join it when close enough to its primitive.
-  auto trusted = [&](int s) { return s >= 0 && seg.segment_rms[std::size_t(s)] <= p.max_rms_ratio * median; };
+  auto trusted = [&](int s) { return s >= 0 && scale[std::size_t(s)] <= p.max_rms_ratio * median; };
   auto distance = [&](int s, std::size_t i) {
     return std::abs(signed_distance(seg.primitives[std::size_t(s)], points.positions[i]));
   };
   auto eligible = [&](int s, std::size_t i) {
-    return trusted(s) && distance(s, i) <= p.max_distance_rms * std::max(seg.segment_rms[std::size_t(s)], 1e-12);
+    return trusted(s) && distance(s, i) <= p.max_distance_rms * std::max(scale[std::size_t(s)], 1e-12);
   };
   const int k = std::min<int>(std::max(0, p.neighbours), int(n) - 1);
   const KnnTable knn = k > 0 ? KdTree(points.positions).knn_self(ctx, k + 1) : KnnTable{};
@@ -179,9 +179,25 @@ std::size_t clip_beyond_features(PointCloud& points, const SegmentationResult& s
 
 }  // namespace
 
+std::vector<double> robust_patch_scale(const std::vector<Vec3>& positions, const SegmentationResult& seg) {
+  std::vector<double> scale = seg.segment_rms;
+  std::vector<std::vector<double>> residual(scale.size());
+  for (std::size_t i = 0; i < positions.size() && i < seg.segment.size(); ++i)
+    if (const int s = seg.segment[i]; s >= 0 && std::size_t(s) < residual.size() && std::size_t(s) < seg.primitives.size())
+      residual[std::size_t(s)].push_back(std::abs(signed_distance(seg.primitives[std::size_t(s)], positions[i])));
+  for (std::size_t s = 0; s < scale.size(); ++s) {
+    std::vector<double>& r = residual[s];
+    if (r.size() < 10) continue;  // too few for a median to mean more than the RMS
+    std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
+    scale[s] = std::min(scale[s], 1.4826 * r[r.size() / 2]);
+  }
+  return scale;
+}
+
 ProjectionCounts project_onto_primitives(Context& ctx, PointCloud& points, const SegmentationResult& seg,
-                                         const FeatureResult& features, double delta, const ProjectionParams& params) {
-  ProjectionCounts counts = project_to_patches(ctx, points, seg, delta, params);
+                                         const std::vector<double>& patch_scale, const FeatureResult& features,
+                                         double delta, const ProjectionParams& params) {
+  ProjectionCounts counts = project_to_patches(ctx, points, seg, patch_scale, delta, params);
   if (params.max_rms_ratio > 0) counts.clipped = clip_beyond_features(points, seg, features, delta, params);
   return counts;
 }

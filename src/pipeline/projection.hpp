@@ -51,9 +51,16 @@ struct ProjectionCounts {
   std::size_t clipped = 0;     // moved back onto a sharp edge they had crossed
 };
 
+// Per patch, the scale the projection judges it by: min(stage-2 RMS, 1.4826 × median |residual|
+// of the patch's points `positions`, the input before denoising). A few hundred points of a
+// neighbouring face absorbed by the GA can triple a patch's RMS; the median ignores them.
+std::vector<double> robust_patch_scale(const std::vector<Vec3>& positions, const SegmentationResult& seg);
+
 // `points` carries labels "segment", "primitive_type" and "is_feature" (updated in place);
-// `features` are stage 3's feature points (the same frame); `delta` the average spacing.
+// `patch_scale` is one length per patch (robust_patch_scale); `features` are stage 3's feature
+// points (the same frame); `delta` the average spacing.
 ProjectionCounts project_onto_primitives(Context& ctx, PointCloud& points, const SegmentationResult& seg,
-                                         const FeatureResult& features, double delta, const ProjectionParams& params);
+                                         const std::vector<double>& patch_scale, const FeatureResult& features,
+                                         double delta, const ProjectionParams& params);
 
 }  // namespace primrecon
