@@ -2,6 +2,7 @@
 #include "pipeline/untangle.hpp"
 
 #include "eval/mesh_validity.hpp"
+#include "segmentation/graph.hpp"
 
 #include <algorithm>
 #include <limits>
@@ -9,20 +10,6 @@
 namespace primrecon {
 
 namespace {
-
-std::vector<std::vector<int>> vertex_rings(const TriangleMesh& mesh) {
-  std::vector<std::vector<int>> ring(mesh.vertices.size());
-  for (const Triangle& t : mesh.faces)
-    for (int c = 0; c < 3; ++c) {
-      ring[std::size_t(t[c])].push_back(t[(c + 1) % 3]);
-      ring[std::size_t(t[c])].push_back(t[(c + 2) % 3]);
-    }
-  for (auto& r : ring) {
-    std::sort(r.begin(), r.end());
-    r.erase(std::unique(r.begin(), r.end()), r.end());
-  }
-  return ring;
-}
 
 using FacePairs = std::vector<std::pair<int, int>>;
 
@@ -45,7 +32,7 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
   const FacePairs initial = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
   res.pairs_before = res.pairs_after = initial.size();
   if (initial.empty() || params.max_rounds <= 0) return res;
-  const std::vector<std::vector<int>> ring = vertex_rings(mesh);
+  const PointGraph ring = graph_from_mesh(mesh);
   const std::size_t nv = mesh.vertices.size();
   const std::vector<Vec3> original = mesh.vertices;
   std::vector<Vec3> best = original;
@@ -63,14 +50,14 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
       const std::vector<char> core = pick;
       for (std::size_t v = 0; v < nv; ++v)
         if (core[v])
-          for (int u : ring[v]) pick[std::size_t(u)] = 1;
+          for (int u : ring.neighbors(v)) pick[std::size_t(u)] = 1;
     }
     std::vector<Vec3> next = mesh.vertices;  // Jacobi: the result does not depend on the order
     for (std::size_t v = 0; v < nv; ++v) {
-      if (!pick[v] || ring[v].empty()) continue;
+      if (!pick[v] || ring.neighbors(v).empty()) continue;
       Vec3 mean = Vec3::Zero();
-      for (int u : ring[v]) mean += mesh.vertices[std::size_t(u)];
-      mean /= double(ring[v].size());
+      for (int u : ring.neighbors(v)) mean += mesh.vertices[std::size_t(u)];
+      mean /= double(ring.neighbors(v).size());
       next[v] += params.step * (mean - mesh.vertices[v]);
     }
     mesh.vertices = std::move(next);
