@@ -10,6 +10,7 @@
 // near_edge (within 3δ of a GT sharp edge).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "core/context.hpp"
+#include "core/errors.hpp"
 #include "eval/primitives_json.hpp"
 #include "eval/sampling.hpp"
 #include "eval/surface_distance.hpp"
@@ -37,7 +38,7 @@ struct Tally {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   if (argc < 3) {
     fmt::print(stderr, "usage: bench_mesh_errors OUTDIR GTDIR [samples=20000] [far.ply]\n");
     return 2;
@@ -148,4 +149,16 @@ int main(int argc, char** argv) {
     if (!pc.positions.empty()) io::write_point_cloud(argv[4], pc);
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const Error& e) {
+    fmt::print(stderr, "bench_mesh_errors: {}\n", e.what());
+    return int(e.exit_code());
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "bench_mesh_errors: {}\n", e.what());
+    return 4;
+  }
 }

@@ -74,4 +74,7 @@ TEST(Untangle, LeavesACleanMeshAndADisabledStepAlone) {
   const UntangleResult q = untangle_self_intersections(ctx, p, {}, off);
   EXPECT_GT(q.pairs_after, 0u);
   EXPECT_EQ(p.vertices, pierced_sphere().vertices);
+  UntangleParams bad;
+  bad.step = 1.5;
+  EXPECT_THROW(untangle_self_intersections(ctx, p, {}, bad), UsageError);
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "pipeline/untangle.hpp"
 
+#include "core/errors.hpp"
 #include "eval/mesh_validity.hpp"
 #include "segmentation/graph.hpp"
 
@@ -26,8 +27,14 @@ FacePairs recheck(Context& ctx, const TriangleMesh& mesh, const std::vector<char
 
 }  // namespace
 
+void validate(const UntangleParams& params) {
+  if (!(params.step > 0 && params.step <= 1))
+    throw UsageError("untangle: step must be in (0, 1], got " + std::to_string(params.step));
+}
+
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
                                            const UntangleParams& params) {
+  validate(params);
   UntangleResult res;
   const FacePairs initial = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
   res.pairs_before = res.pairs_after = initial.size();

@@ -17,7 +17,7 @@ namespace primrecon {
 struct UntangleParams {
   // Rounds of check-and-smooth (default 8; 0 disables the step).
   int max_rounds = 8;
-  // Each round moves a vertex this fraction of the way to its 1-ring mean (default 0.5).
+  // Each round moves a vertex this fraction of the way to its 1-ring mean (default 0.5; in (0, 1]).
   double step = 0.5;
 
   void visit(ParamVisitor& v) {
@@ -25,6 +25,9 @@ struct UntangleParams {
     v.field("step", step, "fraction of the way to the 1-ring mean a vertex moves per round");
   }
 };
+
+// Throws UsageError for parameters out of range (run_pipeline checks them before any work).
+void validate(const UntangleParams& params);
 
 struct UntangleResult {
   std::size_t pairs_before = 0, pairs_after = 0;  // intersecting face pairs
