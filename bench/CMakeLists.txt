@@ -55,9 +55,13 @@ endif()
 add_executable(bench_mesh_errors bench_mesh_errors.cpp)
 target_link_libraries(bench_mesh_errors PRIVATE primrecon::eval primrecon::io)
 primrecon_warnings(bench_mesh_errors)
+# Issues 4 and 5: the ceiling the noise sets (nearest-true-face orientation and labels).
+add_executable(bench_oracle bench_oracle.cpp)
+target_link_libraries(bench_oracle PRIVATE primrecon::eval primrecon::io)
+primrecon_warnings(bench_oracle)
 # `cmake --build build --target benchmarks` builds every benchmark above.
 add_custom_target(benchmarks)
-foreach(b bench_normals bench_poisson bench_rpd bench_denoise bench_features bench_io bench_segmentation bench_mesh_errors
+foreach(b bench_normals bench_poisson bench_rpd bench_denoise bench_features bench_io bench_segmentation bench_mesh_errors bench_oracle
           baseline_cgal)
   if(TARGET ${b})
     add_dependencies(benchmarks ${b})
