@@ -205,34 +205,54 @@ bool split_misfit(const Problem& pb, Chromosome& ch, int a) {
   const std::size_t m = std::size_t(std::max(pb.min_size, 4));
   if (ma.size() < 2 * m) return false;
   const PreparedPrimitive prim = ch.patches[std::size_t(a)].prim;
+  // Patch-local arrays: this runs once per offspring (and on every patch of every greedy
+  // individual), and arrays the size of the cloud cost more to allocate and clear than the
+  // patch's own work. A member's slot is its position in the sorted member list.
+  std::vector<int> sorted;
+  const bool in_order = std::is_sorted(ma.begin(), ma.end());
+  if (!in_order) sorted = ma, std::sort(sorted.begin(), sorted.end());
+  const std::vector<int>& keys = in_order ? ma : sorted;
+  auto slot = [&](int i) -> std::ptrdiff_t {  // -1: not a member
+    const auto it = std::lower_bound(keys.begin(), keys.end(), i);
+    return it != keys.end() && *it == i ? it - keys.begin() : -1;
+  };
   // Signed distances in units of σ, averaged over the point and its graph neighbours in the
   // patch: noise averages out (to ≈ σ/√7 on a 6-neighbour graph) while the offset of a surface
   // the primitive does not describe stays.
-  std::vector<double> d(pb.size(), 0.0);
-  for (int i : ma) d[std::size_t(i)] = prim.distance(pb.points[std::size_t(i)]) / pb.sigma;
-  std::vector<signed char> side(pb.size(), 0);
-  for (int i : ma) {
-    double s = d[std::size_t(i)];
+  std::vector<double> d(keys.size());
+  for (std::size_t k = 0; k < keys.size(); ++k) d[k] = prim.distance(pb.points[std::size_t(keys[k])]) / pb.sigma;
+  std::vector<signed char> side(keys.size(), 0);
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    double s = d[k];
     int c = 1;
-    for (int j : pb.graph.neighbors(std::size_t(i)))
-      if (ch.label[std::size_t(j)] == a) s += d[std::size_t(j)], ++c;
+    for (int j : pb.graph.neighbors(std::size_t(keys[k])))
+      if (ch.label[std::size_t(j)] == a) {
+        const std::ptrdiff_t t = slot(j);
+        if (t >= 0) s += d[std::size_t(t)];
+        ++c;
+      }
     s /= c;
-    side[std::size_t(i)] = s > pb.split_offset ? 1 : s < -pb.split_offset ? -1 : 2;
+    side[k] = s > pb.split_offset ? 1 : s < -pb.split_offset ? -1 : 2;
   }
-  // Connected pieces of each offset side become patches of their own.
+  // Connected pieces of each offset side become patches of their own (in member order, so that
+  // the new patches' labels do not depend on how the members are stored).
   bool split = false;
   std::vector<int> piece;
   for (int i0 : ma) {
-    const signed char sd = side[std::size_t(i0)];
+    const std::size_t k0 = std::size_t(slot(i0));
+    const signed char sd = side[k0];
     if (sd != 1 && sd != -1) continue;
     piece.assign(1, i0);
-    side[std::size_t(i0)] = 0;
+    side[k0] = 0;
     for (std::size_t h = 0; h < piece.size(); ++h)
-      for (int j : pb.graph.neighbors(std::size_t(piece[h])))
-        if (side[std::size_t(j)] == sd && ch.label[std::size_t(j)] == a) {
-          side[std::size_t(j)] = 0;
+      for (int j : pb.graph.neighbors(std::size_t(piece[h]))) {
+        if (ch.label[std::size_t(j)] != a) continue;
+        const std::ptrdiff_t t = slot(j);
+        if (t >= 0 && side[std::size_t(t)] == sd) {
+          side[std::size_t(t)] = 0;
           piece.push_back(j);
         }
+      }
     if (piece.size() < m || piece.size() * 2 > ma.size()) continue;
     const int l = int(ch.patches.size());
     ch.patches.emplace_back();
