@@ -406,6 +406,61 @@ Fit cone_from(const Patch& patch, const FitParams& params) {
   return levenberg_marquardt(patch, prim, params.max_iterations);
 }
 
+// The cone or cylinder that touches a sphere fit along the middle circle of a narrow ring band, when
+// the patch is such a band; invalid otherwise. A narrow band of a cone or a cylinder (a chamfer, a
+// short rim) is fitted as well by the sphere tangent to it along that circle, within noise, and the
+// sphere then wins on complexity: the band's meridian deviates from the sphere by only
+// w²/(8R). Seen from the sphere's centre, such a band's points lie on a small circle of directions
+// around an axis (polar angle θ0, spread ≈ the band's angular width); a spherical cap or a large
+// spherical zone spans a wide range of polar angles. The tangent cone has its apex on that axis at
+// R / cos θ0 from the centre and half-angle 90° − θ0 (a cylinder at the equator).
+Fit tangent_band(const Patch& patch, const Primitive& sphere, const FitParams& params) {
+  if (!(params.ring_band_deg > 0) || patch.p.size() < 6) return invalid();
+  std::vector<Vec3> u;
+  u.reserve(patch.p.size());
+  Vec3 umean = Vec3::Zero();
+  for (const Vec3& x : patch.p) {
+    const double len = (x - sphere.origin).norm();
+    if (!(len > 0)) return invalid();
+    u.push_back((x - sphere.origin) / len);
+    umean += u.back();
+  }
+  umean /= double(u.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const Vec3& d : u) C += (d - umean) * (d - umean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  Vec3 a = es.eigenvectors().col(0).normalized();
+  if (umean.dot(a) < 0) a = -a;
+  double sum = 0, sum2 = 0;
+  for (const Vec3& d : u) {
+    const double t = std::acos(std::clamp(d.dot(a), -1.0, 1.0));
+    sum += t, sum2 += t * t;
+  }
+  const double m = double(u.size()), theta0 = sum / m;
+  const double width = std::sqrt(12.0 * std::max(0.0, sum2 / m - theta0 * theta0));  // uniform-band width
+  // A ring, not a cap: narrow, and its polar angles stay away from the pole.
+  if (!(width < params.ring_band_deg * std::numbers::pi / 180.0) || !(theta0 > width)) return invalid();
+  Primitive prim;
+  const double min_angle = params.min_cone_angle * std::numbers::pi / 180.0;
+  if (std::abs(std::numbers::pi / 2 - theta0) < min_angle) {
+    prim.type = PrimitiveType::cylinder;
+    prim.axis = a;
+    prim.origin = sphere.origin;
+    prim.radius = sphere.radius * std::sin(theta0);
+  } else {
+    prim.type = PrimitiveType::cone;
+    // Polar angle measured from the side of the axis the band is nearer to.
+    const double t = theta0 < std::numbers::pi / 2 ? theta0 : std::numbers::pi - theta0;
+    const Vec3 dir = theta0 < std::numbers::pi / 2 ? a : Vec3(-a);
+    prim.origin = sphere.origin + dir * (sphere.radius / std::cos(t));
+    prim.axis = -dir;  // from the apex back towards the band
+    prim.angle = std::numbers::pi / 2 - t;
+  }
+  Fit f = levenberg_marquardt(patch, prim, params.max_iterations);
+  canonicalise(f.primitive, patch.centroid);
+  return f;
+}
+
 int complexity_rank(PrimitiveType t) { return parameter_count(t) - 3; }
 
 double noise_floor(const FitParams& params, const Patch& patch) {
@@ -470,6 +525,17 @@ Fit fit_best(const FitData& data, const FitParams& params) {
       best = f;
       best_cost = c;
     }
+  }
+  if (best.primitive.type == PrimitiveType::sphere) {
+    // A narrow ring band typed sphere: CAD parts have chamfer cones and short cylinders there far
+    // more often than spherical zones, so its tangent cone or cylinder is taken whenever it
+    // explains the positions as well, within the one complexity step the sphere is ahead by. The
+    // normals do not vote: across a band a few δ wide, stage-1 normals blend into the neighbouring
+    // faces and tilt the way a sphere's do, so they favour the sphere on a cylinder rim
+    // (docs/method.md, Stage 2).
+    const Fit t = checked(tangent_band(patch, best.primitive, params), patch, params);
+    const double n2 = noise * noise;
+    if (t.valid && 1.0 + t.rms * t.rms / n2 <= (1.0 + best.rms * best.rms / n2) * (1.0 + params.margin)) best = t;
   }
   return best;
 }

@@ -51,6 +51,12 @@ struct FitParams {
   // Cones narrower than this half-angle are cylinders, wider than (90° − it) planes (degrees,
   // default 3).
   double min_cone_angle = 3.0;
+  // A patch typed sphere that is a ring band this narrow as seen from the sphere's centre (the
+  // spread of its polar angles about the band's axis, as the width of a uniform band) becomes the
+  // cone or cylinder tangent to the sphere along the band, when that fits at least as well before
+  // the complexity penalty: chamfers and short rims, not spherical zones (degrees, default 30;
+  // 0 = off).
+  double ring_band_deg = 30.0;
   int max_iterations = 40;   // Levenberg–Marquardt iteration cap (default 40)
   int max_points = 4000;     // larger patches are fitted on an even subsample (default 4000)
 
@@ -60,6 +66,8 @@ struct FitParams {
     v.field("margin", margin, "required cost reduction per complexity step to pick a more complex type");
     v.field("max_radius", max_radius, "radius / apex distance beyond which a primitive is degenerate (patch diagonals)");
     v.field("min_cone_angle", min_cone_angle, "cone half-angles below this are cylinders (degrees)");
+    v.field("ring_band_deg", ring_band_deg,
+            "sphere fits of ring bands narrower than this become their tangent cone or cylinder (degrees; 0 = off)");
     v.field("max_iterations", max_iterations, "Levenberg-Marquardt iteration cap");
     v.field("max_points", max_points, "patches larger than this are fitted on an even subsample");
   }

@@ -33,6 +33,8 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("average_individuals", average_individuals, "individuals from the average initialisation");
   v.field("split_offset", split_offset,
           "split off pieces of a patch whose neighbourhood-mean signed distance exceeds this (sigma; 0 = off)");
+  v.field("ring_band", ring_band,
+          "sphere fits of ring bands narrower than this become their tangent cone or cylinder (degrees; 0 = off)");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -62,6 +64,8 @@ void validate(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
   };
   positive(p.truncation, "truncation");
   positive(p.w_error, "w_error");
+  if (!(p.ring_band >= 0 && p.ring_band < 180))
+    throw UsageError("segmentation: ring_band must be in [0, 180) degrees (0 turns it off)");
   if (p.split_offset < 0) throw UsageError("segmentation: split_offset must be >= 0 (0 turns the split off)");
   if (p.noise < 0 || p.normal_noise < 0 || p.patch_cost < 0 || p.edge_cost < 0 || p.w_prior < 0 || p.min_size < 0)
     throw UsageError("segmentation: noise, normal_noise, patch_cost, edge_cost, w_prior and min_size must be >= 0");
@@ -182,6 +186,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   pb.fit.normal_noise = pb.sigma_a;
   pb.fit.max_points = 400;
   pb.fit.max_iterations = 15;
+  pb.fit.ring_band_deg = params.ring_band;
   if (!(params.normal_noise > 0)) {
     // Neighbouring normals share most of their PCA neighbourhoods, so their differences
     // underestimate the noise: measure it against the primitives of a provisional greedy

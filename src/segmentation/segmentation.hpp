@@ -45,6 +45,11 @@ struct DetectionParams {
   // patches of their own, in the initialisation (kept when E_fit drops) and as a sixth mutation;
   // it recovers narrow bands a neighbour swallowed (σ units, default 1; 0 = off).
   double split_offset = 1.0;
+  // Type selection (departure, docs/method.md): a patch fitted best by a sphere whose points form
+  // a ring band narrower than this, seen from the sphere's centre, takes the cone or cylinder
+  // tangent to that sphere along the band when it fits at least as well before the complexity
+  // penalty (chamfers, short rims) (degrees, default 30; 0 = off).
+  double ring_band = 30.0;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
