@@ -160,6 +160,47 @@ TEST(FitBest, DegenerateCasesPickTheSimplerModel) {
   EXPECT_EQ(fit_best(FitData{narrow.p, narrow.n}).primitive.type, PrimitiveType::cylinder);
 }
 
+// A short cylinder rim and a narrow chamfer cone, each a full ring, with the normals tilted across
+// the band the way a sphere's are (stage-1 PCA normals blend a narrow band into its neighbours like
+// that). The sphere tangent along the middle circle fits them within noise and wins on complexity
+// unless the ring-band rule retypes it; a spherical cap stays a sphere.
+TEST(FitBest, NarrowRingBandsAreConesAndCylindersNotSpheres) {
+  const double R = 0.5, h = 0.04;
+  const Sample rim = sample([&](double u, double v, Vec3& p, Vec3& n) {
+    const double t = 2 * pi * u, z = (v - 0.5) * h;
+    const Vec3 radial = std::cos(t) * kE1 + std::sin(t) * kE2;
+    p = kOrigin + z * kAxis + R * radial;
+    n = (radial + (z / R) * kAxis).normalized();
+  }, 2000, 0.003, 21);
+  // The chamfer: half-angle 60°, a band 0.04 wide along the generatrix.
+  const double a = 60 * pi / 180;
+  const Sample chamfer = sample([&](double u, double v, Vec3& p, Vec3& n) {
+    const double t = 2 * pi * u, s = 0.5 + (v - 0.5) * 0.04;
+    const Vec3 radial = std::cos(t) * kE1 + std::sin(t) * kE2;
+    p = kOrigin + s * std::cos(a) * kAxis + s * std::sin(a) * radial;
+    const Vec3 exact = std::cos(a) * radial - std::sin(a) * kAxis;
+    const Vec3 along = std::sin(a) * radial + std::cos(a) * kAxis;
+    n = (exact - ((s - 0.5) / 0.3) * along).normalized();
+  }, 2000, 0.003, 22);
+  FitParams params;
+  params.noise = 0.003 * bounding_box(rim.p).diagonal();
+  params.normal_noise = 0.02;
+  FitParams off = params;
+  off.ring_band_deg = 0;
+  EXPECT_EQ(fit_best(FitData{rim.p, rim.n}, off).primitive.type, PrimitiveType::sphere);  // the test can fail
+  const Fit r = fit_best(FitData{rim.p, rim.n}, params);
+  ASSERT_EQ(r.primitive.type, PrimitiveType::cylinder);
+  EXPECT_LT(std::acos(std::abs(r.primitive.axis.dot(kAxis))) * 180 / pi, 0.5);
+  EXPECT_NEAR(r.primitive.radius, R, 0.01 * R);
+  const Fit c = fit_best(FitData{chamfer.p, chamfer.n}, params);
+  ASSERT_EQ(c.primitive.type, PrimitiveType::cone);
+  EXPECT_NEAR(c.primitive.angle * 180 / pi, 60.0, 1.0);
+  // A band 0.04 wide determines its axis less well than a full cylinder does.
+  EXPECT_LT(std::acos(std::abs(c.primitive.axis.dot(kAxis))) * 180 / pi, 2.0);
+  const Sample cap = sphere(0.7, pi / 3, 2000, 23);
+  EXPECT_EQ(fit_best(FitData{cap.p, cap.n}, params).primitive.type, PrimitiveType::sphere);
+}
+
 TEST(FitBest, SubsetIndicesAndTooFewPoints) {
   Sample s = cylinder(0.5, 1.5, 2 * pi, 1000, 11);
   const Sample pl = plane(2, 1, 1000, 12);

@@ -203,6 +203,48 @@ TEST(Segmentation, SplitGivesASwallowedNarrowBandItsOwnPatch) {
   EXPECT_FALSE(seg::split_misfit(pb, flat, 0));
 }
 
+// A chamfer cone between a cylinder and its end disk, cut into three pieces where the disk took the
+// band (as on hex_nut, where the end plane takes the chamfer where it is narrowest): the pieces do
+// not touch, so no merge of adjacent patches joins them; merge_separated does, and leaves the
+// cylinder and the disk alone.
+TEST(Segmentation, PiecesOfACutChamferMergeAcrossTheGaps) {
+  Context ctx;
+  LabeledCloud part = sample("chamfered_cylinder",
+                             {cylinder_z(0.5, -0.5, 0.0), frustum_z(0.5, 0.0, 0.4, 0.1), disk(0.4, 0.1, 1.0)}, 6000, 7);
+  add_noise(part, 0.002, 8);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  seg::Problem pb{part.points, part.normals, graph};
+  pb.sigma = 0.002 * bounding_box(part.points).diagonal();
+  pb.sigma_a = 3 * kPi / 180;
+  pb.fit.noise = pb.sigma;
+  pb.fit.normal_noise = pb.sigma_a;
+  seg::Chromosome ch;
+  ch.label = part.patch;  // 0 cylinder, 1 cone, 2 disk
+  // Pieces 1, 3, 4 of the cone; the three 20° gaps between them go to the disk.
+  auto piece_of = [&](std::size_t i) {
+    const double t = std::atan2(part.points[i].y(), part.points[i].x()) * 180 / kPi + 180;  // [0, 360]
+    return t < 100 ? 1 : t < 120 ? 2 : t < 220 ? 3 : t < 240 ? 2 : t < 340 ? 4 : 2;
+  };
+  for (std::size_t i = 0; i < part.points.size(); ++i)
+    if (part.patch[i] == 1) ch.label[i] = piece_of(i);
+  ch.patches.resize(5);
+  seg::refresh(pb, ch);
+  ASSERT_EQ(ch.patches.size(), 5u);
+  ASSERT_TRUE(seg::merge_separated(pb, ch));
+  EXPECT_EQ(ch.patches.size(), 3u);
+  int cone_label = -1;
+  std::size_t cone = 0, together = 0;
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    if (part.patch[i] != 1 || piece_of(i) == 2) continue;
+    if (cone_label < 0) cone_label = ch.label[i];
+    ++cone, together += ch.label[i] == cone_label;
+  }
+  EXPECT_EQ(together, cone) << "the three pieces share one patch";
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    if (part.patch[i] != 1) EXPECT_NE(ch.label[i], cone_label) << i;
+  }
+}
+
 TEST(Segmentation, RejectsBadInput) {
   Context ctx;
   const LabeledCloud part = box_part(500, 1);

@@ -3,6 +3,7 @@
 // locally on the graph and refits only the patches it touches.
 #include "segmentation/chromosome.hpp"
 
+#include <iterator>
 #include <map>
 
 namespace primrecon::seg {
@@ -274,6 +275,123 @@ void split_sweep(const Problem& pb, Chromosome& ch) {
   merge_sweep(pb, ch);
   fine_tune_boundaries(pb, ch, 2);
   if (!(ch.energy < before.energy)) ch = std::move(before);
+}
+
+namespace {
+
+// Whether patch c can be reached from patch a over the graph through points the union primitive
+// explains (ρ < T), within `max_rings` rings: the gap between two pieces of one band lies on the
+// band's surface (its points were taken by the neighbour within noise). Two faces that one
+// primitive happens to fit (the opposite side walls of a plate on one cylinder) have the rest of
+// the part between them, off that primitive.
+bool bridged(const Problem& pb, const Chromosome& ch, int a, int c, const PreparedPrimitive& prim, int max_rings = 24) {
+  // From the smaller piece; the visited flags are allocated per call, which is rare (one per
+  // candidate pair that passed the union fit).
+  if (ch.patches[std::size_t(a)].members.size() > ch.patches[std::size_t(c)].members.size()) std::swap(a, c);
+  std::vector<int> frontier = ch.patches[std::size_t(a)].members, next;
+  std::vector<char> seen(pb.size(), 0);
+  for (int i : frontier) seen[std::size_t(i)] = 1;
+  for (int ring = 0; ring < max_rings && !frontier.empty(); ++ring) {
+    next.clear();
+    for (int i : frontier)
+      for (int j : pb.graph.neighbors(std::size_t(i))) {
+        if (seen[std::size_t(j)]) continue;
+        seen[std::size_t(j)] = 1;
+        if (ch.label[std::size_t(j)] == c) return true;
+        if (pb.rho(j, prim) < pb.truncation) next.push_back(j);
+      }
+    frontier.swap(next);
+  }
+  return false;
+}
+
+}  // namespace
+
+bool merge_separated(const Problem& pb, Chromosome& ch) {
+  const double T = pb.truncation;
+  bool any = false;
+  for (int sweep = 0; sweep < 3; ++sweep) {
+    const std::size_t K = ch.patches.size();
+    std::vector<std::vector<int>> adj(K);
+    for (std::size_t i = 0; i < pb.size(); ++i) {
+      const int a = ch.label[i];
+      if (a < 0) continue;
+      for (int j : pb.graph.neighbors(i)) {
+        const int b = ch.label[std::size_t(j)];
+        if (b >= 0 && b != a) adj[std::size_t(a)].push_back(b);
+      }
+    }
+    for (auto& v : adj) {
+      std::sort(v.begin(), v.end());
+      v.erase(std::unique(v.begin(), v.end()), v.end());
+    }
+    // Candidates: two patches of one type that do not touch but share a neighbour patch, the
+    // smaller first (the pieces of a band a larger face cut apart).
+    std::vector<std::pair<int, int>> cand;
+    for (std::size_t b = 0; b < K; ++b)
+      for (std::size_t x = 0; x < adj[b].size(); ++x)
+        for (std::size_t y = x + 1; y < adj[b].size(); ++y) {
+          const int a = adj[b][x], c = adj[b][y];
+          // Curved pieces of a band may have been typed differently (a short piece of a cone is
+          // fitted as well by a sphere or a cylinder); a plane pairs only with a plane.
+          const bool plane_a = ch.patches[std::size_t(a)].prim.primitive().type == PrimitiveType::plane;
+          const bool plane_c = ch.patches[std::size_t(c)].prim.primitive().type == PrimitiveType::plane;
+          if (plane_a != plane_c) continue;
+          if (std::binary_search(adj[std::size_t(a)].begin(), adj[std::size_t(a)].end(), c)) continue;
+          cand.emplace_back(a, c);
+        }
+    std::sort(cand.begin(), cand.end());
+    cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+    auto size_of = [&](const std::pair<int, int>& p) {
+      return ch.patches[std::size_t(p.first)].members.size() + ch.patches[std::size_t(p.second)].members.size();
+    };
+    std::stable_sort(cand.begin(), cand.end(), [&](const auto& x, const auto& y) { return size_of(x) < size_of(y); });
+    std::vector<char> touched(K, 0);
+    bool merged = false;
+    for (const auto& [a, c] : cand) {
+      if (touched[std::size_t(a)] || touched[std::size_t(c)]) continue;
+      const Patch& pa = ch.patches[std::size_t(a)];
+      const Patch& pc = ch.patches[std::size_t(c)];
+      std::vector<int> uni = pa.members;
+      uni.insert(uni.end(), pc.members.begin(), pc.members.end());
+      // Screen on an even sample of the union (most candidate pairs are not one surface): a quick
+      // fit that must explain the sample and bridge the gap, before the full robust fit.
+      std::vector<int> sample;
+      const std::size_t cap = 100;
+      for (std::size_t k = 0; k < std::min(cap, uni.size()); ++k)
+        sample.push_back(uni[uni.size() <= cap ? k : std::size_t(double(k) * double(uni.size()) / double(cap))]);
+      const Fit quick = fit_best(FitData{pb.points, pb.normals, &sample}, pb.fit);
+      if (!quick.valid) continue;
+      const PreparedPrimitive pq(quick.primitive);
+      if (cost_on(pb, sample, pq) > 0.5 * T * double(sample.size()) || !bridged(pb, ch, a, c, pq)) continue;
+      const Fit f = fit_patch(pb, uni);
+      if (!f.valid) continue;
+      const PreparedPrimitive pu(f.primitive);
+      const double union_cost = cost_on(pb, uni, pu);
+      // No boundary edge changes: the two patches do not touch.
+      const double prior = -pb.patch_cost + pb.size_term(uni.size()) - pb.size_term(pa.members.size()) -
+                           pb.size_term(pc.members.size());
+      if (!(pb.w_error * (union_cost - pa.cost - pc.cost) / T + pb.w_prior * prior < 0)) continue;
+      for (int i : pc.members) ch.label[std::size_t(i)] = a;
+      Patch& ta = ch.patches[std::size_t(a)];
+      ta.prim = PreparedPrimitive(f.primitive);
+      ta.members = std::move(uni);
+      ta.cost = union_cost;
+      ta.cost_valid = true;
+      ta.dirty = false;
+      ta.fitted_size = ta.members.size();
+      Patch& tc = ch.patches[std::size_t(c)];
+      tc.members.clear();
+      tc.dirty = false;
+      tc.cost_valid = false;
+      touched[std::size_t(a)] = touched[std::size_t(c)] = 1;
+      merged = true;
+    }
+    refresh(pb, ch);
+    any |= merged;
+    if (!merged) break;
+  }
+  return any;
 }
 
 void merge_sweep(const Problem& pb, Chromosome& ch) {
