@@ -241,7 +241,9 @@ TEST(Segmentation, PiecesOfACutChamferMergeAcrossTheGaps) {
   }
   EXPECT_EQ(together, cone) << "the three pieces share one patch";
   for (std::size_t i = 0; i < part.points.size(); ++i) {
-    if (part.patch[i] != 1) EXPECT_NE(ch.label[i], cone_label) << i;
+    if (part.patch[i] != 1) {
+      EXPECT_NE(ch.label[i], cone_label) << i;
+    }
   }
 }
 
