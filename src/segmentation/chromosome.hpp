@@ -30,7 +30,6 @@ struct Problem {
   // split_misfit: neighbourhood-averaged signed distance (σ units) beyond which points are off
   // their patch's primitive; 0 = no splits.
   double split_offset = 1.0;
-  bool merge_separated = true;  // merge_separated at the end of each greedy individual
   FitParams fit;
   std::vector<double> flatness;  // per point: local PCA residual (length), for seed order
 
@@ -106,8 +105,8 @@ void split_sweep(const Problem& pb, Chromosome& ch);
 // E_fit says: large fragments of one surface, split where their fits exploit a local bias, cost
 // more residual than a patch's prior when joined, so the energy alone keeps them apart.
 void merge_equivalent(const Problem& pb, Chromosome& ch);
-// Merges two patches of one type that do not touch but share a neighbour patch when one refitted
-// primitive for both lowers E_fit: the pieces of a narrow band (a chamfer ring) that its wider
+// Merges two non-plane patches that do not touch but share a neighbour patch when one refitted
+// primitive for both lowers E_fit and the gap between them lies on it: the pieces of a narrow band (a chamfer ring) that its wider
 // neighbour cut apart where the band is narrowest, which no merge of adjacent patches can join.
 bool merge_separated(const Problem& pb, Chromosome& ch);
 void dissolve_small(const Problem& pb, Chromosome& ch);

@@ -36,7 +36,7 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("ring_band", ring_band,
           "sphere fits of ring bands narrower than this become their tangent cone or cylinder (degrees; 0 = off)");
   v.field("merge_separated", merge_separated,
-          "initialisation: merge non-touching patches of one type sharing a neighbour when E_fit drops");
+          "after the generations: merge non-touching curved patches sharing a neighbour when E_fit drops");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -183,7 +183,6 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   pb.w_error = params.w_error;
   pb.w_prior = params.w_prior;
   pb.split_offset = params.split_offset;
-  pb.merge_separated = params.merge_separated;
   pb.min_size = params.min_size > 0 ? params.min_size : std::max(12, int(points.size() / 5000));
   pb.fit.noise = pb.sigma;
   pb.fit.normal_noise = pb.sigma_a;

@@ -50,9 +50,9 @@ struct DetectionParams {
   // tangent to that sphere along the band when it fits at least as well before the complexity
   // penalty (chamfers, short rims) (degrees, default 30; 0 = off).
   double ring_band = 30.0;
-  // Initialisation (departure, docs/method.md): at the end of each greedy individual, two patches
-  // of one type that do not touch but share a neighbour patch merge when one refitted primitive
-  // for both lowers E_fit (a chamfer ring cut into pieces where it is narrowest) (default true).
+  // After the generations (departure, docs/method.md): two non-plane patches that do not touch but
+  // share a neighbour patch merge when one refitted primitive for both lowers E_fit and the gap
+  // between them lies on it (a chamfer ring cut into pieces where it is narrowest) (default true).
   bool merge_separated = true;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
