@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "connectivity/normals.hpp"
 
+#include "connectivity/noise_scale.hpp"
+
 #include "connectivity/visibility.hpp"
 
 #include "core/errors.hpp"
@@ -22,6 +24,10 @@ namespace primrecon {
 
 void NormalParams::visit(ParamVisitor& v) {
   v.field("k", k, "PCA neighbourhood size: the point and its k nearest neighbours (default 48)");
+  v.field("noise_ratio", noise_ratio,
+          "noise over the reach of the k-th neighbour, sigma/R, above which k grows as (sigma/R)^2 up to max_k "
+          "(default 0.28; 0 = off)");
+  v.field("max_k", max_k, "largest PCA neighbourhood the noise-adaptive k grows to (default 96)");
   v.field("offset_tolerance", offset_tolerance,
           "PCA refit tolerance in multiples of the noise level σ: neighbours farther than this from the plane "
           "stop pulling it (default 12)");
@@ -64,6 +70,8 @@ void check_params(const NormalParams& p) {
   if (p.k < 3) throw UsageError(fmt::format("normals: k must be at least 3 (got {})", p.k));
   if (!(p.offset_tolerance > 0))
     throw UsageError(fmt::format("normals: offset_tolerance must be > 0 (got {})", p.offset_tolerance));
+  if (p.noise_ratio < 0) throw UsageError(fmt::format("normals: noise_ratio must be >= 0 (got {})", p.noise_ratio));
+  if (p.max_k < 3) throw UsageError(fmt::format("normals: max_k must be at least 3 (got {})", p.max_k));
   if (p.radius < 0) throw UsageError(fmt::format("normals: radius must be >= 0 (got {})", p.radius));
   if (p.orient_k < 1) throw UsageError(fmt::format("normals: orient_k must be at least 1 (got {})", p.orient_k));
   if (!(p.slab_share >= 0 && p.slab_share <= 0.5))
@@ -610,10 +618,17 @@ NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, co
   r.diagnostics.points = points.size();
   const auto t0 = std::chrono::steady_clock::now();
   if (params.radius > 0) r.diagnostics.spacing = average_spacing(ctx, points);
+  NormalParams used = params;
+  if (params.radius <= 0 && params.noise_ratio > 0) {
+    const NoiseScale s = noise_scale(ctx, points, params.k, params.noise_ratio, params.max_k);
+    used.k = s.k;
+    r.diagnostics.noise_to_reach = s.reach > 0 ? s.sigma / s.reach : 0.0;
+  }
+  r.diagnostics.k = used.k;
   KnnTable table;  // reused by the orientation graph (empty with radius neighbourhoods)
-  r.normals = pca_normals_impl(ctx, points, params, r.diagnostics.spacing, &r.planarity, &table);
+  r.normals = pca_normals_impl(ctx, points, used, r.diagnostics.spacing, &r.planarity, &table);
   r.diagnostics.pca_seconds = seconds_since(t0);
-  orient_impl(ctx, points, r.normals, params, &r.diagnostics, &table);
+  orient_impl(ctx, points, r.normals, used, &r.diagnostics, &table);
   return r;
 }
 

@@ -17,6 +17,14 @@ struct NormalParams {
   // 50k points at 0.5% noise k = 16 / 32 / 48 leave 23 / 11 / 8 degrees of mean error on a box;
   // the offset weighting keeps sharp edges and thin walls crisp; see docs/method.md).
   int k = 48;
+  // Noise-adaptive neighbourhood (noise_ratio default 0.28, unitless; 0 = off): where the cloud's
+  // noise σ exceeds noise_ratio × R, R the distance to the k-th neighbour, k grows to
+  // k·(σ / (noise_ratio·R))², at most max_k (default 96 neighbours), so that the neighbourhood
+  // keeps spanning several σ (connectivity/noise_scale.hpp). At 50k points σ/R is 0.21–0.25 at
+  // 0.5% noise, where k = 48 measured best, and 0.36–0.54 at 1%, where k = 96 beat 48 on most
+  // parts; 128 broke the thin-walled flange and l_bracket (docs/method.md).
+  double noise_ratio = 0.28;
+  int max_k = 96;
   // Offset weighting of the PCA refit: tolerance h = max(offset_tolerance × σ, 0.1 × distance to
   // the k-th neighbour), σ = the cloud's noise level (median 10-point fit residual); unitless
   // multiple of σ (default 12: under noise the refit then keeps the whole neighbourhood, which
@@ -58,6 +66,8 @@ struct NormalParams {
 
 struct NormalsDiagnostics {
   double spacing = 0;             // average spacing δ of the input, input units
+  int k = 0;                      // the PCA neighbourhood used (k, or more under noise: noise_ratio)
+  double noise_to_reach = 0;      // σ/R measured for the noise-adaptive k (0 when it is off)
   std::size_t points = 0;
   std::size_t components = 0;     // connected components of the orientation graph (one seed each)
   std::size_t flipped = 0;        // normals whose PCA sign was flipped by the orientation

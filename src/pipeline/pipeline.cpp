@@ -114,6 +114,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"hidden_points", stage1.hidden_points.size()},
                            {"rvd", rpd_json(stage1.diagnostics.rvd)},
                            {"poisson_depth", stage1.diagnostics.poisson_depth},
+                           {"normals_k", stage1.diagnostics.normals.k},
+                           {"noise_to_reach", stage1.diagnostics.normals.noise_to_reach},
                            {"seconds_normals", stage1.diagnostics.seconds_normals},
                            {"seconds_poisson", stage1.diagnostics.seconds_poisson},
                            {"seconds_rvd", stage1.diagnostics.seconds_rvd}};

@@ -1,0 +1,28 @@
+// The cloud's noise against the reach of the PCA neighbourhood, and the neighbourhood that
+// follows from it. A denser scan of the same part has the same noise σ and a smaller spacing:
+// at 50k points and 1% noise, or 300k points and 0.5%, the 48 nearest points reach only 2–3σ,
+// their plane follows the noise, and stages 1 and 2 fall apart (box_hole at 1M: 227 segments for
+// 7 faces). Growing k with (σ/R)², R the distance to the k-th neighbour, keeps the neighbourhood
+// several σ wide. σ cannot be read from small neighbourhoods (once σ ≈ δ, ten neighbours form a
+// blob whose thickness says nothing about σ), hence the 160-point fits.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/context.hpp"
+#include "core/types.hpp"
+
+#include <vector>
+
+namespace primrecon {
+
+struct NoiseScale {
+  double sigma = 0;  // noise: median RMS offset of 160-point neighbourhoods from their plane
+  double reach = 0;  // R: median distance to the k-th nearest neighbour
+  int k = 0;         // the PCA neighbourhood to use
+};
+
+// σ, R, and the neighbourhood for a requested k: k while σ/R ≤ ratio, else k·(σ/(ratio·R))², at
+// most max_k (never below k). Measured on at most 2000 evenly strided points; deterministic.
+NoiseScale noise_scale(Context& ctx, const std::vector<Vec3>& points, int k, double ratio, int max_k);
+
+}  // namespace primrecon

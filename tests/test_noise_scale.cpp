@@ -1,0 +1,53 @@
+// The noise-adaptive PCA neighbourhood (connectivity/noise_scale): σ measured on a noisy plane,
+// k kept on clean or lightly noisy points, grown as (σ/R)² and capped under heavy noise.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "connectivity/noise_scale.hpp"
+#include "core/random.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace primrecon;
+
+namespace {
+
+// n points uniform on the unit square of the plane z = 0, moved by isotropic Gaussian noise σ.
+std::vector<Vec3> noisy_square(std::size_t n, double sigma, std::uint64_t seed) {
+  Rng rng = make_rng(seed);
+  std::vector<Vec3> p(n);
+  for (Vec3& q : p)
+    q = Vec3(uniform01(rng), uniform01(rng), 0.0) +
+        sigma * Vec3(standard_normal(rng), standard_normal(rng), standard_normal(rng));
+  return p;
+}
+
+}  // namespace
+
+TEST(NoiseScale, MeasuresTheNoiseOfAPlane) {
+  Context ctx;
+  const double sigma = 0.004;  // about half the spacing of 20k points on the unit square
+  const NoiseScale s = noise_scale(ctx, noisy_square(20000, sigma, 3), 48, 0.28, 128);
+  EXPECT_NEAR(s.sigma, sigma, 0.1 * sigma);
+  // The 48th neighbour of a uniform density N on area 1 lies at about sqrt(48 / (π N)).
+  EXPECT_NEAR(s.reach, std::sqrt(48.0 / (M_PI * 20000.0)), 0.15 * s.reach);
+}
+
+TEST(NoiseScale, KeepsKOnCleanAndLightlyNoisyPoints) {
+  Context ctx;
+  EXPECT_EQ(noise_scale(ctx, noisy_square(20000, 0.0, 4), 48, 0.28, 128).k, 48);
+  // σ/R ≈ 0.1: the 48 nearest already span many σ.
+  EXPECT_EQ(noise_scale(ctx, noisy_square(20000, 0.0028, 5), 48, 0.28, 128).k, 48);
+}
+
+TEST(NoiseScale, GrowsKWithTheSquareOfTheNoiseAndStopsAtMaxK) {
+  Context ctx;
+  const std::vector<Vec3> p = noisy_square(20000, 0.0125, 6);  // σ/R ≈ 0.36
+  const NoiseScale s = noise_scale(ctx, p, 48, 0.28, 1000);
+  const double r = s.sigma / s.reach;
+  ASSERT_GT(r, 0.28);
+  EXPECT_EQ(s.k, int(48.0 * (r / 0.28) * (r / 0.28)));
+  ASSERT_GT(s.k, 60);
+  EXPECT_EQ(noise_scale(ctx, p, 48, 0.28, 60).k, 60);
+  EXPECT_EQ(noise_scale(ctx, p, 48, 0.0, 1000).k, 48);  // ratio 0 = off
+}
