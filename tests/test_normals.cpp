@@ -88,6 +88,7 @@ TEST(Normals, ConsistencyPassesRemoveNoiseSignErrors) {
   // 1.6% of the diagonal at 20k points: the same noise per spacing as 1% at 50k.
   const auto s = shapes::sample(shape, 20000, 0.016 * diag, 14);
   NormalParams p;
+  p.noise_ratio = 0;  // at k = 48: the noise-adaptive k alone leaves no sign errors here to remove
   p.consistency_passes = 0;
   const auto before = estimate_normals(ctx, s.points, p);
   p.consistency_passes = 3;
@@ -135,6 +136,7 @@ TEST(Normals, ThinWallUnderNoiseKeepsItsSheet) {
   Context ctx;
   const auto s = shapes::sample(shapes::box(Vec3(-0.5, -0.4, -0.02), Vec3(0.5, 0.4, 0.02)), 12000, 0.04 / 6.5, 16);
   NormalParams p;
+  p.noise_ratio = 0;  // the two sheets inflate the noise estimate; compare the refits at k = 48
   p.thin_tolerance = 0;
   const auto wide = estimate_normals(ctx, s.points, p);
   p.thin_tolerance = NormalParams{}.thin_tolerance;
