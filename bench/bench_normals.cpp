@@ -1,9 +1,10 @@
 // Normal orientation against exact ground truth on analytic parts, side by side with CGAL's
 // mst_orient_normals. Prints one row per (part, noise, method): share of normals whose sign
 // agrees with the truth, mean unsigned angle error, time.
-//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=12] [slab_share=0.25] [visibility=1] [thin_tolerance=3] [thin_gain=1.25]
+//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=12] [slab_share=0.25] [visibility=1] [thin_tolerance=3] [thin_gain=1.1] [wall_reach=2] [wall_separation=2]
 // With parts = gt:DIR1,DIR2,... the parts are `primrecon synth` folders instead: points.ply (noise 0),
-// noisy_0.5.ply and noisy_1.0.ply, whose normals are the exact ones (points = 0 there).
+// noisy_0.5.ply and noisy_1.0.ply (env BENCH_NORMALS_FILES=points.ply,noisy_0.2.ply,... picks others), whose
+// normals are the exact ones (points = 0 there).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "analytic_shapes.hpp"
 #include "bench_normals_cgal.hpp"
@@ -66,6 +67,12 @@ int main(int argc, char** argv) {
   const bool visibility = argc > 9 ? std::atoi(argv[9]) != 0 : NormalParams{}.visibility;
   const double thin_tolerance = argc > 10 ? std::atof(argv[10]) : NormalParams{}.thin_tolerance;
   const double thin_gain = argc > 11 ? std::atof(argv[11]) : NormalParams{}.thin_gain;
+  const double wall_reach = argc > 12 ? std::atof(argv[12]) : NormalParams{}.wall_reach;
+  const double wall_separation = argc > 13 ? std::atof(argv[13]) : NormalParams{}.wall_separation;
+  // Inputs read from each gt: folder (env BENCH_NORMALS_FILES, comma-separated; default the three
+  // of the table; noisy_0.2.ply can be added).
+  const auto noise_levels = std::getenv("BENCH_NORMALS_FILES") ? split(std::getenv("BENCH_NORMALS_FILES"))
+                                                                : split("points.ply,noisy_0.5.ply,noisy_1.0.ply");
   Context ctx;
   std::printf("%zu points per part, PCA k=%d (CGAL: k for PCA and graph), orientation graph k=%d, noise sigma = "
               "fraction of the bbox diagonal\n", n, k, orient_k);
@@ -107,11 +114,14 @@ int main(int argc, char** argv) {
         p.visibility = visibility;
         p.thin_tolerance = thin_tolerance;
         p.thin_gain = thin_gain;
+        p.wall_reach = wall_reach;
+        p.wall_separation = wall_separation;
         p.orientation = m;
         auto r = estimate_normals(ctx, s.points, p);
         normals = std::move(r.normals);
         detail = " pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
-                 std::to_string(r.diagnostics.orient_seconds) + " s, relaxed " + std::to_string(r.diagnostics.relaxed);
+                 std::to_string(r.diagnostics.orient_seconds) + " s, relaxed " + std::to_string(r.diagnostics.relaxed) +
+                 ", wall " + std::to_string(r.diagnostics.wall_points);
       }
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const Score sc = score(normals, s.normals);
@@ -123,7 +133,9 @@ int main(int argc, char** argv) {
   if (argc > 3 && std::string(argv[3]).rfind("gt:", 0) == 0) {
     for (const auto& dir : split(std::string(argv[3]).substr(3))) {
       const std::string name = std::filesystem::path(dir).filename().string();
-      for (const auto& [file, noise] : {std::pair{"points.ply", 0.0}, {"noisy_0.5.ply", 0.005}, {"noisy_1.0.ply", 0.01}}) {
+      for (const auto& [file, noise] :
+           {std::pair{"points.ply", 0.0}, {"noisy_0.2.ply", 0.002}, {"noisy_0.5.ply", 0.005}, {"noisy_1.0.ply", 0.01}}) {
+        if (!noise_levels.empty() && !has(noise_levels, file)) continue;
         const PointCloud c = io::read_point_cloud(dir + "/" + file);
         run(name, noise, shapes::Sample{c.positions, c.normals});
       }

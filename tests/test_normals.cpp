@@ -145,6 +145,31 @@ TEST(Normals, ThinWallUnderNoiseKeepsItsSheet) {
       << correct_share(wide.normals, s.normals) << " -> " << correct_share(tight.normals, s.normals);
 }
 
+// A plate whose half-thickness is 1.7σ (σ ≈ 0.9δ, as the synth thin_plate at 0.5% noise): a
+// point's k nearest rarely reach the other sheet, so the plain vote near the mid-plane is a coin
+// toss; the neighbourhood across the wall decides by the point's side of the mid-plane, which is
+// about as good as position allows (the points displaced across it are the floor).
+// Measured: 719 wrong without the rule, 489 with it, 297 crossers.
+TEST(Normals, ThinWallUnderNoiseIsOrientedBySideOfTheMidPlane) {
+  Context ctx;
+  const double t = 0.037, sigma = t / 1.7;
+  const auto s = shapes::sample(shapes::box(Vec3(-0.5, -0.4, -t), Vec3(0.5, 0.4, t)), 8000, sigma, 18);
+  std::size_t crossers = 0;
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    crossers += std::abs(s.normals[i].z()) > 0.9 && s.points[i].z() * s.normals[i].z() < 0;
+  NormalParams p;
+  p.wall_reach = 0;
+  const auto off = estimate_normals(ctx, s.points, p);
+  p.wall_reach = NormalParams{}.wall_reach;
+  const auto on = estimate_normals(ctx, s.points, p);
+  const double n = double(s.points.size());
+  const double wrong_off = (1 - correct_share(off.normals, s.normals)) * n;
+  const double wrong_on = (1 - correct_share(on.normals, s.normals)) * n;
+  EXPECT_GT(on.diagnostics.wall_points, s.points.size() / 2);
+  EXPECT_LT(wrong_on, 0.8 * wrong_off) << wrong_off << " -> " << wrong_on << ", crossers " << crossers;
+  EXPECT_LT(wrong_on, 1.75 * double(crossers)) << wrong_off << " -> " << wrong_on << ", crossers " << crossers;
+}
+
 TEST(Normals, DisconnectedPartsGetOneSeedEach) {
   Context ctx;
   auto a = shapes::sample(shapes::sphere(0.3), 3000, 0, 14);

@@ -14,6 +14,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <deque>
 #include <queue>
 #include <tuple>
@@ -44,6 +45,13 @@ void NormalParams::visit(ParamVisitor& v) {
           "two-sheet rule of the consistency passes: where agreeing and opposed neighbours each carry at least "
           "this share of the weight and lie on their normals' side, a point takes the sign of its side of the "
           "mid-plane (default 0.25; 0 = off)");
+  v.field("wall_reach", wall_reach,
+          "neighbourhood across thin walls, in multiples of the distance to the k-th neighbour: a point whose "
+          "neighbours along its normal form two parallel sheets with opposed signs takes its own sheet's sign "
+          "(default 2; 0 = off)");
+  v.field("wall_separation", wall_separation,
+          "least distance between the two sheets' mean offsets for the wall rule, in multiples of the noise "
+          "level (default 2)");
 }
 
 namespace {
@@ -72,6 +80,9 @@ void check_params(const NormalParams& p) {
     throw UsageError(fmt::format("normals: thin_tolerance must be >= 0 (got {})", p.thin_tolerance));
   if (!(p.thin_gain >= 1))
     throw UsageError(fmt::format("normals: thin_gain must be >= 1 (got {})", p.thin_gain));
+  if (p.wall_reach < 0) throw UsageError(fmt::format("normals: wall_reach must be >= 0 (got {})", p.wall_reach));
+  if (p.wall_separation < 0)
+    throw UsageError(fmt::format("normals: wall_separation must be >= 0 (got {})", p.wall_separation));
   if (p.consistency_passes < 0)
     throw UsageError(fmt::format("normals: consistency_passes must be >= 0 (got {})", p.consistency_passes));
   if (p.orientation != "mst" && p.orientation != "bfs" && p.orientation != "hoppe" && p.orientation != "none")
@@ -327,6 +338,118 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
   }
 }
 
+// Neighbourhoods across a thin wall (`wall_reach`). On a wall about as thick as the noise, a
+// point's k nearest hold few points of the other sheet, so neither the plain vote nor the
+// two-sheet rule sees the wall, and near the mid-plane the vote is a coin toss (thin_plate at 0.5%:
+// 2,659 wrong points that had not crossed the mid-plane). Here a point takes the ball of
+// `wall_reach` × its k-neighbour reach; the ball's plane is the wall's axis (the ball spans both
+// sheets and is wider than the wall, so noise hardly tilts it, while the point's own PCA normal
+// can be 30° off); the ball's points within one reach of the axis line whose normals lie along the
+// axis split into two sheets by a 1D 2-means of their offsets. A row is kept where both sheets
+// hold ≥ 20% of them and their means are ≥ max(wall_separation σ, 0.25 reach) apart; the passes
+// then use it (see consistency_passes).
+constexpr double kWallParallel = 0.5;    // least |cos| between a sheet point's normal and the wall's axis
+constexpr double kWallEnd = 0.15;        // lateral centroid offset of a wall's end, share of the ball radius
+constexpr double kWallSheetSpread = 2.5; // a sheet's points lie within this many of its rms spreads
+constexpr double kWallMinGap = 0.25;     // least sheet distance, share of the k-neighbour reach
+constexpr double kWallMinNoise = 0.05;   // least noise level σ for the rule, share of the k-neighbour reach
+constexpr double kWallOpposed = 0.02;    // least share of the k nearest with opposed normals (n_i·n_j < −0.5)
+constexpr double kWallTilted = 0.5;      // |cos| from the axis beyond which a normal counts as along it
+
+struct WallGroups {
+  std::vector<std::size_t> start;  // CSR over points
+  std::vector<int> nb;             // j + 1 for a neighbour above the mid-plane (along +n_i), −(j + 1) below
+  std::vector<std::int8_t> side;   // the point's own side: +1 above, −1 below, 0 = no two-sheet row
+  std::vector<Vec3> axis;          // the wall's axis (unit; "above" is along it), zero without a row
+  std::size_t rows = 0;
+};
+
+WallGroups wall_groups(Context& ctx, const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
+                       const KnnTable& table, double sigma, double reach_factor, double separation) {
+  const std::size_t n = points.size();
+  WallGroups w;
+  w.side.assign(n, 0);
+  w.start.assign(n + 1, 0);
+  w.axis.assign(n, Vec3::Zero());
+  if (!(reach_factor > 0) || table.index.size() != n * std::size_t(table.k)) return w;
+  KdTree tree(points);
+  std::vector<std::vector<int>> rows(n);
+  parallel_for(ctx, n, [&](std::size_t i) {
+    const double reach2 = table.row_sq_distance(i)[table.k - 1];
+    if (!std::isfinite(reach2) || !(reach2 > 0)) return;
+    // Clean or nearly clean input: the offset-weighted vote already keeps the sheets apart (and the
+    // ball query would cost 50% more normals time on a clean thin plate for nothing).
+    if (sigma < kWallMinNoise * std::sqrt(reach2)) return;
+    // Only where the k nearest already hold opposed normals (another sheet, or signs in doubt) can
+    // the rule change anything; elsewhere the ball query is skipped (most points of most parts).
+    std::size_t opposed = 0;
+    for (int c = 0; c < table.k; ++c) {
+      const int j = table.row(i)[c];
+      if (j >= 0 && normals[i].dot(normals[std::size_t(j)]) < -0.5) ++opposed;
+    }
+    if (double(opposed) < kWallOpposed * double(table.k)) return;
+    thread_local std::vector<int> idx;
+    thread_local std::vector<std::pair<int, double>> cand;
+    tree.radius(points[i], reach_factor * std::sqrt(reach2), idx);
+    // The wall's axis: the plane of the whole ball, which spans both sheets and is much wider than
+    // the wall, so noise hardly tilts it (the point's own PCA normal can be 30° off there).
+    const PlaneFit ball = fit_plane(points, idx.data(), idx.size());
+    const Vec3 axis = ball.normal;
+    cand.clear();
+    for (int j : idx) {
+      if (std::size_t(j) == i) continue;
+      const Vec3 d = points[std::size_t(j)] - points[i];
+      const double o = axis.dot(d);
+      if (d.squaredNorm() - o * o > reach2 || std::abs(axis.dot(normals[std::size_t(j)])) < kWallParallel) continue;
+      cand.emplace_back(j, o);
+    }
+    if (cand.size() < 10) return;
+    // 1D 2-means of the offsets; the point itself (offset 0) counts in its own group.
+    double m = 0;
+    for (const auto& c : cand) m += c.second;
+    m /= double(cand.size() + 1);
+    double mean[2] = {0, 0}, sq[2] = {0, 0};
+    std::size_t cnt[2] = {0, 0};
+    for (int iter = 0; iter < 8; ++iter) {
+      mean[0] = mean[1] = sq[0] = sq[1] = 0, cnt[0] = cnt[1] = 0;
+      ++cnt[0 > m ? 0 : 1];
+      for (const auto& c : cand) {
+        const int g = c.second > m ? 0 : 1;
+        mean[g] += c.second, sq[g] += c.second * c.second, ++cnt[g];
+      }
+      if (cnt[0] == 0 || cnt[1] == 0) return;
+      mean[0] /= double(cnt[0]), mean[1] /= double(cnt[1]);
+      const double next = 0.5 * (mean[0] + mean[1]);
+      if (next == m) break;
+      m = next;
+    }
+    const double total = double(cand.size() + 1);
+    // The floor of 0.25 reach keeps clean single sheets (σ ≈ 0, offsets ≈ 0) out.
+    if (double(cnt[0]) < 0.2 * total || double(cnt[1]) < 0.2 * total ||
+        mean[0] - mean[1] < std::max(separation * sigma, kWallMinGap * std::sqrt(reach2)))
+      return;
+    // Near a wall's end (its rim) the ball holds the rim's face too, its plane tilts towards it and
+    // the rim's own normals lie across the axis: no row there (the ball's centroid then lies off to
+    // one side; clean thin plate: 3 rim points flipped without this test).
+    const Vec3 off = ball.centre - points[i];
+    if ((off - axis * axis.dot(off)).norm() > kWallEnd * reach_factor * std::sqrt(reach2)) return;
+    const int own = 0 > m ? 0 : 1;
+    const double spread = std::sqrt(std::max(0.0, sq[own] / double(cnt[own]) - mean[own] * mean[own]));
+    // A point farther from its sheet's mean offset than 2.5 times the sheet's spread (a rim point
+    // between two clean sheets) may keep a normal that lies across the axis (side ±2); on a sheet
+    // the rule also turns normals that noise tilted across it (side ±1).
+    const bool on_sheet = std::abs(mean[own]) <= kWallSheetSpread * spread;
+    auto& row = rows[i];
+    for (const auto& c : cand) row.push_back(c.second > m ? c.first + 1 : -(c.first + 1));
+    w.side[i] = std::int8_t((own == 0 ? 1 : -1) * (on_sheet ? 1 : 2));
+    w.axis[i] = axis;
+  }, 256);
+  for (std::size_t i = 0; i < n; ++i) w.start[i + 1] = w.start[i] + rows[i].size(), w.rows += !rows[i].empty();
+  w.nb.reserve(w.start[n]);
+  for (auto& r : rows) w.nb.insert(w.nb.end(), r.begin(), r.end());
+  return w;
+}
+
 // The traversal decides each sign from the neighbours visited before it, through one tree
 // edge's worth of evidence; under noise, points whose normal is nearly perpendicular to the
 // truth (near sharp edges) then get a sign that is a coin toss. Each pass re-decides every sign
@@ -342,7 +465,7 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
 // does not depend on the thread count.
 std::size_t consistency_passes(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
                                const Graph& g, const KnnTable* table, double sigma, double tolerance, int passes,
-                               double slab_share, const std::vector<std::int8_t>& fixed) {
+                               double slab_share, const std::vector<std::int8_t>& fixed, const WallGroups& wall) {
   const std::size_t n = normals.size();
   const bool use_table = table && table->index.size() == n * std::size_t(table->k);
   std::vector<char> flip(n, 0);
@@ -350,6 +473,25 @@ std::size_t consistency_passes(Context& ctx, const std::vector<Vec3>& points, st
   for (int pass = 0; pass < passes; ++pass) {
     parallel_for(ctx, n, [&](std::size_t i) {
       if (fixed[i] != 0) return void(flip[i] = 0);
+      if (wall.side[i] != 0) {
+        // Two sheets along the wall's axis: each sheet's mean normal component along it. Opposed
+        // majorities (a wall with outward sheets, or a gap with facing ones) give the point its own
+        // sheet's direction; its normal, however far its PCA tilted, takes the matching sign.
+        const Vec3& axis = wall.axis[i];
+        double a[2] = {0, 0};
+        std::size_t c[2] = {0, 0};
+        for (std::size_t e = wall.start[i]; e < wall.start[i + 1]; ++e) {
+          const int code = wall.nb[e];
+          const int s = code > 0 ? 0 : 1;
+          a[s] += normals[std::size_t(std::abs(code) - 1)].dot(axis), ++c[s];
+        }
+        const double up = a[0] / double(std::max<std::size_t>(c[0], 1)), dn = a[1] / double(std::max<std::size_t>(c[1], 1));
+        const double own = normals[i].dot(axis);
+        const bool strict = std::abs(wall.side[i]) == 2;
+        if (up * dn < 0 && std::min(std::abs(up), std::abs(dn)) > 0.2 && own != 0 &&
+            (!strict || std::abs(own) >= kWallTilted))
+          return void(flip[i] = (wall.side[i] > 0 ? up : dn) * own < 0);
+      }
       thread_local std::vector<int> nb;
       nb.clear();
       if (use_table) {
@@ -585,8 +727,12 @@ void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3
     if (seeds.empty()) seeds.push_back(choose_seed(points, normals, members));
     propagate(centres, normals, g, seeds, method, noise, visited, diag, progress);
   }
+  // Needs the PCA's kNN table for the reach (orient_normals alone has none: the rule is off there).
+  const WallGroups wall = wall_groups(ctx, points, normals, pca_table ? *pca_table : KnnTable{}, diag.noise,
+                                      params.consistency_passes > 0 ? params.wall_reach : 0.0, params.wall_separation);
+  diag.wall_points = wall.rows;
   diag.relaxed = consistency_passes(ctx, points, normals, g, pca_table, diag.noise, params.offset_tolerance,
-                                    params.consistency_passes, params.slab_share, vote);
+                                    params.consistency_passes, params.slab_share, vote, wall);
   progress.done();
   diag.orient_seconds = seconds_since(t0);
 }

@@ -52,6 +52,13 @@ struct NormalParams {
   // the |n_i·n_j| weight, and each group lies on its normals' side (a thin wall or an acute edge,
   // oriented outward), the point takes the sign of its side of the mid-plane between the groups.
   double slab_share = 0.25;
+  // Neighbourhoods across thin walls (default 2, unitless multiple of the distance to the k-th
+  // neighbour; 0 = off): each consistency pass lets a point whose neighbourhood along its normal
+  // splits into two parallel sheets with opposed sign majorities take its own sheet's sign.
+  double wall_reach = 2.0;
+  // Least distance between the two sheets' mean offsets for that rule, in multiples of the noise
+  // level σ (default 2, unitless; a single noisy sheet splits into halves about 1.6σ apart).
+  double wall_separation = 2.0;
 
   void visit(ParamVisitor& v);
 };
@@ -64,6 +71,7 @@ struct NormalsDiagnostics {
   std::size_t low_confidence = 0; // tree edges whose sign decision had confidence < 0.5
   std::size_t visibility_seeds = 0;  // points whose sign the occupancy grid decided
   std::size_t relaxed = 0;        // sign flips made by the consistency passes (`flipped` counts the traversal's)
+  std::size_t wall_points = 0;    // points whose neighbourhood along the normal holds two sheets (wall_reach)
   double noise = 0;               // median rms offset of neighbours from the tangent plane, input units
   double pca_seconds = 0;
   double orient_seconds = 0;
