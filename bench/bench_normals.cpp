@@ -1,6 +1,6 @@
 // Normal orientation against exact ground truth on analytic parts, side by side with CGAL's
 // mst_orient_normals. Prints one row per (part, noise, method): share of normals whose sign
-// agrees with the truth, mean unsigned angle error, time.
+// agrees with the truth, wrong signs, normals more than 120° from the truth, mean unsigned angle error, time.
 //   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=12] [slab_share=0.25] [visibility=1] [thin_tolerance=3] [thin_gain=1.1] [wall_reach=2] [wall_separation=2]
 // With parts = gt:DIR1,DIR2,... the parts are `primrecon synth` folders instead: points.ply (noise 0),
 // noisy_0.5.ply and noisy_1.0.ply (env BENCH_NORMALS_FILES=points.ply,noisy_0.2.ply,... picks others), whose
@@ -40,17 +40,21 @@ bool has(const std::vector<std::string>& v, const std::string& x) {
 
 struct Score {
   double correct = 0, angle_deg = 0;
-  std::size_t wrong = 0;  // normals whose sign disagrees with the truth
+  std::size_t wrong = 0;      // normals whose sign disagrees with the truth
+  std::size_t wrong120 = 0;   // normals more than 120° from the truth (bench_oracle's criterion: a
+                              // normal of the other face at a right-angled edge is not counted)
 };
 Score score(const std::vector<Vec3>& n, const std::vector<Vec3>& truth) {
-  std::size_t good = 0;
+  std::size_t good = 0, far = 0;
   double angle = 0;
   for (std::size_t i = 0; i < n.size(); ++i) {
     const double d = n[i].dot(truth[i]);
     good += d > 0;
+    far += d < -0.5;
     angle += std::acos(std::min(1.0, std::abs(d)));
   }
-  return {100.0 * double(good) / double(n.size()), angle / double(n.size()) * 180 / std::numbers::pi, n.size() - good};
+  return {100.0 * double(good) / double(n.size()), angle / double(n.size()) * 180 / std::numbers::pi, n.size() - good,
+          far};
 }
 
 }  // namespace
@@ -76,7 +80,8 @@ int main(int argc, char** argv) {
   Context ctx;
   std::printf("%zu points per part, PCA k=%d (CGAL: k for PCA and graph), orientation graph k=%d, noise sigma = "
               "fraction of the bbox diagonal\n", n, k, orient_k);
-  std::printf("%-13s %6s %-12s %9s %7s %9s %8s\n", "part", "noise", "method", "correct%", "wrong", "angle_deg", "time_s");
+  std::printf("%-13s %6s %-12s %9s %7s %8s %9s %8s\n", "part", "noise", "method", "correct%", "wrong", "wrong120",
+              "angle_deg", "time_s");
   auto run = [&](const std::string& name, double noise, const shapes::Sample& s) {
     for (const auto& m : methods) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -125,8 +130,8 @@ int main(int argc, char** argv) {
       }
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const Score sc = score(normals, s.normals);
-      std::printf("%-13s %5.1f%% %-12s %9.3f %7zu %9.2f %8.3f%s\n", name.c_str(), noise * 100, m.c_str(), sc.correct,
-                  sc.wrong, sc.angle_deg, t, detail.c_str());
+      std::printf("%-13s %5.1f%% %-12s %9.3f %7zu %8zu %9.2f %8.3f%s\n", name.c_str(), noise * 100, m.c_str(),
+                  sc.correct, sc.wrong, sc.wrong120, sc.angle_deg, t, detail.c_str());
       std::fflush(stdout);
     }
   };
