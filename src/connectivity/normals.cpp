@@ -371,7 +371,8 @@ WallGroups wall_groups(Context& ctx, const std::vector<Vec3>& points, const std:
   w.side.assign(n, 0);
   w.start.assign(n + 1, 0);
   w.axis.assign(n, Vec3::Zero());
-  if (!(reach_factor > 0) || table.index.size() != n * std::size_t(table.k)) return w;
+  // No kNN table (radius neighbourhoods, or orient_normals alone): the rule is off.
+  if (!(reach_factor > 0) || table.k < 2 || table.index.size() != n * std::size_t(table.k)) return w;
   KdTree tree(points);
   std::vector<std::vector<int>> rows(n);
   parallel_for(ctx, n, [&](std::size_t i) {
@@ -727,7 +728,6 @@ void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3
     if (seeds.empty()) seeds.push_back(choose_seed(points, normals, members));
     propagate(centres, normals, g, seeds, method, noise, visited, diag, progress);
   }
-  // Needs the PCA's kNN table for the reach (orient_normals alone has none: the rule is off there).
   const WallGroups wall = wall_groups(ctx, points, normals, pca_table ? *pca_table : KnnTable{}, diag.noise,
                                       params.consistency_passes > 0 ? params.wall_reach : 0.0, params.wall_separation);
   diag.wall_points = wall.rows;
