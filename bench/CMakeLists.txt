@@ -38,7 +38,8 @@ if(CGAL_FOUND)
   target_link_libraries(bench_denoise PRIVATE primrecon::denoise primrecon::features primrecon::pipeline primrecon::io
                         primrecon::eval bench_denoise_cgal)
   add_executable(bench_features bench_features.cpp)
-  target_link_libraries(bench_features PRIVATE primrecon::denoise primrecon::features bench_denoise_cgal)
+  target_link_libraries(bench_features PRIVATE primrecon::denoise primrecon::features primrecon::pipeline primrecon::io
+                        primrecon::eval bench_denoise_cgal)
   primrecon_warnings(bench_denoise)
   primrecon_warnings(bench_features)
 endif()

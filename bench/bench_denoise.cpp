@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> gt_dirs(argv + std::min(argc, 5), argv + argc);
   Context ctx;
   const std::vector<double> noises{0.002, 0.005, 0.010};
-  const std::vector<std::string> methods{"noisy input", "CGAL jet (k=18)", "CGAL bilateral (k=30, 25°, 3 it.)",
+  std::vector<std::string> methods{"noisy input", "CGAL jet (k=18)", "CGAL bilateral (k=30, 25°, 3 it.)",
                                          "ours (stage 4)"};
   // method -> noise -> summed metrics over the parts
   std::map<std::string, std::map<double, DenoiseMetrics>> sum;
@@ -75,11 +75,16 @@ int main(int argc, char** argv) {
   if (!shapes.empty()) table1(sum, shapes.size(), "parts built in code (stage 2 = GT patches + refit)");
 
   if (!gt_dirs.empty()) {
+    methods.push_back("ours + pipeline projection");
+    // BENCH_DENOISE_PARAMS='{"primitive_weight": 2}' sets stage 4's parameters for these tables.
+    DenoiseParams dp;
+    if (const char* j = std::getenv("BENCH_DENOISE_PARAMS"); j && *j)
+      params_from_json(nlohmann::json::parse(j), dp, "BENCH_DENOISE_PARAMS");
     std::map<std::string, std::map<double, DenoiseMetrics>> fsum;
     fmt::print("\n## Denoising on GT folders, real stages 1-2, OCD = mean squared distance to the GT mesh\n\n");
     fmt::print("| part | noise | method | OCD x1e4 | HD x1e2 | precision |\n|---|---|---|---|---|---|\n");
     for (const std::string& dir : gt_dirs)
-      for (const auto& [m, by_noise] : bench_gt_folder(ctx, dir, methods, cgal))
+      for (const auto& [m, by_noise] : bench_gt_folder(ctx, dir, methods, cgal, dp))
         for (const auto& [z, r] : by_noise) {
           auto& acc = fsum[m][z];
           acc.ocd += r.ocd_sq / double(gt_dirs.size());

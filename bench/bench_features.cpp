@@ -1,9 +1,13 @@
 // Sharp-feature benchmark (paper Table 2 protocol: OCD, CD, F1 against 10k ground-truth samples on
 // the sharp edges; tau = 0.005) of stage 3 against CGAL's VCM feature detection and edge-aware
 // upsampling followed by VCM, on the parts built in code, at 0.2 / 0.5 / 1.0 % noise and on sparse inputs.
-// Usage: bench_features [points=20000] [cgal=1]
+// Usage: bench_features [points=20000] [cgal=1] [sections=bs] [GT_DIR...]
+//   sections: b = parts built in code, s = sparse inputs; each GT_DIR (a `primrecon synth` folder) adds
+//   a table on its noisy copies with the real stages 1-2 and the feature metrics of `primrecon eval`
+//   (BENCH_DENOISE_CACHE=DIR caches stages 1-2 and the CGAL outputs, see bench_denoise_files.hpp).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "bench_denoise_cgal.hpp"
+#include "bench_denoise_files.hpp"
 #include "bench_denoise_pipeline.hpp"
 
 #include <fmt/format.h>
@@ -17,12 +21,14 @@ using namespace primrecon::bench;
 int main(int argc, char** argv) {
   const std::size_t n = argc > 1 ? std::size_t(std::atol(argv[1])) : 20000;
   const bool cgal = argc > 2 ? std::atoi(argv[2]) != 0 : true;
+  const std::string sections = argc > 3 ? argv[3] : "bs";
+  const std::vector<std::string> gt_dirs(argv + std::min(argc, 4), argv + argc);
   Context ctx;
-  const auto shapes = ts::all_shapes();
-  std::map<std::string, std::map<double, FeatureMetrics>> sum;
+  const auto shapes = sections.find('b') == std::string::npos ? std::vector<ts::Shape>{} : ts::all_shapes();
+  std::map<std::string, std::map<double, bench::FeatureMetrics>> sum;
   const std::vector<std::string> methods{"CGAL VCM", "CGAL EAR + VCM", "ours (stage 3)"};
-  fmt::print("## Sharp features, {} points per part, tau = 0.005\n\n", n);
-  fmt::print("| part | noise | method | points | OCD x1e4 | CD x1e4 | precision | recall | F1 |\n|---|---|---|---|---|---|---|---|---|\n");
+  if (!shapes.empty()) fmt::print("## Sharp features, {} points per part, tau = 0.005\n\n", n);
+  if (!shapes.empty()) fmt::print("| part | noise | method | points | OCD x1e4 | CD x1e4 | precision | recall | F1 |\n|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& s : shapes) {
     const auto gt = ts::sample_edges(s, 10000);
     for (double noise : {0.002, 0.005, 0.010}) {
@@ -38,7 +44,7 @@ int main(int argc, char** argv) {
       det[methods[2]] = run_ours(ctx, p).features.positions;
       for (const auto& m : methods) {
         if (!det.count(m)) continue;
-        const FeatureMetrics f = feature_metrics(det[m], gt);
+        const bench::FeatureMetrics f = feature_metrics(det[m], gt);
         fmt::print("| {} | {:.1f}% | {} | {} | {:.3f} | {:.3f} | {:.4f} | {:.4f} | {:.4f} |\n", s.name, 100 * noise, m,
                    f.points, 1e4 * f.ocd, 1e4 * f.cd, f.precision, f.recall, f.f1);
         auto& a = sum[m][noise];
@@ -49,10 +55,36 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
   }
-  fmt::print("\n## Table 2 layout: mean over the {} parts\n\n| method | noise | OCD x1e4 | CD x1e4 | F1 |\n|---|---|---|---|---|\n",
-             shapes.size());
-  for (const auto& m : methods)
-    for (auto& [z, a] : sum[m]) fmt::print("| {} | {:.1f}% | {:.3f} | {:.3f} | {:.4f} |\n", m, 100 * z, 1e4 * a.ocd, 1e4 * a.cd, a.f1);
+  if (!shapes.empty()) {
+    fmt::print("\n## Table 2 layout: mean over the {} parts\n\n| method | noise | OCD x1e4 | CD x1e4 | F1 |\n|---|---|---|---|---|\n",
+               shapes.size());
+    for (const auto& m : methods)
+      for (auto& [z, a] : sum[m]) fmt::print("| {} | {:.1f}% | {:.3f} | {:.3f} | {:.4f} |\n", m, 100 * z, 1e4 * a.ocd, 1e4 * a.cd, a.f1);
+  }
+
+  if (!gt_dirs.empty()) {
+    // OCD = mean squared distance to the GT sharp-edge polylines, CD = CD_L2 of `primrecon eval`.
+    fmt::print("\n## Sharp features on GT folders, real stages 1-2\n\n");
+    fmt::print("| part | noise | method | points | OCD x1e4 | CD x1e4 | precision | recall | F1 |\n|---|---|---|---|---|---|---|---|---|\n");
+    std::map<std::string, std::map<double, bench::FeatureMetrics>> fsum;
+    std::size_t parts = 0;
+    for (const std::string& dir : gt_dirs) {
+      const auto rows = bench_gt_features(ctx, dir, methods, cgal);
+      parts += !rows.empty();
+      for (const auto& [m, by_noise] : rows)
+        for (const auto& [z, f] : by_noise) {
+          auto& a = fsum[m][z];
+          a.ocd += f.ocd_sq, a.cd += f.cd_l2, a.f1 += f.f1.f1;
+        }
+    }
+    fmt::print("\n## Table 2 layout: mean over the {} GT folders with sharp edges\n\n| method | noise | OCD x1e4 | CD x1e4 | F1 |\n|---|---|---|---|---|\n",
+               parts);
+    for (const auto& m : methods)
+      for (auto& [z, a] : fsum[m])
+        fmt::print("| {} | {:.1f}% | {:.3f} | {:.3f} | {:.4f} |\n", m, 100 * z, 1e4 * a.ocd / double(parts),
+                   1e4 * a.cd / double(parts), a.f1 / double(parts));
+  }
+  if (sections.find('s') == std::string::npos) return 0;
 
   // Sparse inputs (paper §3.8, Fig. 18): continuity of the edges from few points.
   fmt::print("\n## Sparse inputs, 0.5% noise, ours\n\n| part | points | feature points | curves | recall (tau = 0.005) | F1 |\n|---|---|---|---|---|---|\n");
@@ -60,7 +92,7 @@ int main(int argc, char** argv) {
     for (std::size_t m : {10000, 2500, 1000}) {
       const Prepared p = prepare(ctx, s, m, 0.005);
       const Ours o = run_ours(ctx, p);
-      const FeatureMetrics f = feature_metrics(o.features.positions, ts::sample_edges(s, 10000));
+      const bench::FeatureMetrics f = feature_metrics(o.features.positions, ts::sample_edges(s, 10000));
       fmt::print("| {} | {} | {} | {} | {:.4f} | {:.4f} |\n", s.name, m, f.points, o.features.diagnostics.curve_count,
                  f.recall, f.f1);
     }

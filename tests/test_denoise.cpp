@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 using namespace primrecon;
 namespace ts = primrecon::testshapes;
@@ -161,6 +162,93 @@ TEST(Denoise, NoPullTowardsAPrimitiveThatOnlyApproximatesTheSurface) {
     err += std::abs(r.points[k].z() - 0.12 * r.points[k].x() * r.points[k].x());
   }
   EXPECT_LT(err / double(r.points.size()), 0.0015);
+}
+
+TEST(Denoise, PointsLabelledAcrossASharpEdgeTakeTheRightPrimitive) {
+  // The GA places a border between two faces only within the noise: here half the points within
+  // 2δ of a box edge carry the other face's label (and its normal). Pulled onto that primitive
+  // they would land on its extension past the edge, off the part; relabelled they end on their
+  // own face.
+  Context ctx;
+  const ts::Shape s = ts::box();
+  ts::Sampled d = ts::sample(s, 10000, 0.005, 5);
+  std::vector<double> rms;
+  const std::vector<Primitive> prims = ts::refit_all(s, d, rms);  // fitted with the true labels
+  const double delta = average_spacing(ctx, d.points);
+  const Vec3 e(0.5, 0.4, 0.3);
+  Rng g = make_rng(5, 1);
+  std::vector<char> wrong(d.points.size(), 0);
+  for (std::size_t i = 0; i < d.points.size(); ++i) {
+    const int f = d.segment[i], ax = f / 2;
+    for (int f2 = 0; f2 < 6; ++f2) {
+      const int ax2 = f2 / 2;
+      const double sg2 = f2 % 2 ? 1.0 : -1.0;
+      if (ax2 == ax || e[ax2] - sg2 * d.clean[i][ax2] > 2 * delta || uniform01(g) < 0.5) continue;
+      d.segment[i] = f2;
+      wrong[i] = 1;
+      break;
+    }
+  }
+  std::vector<Vec3> nrm;
+  for (std::size_t i = 0; i < d.points.size(); ++i) {
+    const Vec3 v = normal_at(prims[std::size_t(d.segment[i])], d.points[i]);
+    nrm.push_back(v.dot(s.faces[std::size_t(d.segment[i])].prim.axis) < 0 ? Vec3(-v) : v);
+  }
+  const DenoiseInput in{d.points, nrm, d.segment, rms, {}, {}, prims};
+  DenoiseParams keep;
+  keep.relabel_radius = 0;
+  const DenoiseResult on = denoise(ctx, in), off = denoise(ctx, in, keep);
+  const ts::SurfaceDistance dist(s);
+  const auto wrong_precision = [&](const DenoiseResult& r) {
+    std::size_t ok = 0, n = 0;
+    for (std::size_t k = 0; k < r.points.size(); ++k)
+      if (wrong[std::size_t(r.index[k])]) ++n, ok += dist(r.points[k]) < 0.005;
+    return double(ok) / double(n);
+  };
+  std::size_t n_wrong = 0;
+  for (char w : wrong) n_wrong += w;
+  ASSERT_GT(n_wrong, 300u);
+  EXPECT_GT(on.diagnostics.relabelled, n_wrong / 2);
+  EXPECT_EQ(off.diagnostics.relabelled, 0u);
+  EXPECT_GT(wrong_precision(on), 0.97);
+  EXPECT_GT(wrong_precision(on), wrong_precision(off) + 0.1) << wrong_precision(off);
+  EXPECT_GT(precision(dist, on.points, 0.005), precision(dist, off.points, 0.005));
+}
+
+TEST(Denoise, BiasOfAPrimitiveThatApproximatesTheSurfaceIsCorrected) {
+  // A sheet with a gentle wave (amplitude 0.004, as large as the noise) labelled as one plane: the
+  // plane's fit error is only 1.2x the noise, so the patch is trusted, yet pulling the points onto
+  // the plane itself would leave them up to 0.004 off the sheet. The local fit of the residuals
+  // recovers the wave.
+  Context ctx;
+  Rng g = make_rng(11, 0);
+  std::vector<Vec3> pts, nrm;
+  std::vector<int> seg;
+  const auto wave = [](double x) { return 0.004 * std::sin(2 * std::numbers::pi * x); };
+  double sq = 0;
+  for (int i = 0; i < 8000; ++i) {
+    const double x = uniform01(g) - 0.5, y = uniform01(g) - 0.5;
+    pts.push_back(Vec3(x, y, wave(x) + 0.004 * standard_normal(g)));
+    nrm.push_back(Vec3::UnitZ());
+    seg.push_back(0);
+    sq += pts.back().z() * pts.back().z();
+  }
+  const std::vector<Primitive> plane{Primitive{PrimitiveType::plane, Vec3::Zero(), Vec3::UnitZ(), 0, 0}};
+  const std::vector<double> rms{std::sqrt(sq / 8000)};
+  DenoiseParams plain;
+  plain.bias_radius = 0;
+  const DenoiseResult r = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane});
+  const DenoiseResult q = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane}, plain);
+  EXPECT_GT(r.diagnostics.pulled, 7000u);
+  EXPECT_GT(r.diagnostics.mean_abs_bias, 0.001);
+  const auto mean_error = [&](const DenoiseResult& res) {
+    double err = 0;
+    for (const Vec3& p : res.points) err += std::abs(p.z() - wave(p.x()));
+    return err / double(res.points.size());
+  };
+  EXPECT_LT(mean_error(q), 0.004);  // on the plane: 2/pi x 0.004 = 0.0025 off the sheet, plus noise
+  EXPECT_GT(mean_error(q), 0.002);
+  EXPECT_LT(mean_error(r), 0.6 * mean_error(q)) << mean_error(q);
 }
 
 TEST(Denoise, WellFittedPatchesMoveLeast) {

@@ -32,6 +32,13 @@ void DenoiseParams::visit(ParamVisitor& v) {
   v.field("primitive_max_fit_ratio", primitive_max_fit_ratio,
           "no pull once a patch's RMS exceeds this multiple of its local noise");
   v.field("primitive_inlier_rms", primitive_inlier_rms, "points farther from their primitive than this x patch RMS are not pulled");
+  v.field("relabel_radius", relabel_radius, "points take the closest trusted primitive among the patches within this "
+                                            "radius (x delta; 0 = keep the input labels)");
+  v.field("relabel_min_angle_deg", relabel_min_angle_deg, "only across borders whose primitives' normals differ by "
+                                                          "at least this (degrees)");
+  v.field("bias_radius", bias_radius, "radius of the local fit of a primitive's bias (x delta; 0 = no correction)");
+  v.field("bias_threshold", bias_threshold, "bias below this many standard errors is taken as noise");
+  v.field("bias_pull_exponent", bias_pull_exponent, "a significant bias weakens the pull by (threshold x se / |bias|)^this");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
 }
 
@@ -126,71 +133,241 @@ std::vector<int> find_outliers(Context& ctx, const DenoiseInput& in, const Denoi
   return out;
 }
 
-// The pull of our extended eq. (3.1): λ_i (x_i − t_i)², t_i the move along n_i that lands on the
-// primitive. Stage 2 fits each primitive to thousands of points, so where the primitive is the
-// true surface it is far less noisy than any 2δ neighbourhood average (at 1% noise the filtered
-// neighbourhood alone leaves precision at 0.87). Trust fades out where the patch's RMS exceeds
-// what its local noise explains (a primitive approximating a free-form surface, paper §3.8) and
-// for points far from their primitive (mislabelled).
-std::vector<double> primitive_pull(const DenoiseInput& in, const std::vector<int>& index, const std::vector<Vec3>& pts,
-                                   const std::vector<Vec3>& nrm, const std::vector<int>& offsets,
-                                   const std::vector<int>& nbr, int nseg, double delta, const DenoiseParams& prm,
-                                   std::vector<double>& target, DenoiseResult::Diagnostics& diag) {
+// Filtered neighbourhoods (radius r, neighbours whose normals are within the angle), as a CSR.
+void filtered_neighbourhoods(Context& ctx, const KdTree& tree, const std::vector<Vec3>& pts,
+                             const std::vector<Vec3>& nrm, const DenoiseParams& prm, double delta,
+                             std::vector<int>& offsets, std::vector<int>& nbr) {
   const std::size_t m = pts.size();
-  std::vector<double> pull(m, 0.0);
-  target.assign(m, 0.0);
-  if (prm.primitive_weight <= 0 || in.primitives.empty() || in.segment.empty()) return pull;
-  const int np = std::min(nseg, int(in.primitives.size()));
-  // Local noise: each point's offset along its normal from the mean of its filtered neighbourhood
-  // (curvature adds r²/2R, negligible at r = 2δ), scaled by √(K/(K+1)) for the noise of the mean
-  // itself. Both scales are robust (1.4826 × median absolute value) so that the few mislabelled
-  // points of a real segmentation near patch borders do not decide a whole patch's trust.
-  std::vector<std::vector<double>> local(std::size_t(std::max(np, 0))), fit(local.size());
-  std::vector<double> sd(m, 0.0);
-  std::vector<char> ok(m, 0);
+  const double cos_max = std::cos(prm.max_normal_angle_deg * std::numbers::pi / 180.0);
+  std::vector<std::vector<int>> lists(m);
+  parallel_for(ctx, m, [&](std::size_t i) {
+    std::vector<int> idx;
+    tree.radius(pts[i], prm.radius * delta, idx);
+    std::sort(idx.begin(), idx.end());  // radius() orders by distance; ties would depend on the tree
+    for (int j : idx)
+      if (std::size_t(j) != i && nrm[i].dot(nrm[j]) >= cos_max) lists[i].push_back(j);
+  });
+  offsets.assign(m + 1, 0);
+  for (std::size_t i = 0; i < m; ++i) offsets[i + 1] = offsets[i] + int(lists[i].size());
+  nbr.clear();
+  nbr.reserve(std::size_t(offsets[m]));
+  for (auto& l : lists) nbr.insert(nbr.end(), l.begin(), l.end());
+}
+
+// Robust scale of a sample: 1.4826 × median |value| (reorders v).
+double robust_scale(std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+  return 1.4826 * v[v.size() / 2];
+}
+
+// How far each patch's primitive is trusted, for the pull of our extended eq. (3.1).
+struct PatchTrust {
+  std::vector<double> trust;  // per segment, in [0, 1]
+  std::vector<double> rms;    // per segment: robust fit scale (1.4826 × median |distance to the primitive|)
+  std::vector<double> noise;  // per segment: robust local noise (offsets from the filtered neighbourhoods' means)
+  double mean_ratio = 0;      // rms / noise averaged over the points of patches
+};
+
+// Trust fades out where the patch's robust fit error exceeds what its local noise explains (a
+// primitive approximating a free-form surface, paper §3.8). Local noise: each point's offset along
+// its normal from the mean of its filtered neighbourhood (curvature adds r²/2R, negligible at
+// r = 2δ), × √(K/(K+1)) for the noise of the mean itself. Both scales are robust so that the few
+// mislabelled points of a real segmentation near patch borders do not decide a whole patch's trust.
+PatchTrust patch_trust(const std::vector<int>& seg, const std::vector<char>& feature, const std::vector<Vec3>& pts,
+                       const std::vector<Vec3>& nrm, const std::vector<int>& offsets, const std::vector<int>& nbr,
+                       std::span<const Primitive> prims, double delta, const DenoiseParams& prm) {
+  const std::size_t m = pts.size(), np = prims.size();
+  std::vector<std::vector<double>> local(np), fit(np);
   for (std::size_t i = 0; i < m; ++i) {
-    const int s = in.segment[index[i]];
-    if (s < 0 || s >= np) continue;
+    const int s = seg[i];
     const int K = offsets[i + 1] - offsets[i];
-    if (K < 3) continue;
-    if (!in.is_feature.empty() && in.is_feature[index[i]]) continue;
+    if (s < 0 || std::size_t(s) >= np || K < 3 || feature[i]) continue;
     Vec3 c = Vec3::Zero();
     for (int k = offsets[i]; k < offsets[i + 1]; ++k) c += pts[nbr[k]];
     c /= double(K);
-    const double off = (pts[i] - c).dot(nrm[i]);
-    const Primitive& P = in.primitives[std::size_t(s)];
-    // Signed distance measured along n_i: flip when n_i points to the primitive's inside.
-    sd[i] = signed_distance(P, pts[i]) * (normal_at(P, pts[i]).dot(nrm[i]) < 0 ? -1.0 : 1.0);
-    if (!std::isfinite(sd[i])) continue;
-    ok[i] = 1;
-    local[s].push_back(std::abs(off) * std::sqrt(double(K) / double(K + 1)));
-    fit[s].push_back(std::abs(sd[i]));
+    const double d = signed_distance(prims[std::size_t(s)], pts[i]);
+    if (!std::isfinite(d)) continue;
+    local[s].push_back(std::abs((pts[i] - c).dot(nrm[i])) * std::sqrt(double(K) / double(K + 1)));
+    fit[s].push_back(std::abs(d));
   }
-  const auto robust_scale = [](std::vector<double>& v) {
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
-    return 1.4826 * v[v.size() / 2];
-  };
   const double floor = 1e-4 * delta;  // noise-free input: both scales are ~0, the ratio means nothing
   const double hi = prm.primitive_max_fit_ratio, lo = 0.5 * (1.0 + hi);
-  std::vector<double> trust(local.size(), 0.0), rms(local.size(), 0.0);
+  PatchTrust t;
+  t.trust.assign(np, 0.0), t.rms.assign(np, 0.0), t.noise.assign(np, 0.0);
   double ratio_sum = 0, ratio_n = 0;
-  for (std::size_t s = 0; s < trust.size(); ++s) {
+  for (std::size_t s = 0; s < np; ++s) {
     if (fit[s].size() < 10) continue;
     const double n_s = double(fit[s].size());
-    rms[s] = robust_scale(fit[s]);
-    const double ratio = (rms[s] + floor) / (robust_scale(local[s]) + floor);
-    trust[s] = hi > lo ? std::clamp((hi - ratio) / (hi - lo), 0.0, 1.0) : double(ratio <= hi);
+    t.rms[s] = robust_scale(fit[s]);
+    t.noise[s] = robust_scale(local[s]);
+    const double ratio = (t.rms[s] + floor) / (t.noise[s] + floor);
+    t.trust[s] = hi > lo ? std::clamp((hi - ratio) / (hi - lo), 0.0, 1.0) : double(ratio <= hi);
     ratio_sum += ratio * n_s, ratio_n += n_s;
   }
-  diag.mean_fit_ratio = ratio_n > 0 ? ratio_sum / ratio_n : 0.0;
+  t.mean_ratio = ratio_n > 0 ? ratio_sum / ratio_n : 0.0;
+  return t;
+}
+
+// The GA can only place a border between two faces within the noise, and leaves some points
+// unassigned there: such a point, pulled onto its own primitive, lands on that primitive's
+// extension past the edge, off the part (on box at 0.5% noise these were 70% of the points left
+// farther than τ = 0.005). Each point (unassigned ones too) takes the closest trusted primitive
+// among its own and those of the patches within `relabel_radius`, when that one is closer than its
+// own and within the inlier distance; its normal becomes that primitive's, signed like the
+// nearest point of that patch. Decisions read the input labels only: order-independent.
+std::size_t relabel_to_closest_primitive(Context& ctx, const KdTree& tree, const std::vector<Vec3>& pts,
+                                         std::vector<Vec3>& nrm, std::vector<int>& seg,
+                                         const std::vector<char>& feature, std::span<const Primitive> prims,
+                                         const PatchTrust& t, double delta, const DenoiseParams& prm) {
+  if (prm.relabel_radius <= 0) return 0;
+  const std::size_t m = pts.size(), np = prims.size();
+  const double floor = 1e-4 * delta;
+  const double cos_sharp = std::cos(prm.relabel_min_angle_deg * std::numbers::pi / 180.0);
+  std::vector<int> new_seg = seg;
+  std::vector<Vec3> new_nrm = nrm;
+  parallel_for(ctx, m, [&](std::size_t i) {
+    if (feature[i]) return;
+    std::vector<int> idx;
+    tree.radius(pts[i], prm.relabel_radius * delta, idx);
+    const int own = seg[i];
+    // Candidates: the own patch and the trusted patches among the neighbours, each with its
+    // neighbours (the point itself left out: its label is what is in question).
+    // Only across a sharp border: between tangent patches (a free-form face cut into several
+    // approximating primitives) either primitive is within the noise and switching only adds
+    // the other one's approximation error.
+    std::vector<int> cand;
+    const bool has_own = own >= 0 && std::size_t(own) < np;
+    const Vec3 n_own = has_own ? normal_at(prims[std::size_t(own)], pts[i]) : Vec3::Zero();
+    if (has_own) cand.push_back(own);
+    for (int j : idx) {
+      const int c = seg[std::size_t(j)];
+      if (c >= 0 && std::size_t(c) < np && !feature[std::size_t(j)] && t.trust[std::size_t(c)] > 0 &&
+          std::find(cand.begin(), cand.end(), c) == cand.end() &&
+          (!has_own || std::abs(normal_at(prims[std::size_t(c)], pts[i]).dot(n_own)) <= cos_sharp))
+        cand.push_back(c);
+    }
+    if (cand.size() < 2 && own >= 0) return;
+    // A projection onto c is valid when it lies on the same side of every other candidate c' as
+    // c's own points here: past an edge, c's primitive continues off the part (convex edge: the
+    // patch's points are inside c', the extension outside; concave: the reverse). Among the
+    // valid ones, the closest within the inlier distance wins.
+    int best = -1, sign_from = -1;
+    double d_best = std::numeric_limits<double>::infinity();
+    for (int c : cand) {
+      const Primitive& P = prims[std::size_t(c)];
+      const double d = std::abs(signed_distance(P, pts[i]));
+      if (!(d < d_best) || (c != own && d > prm.primitive_inlier_rms * t.rms[std::size_t(c)] + floor)) continue;
+      const Vec3 q = project(P, pts[i]);
+      bool valid = q.allFinite();
+      int first = -1;
+      for (int c2 : cand) {
+        if (c2 == c || !valid) continue;
+        const Primitive& P2 = prims[std::size_t(c2)];
+        double side = 0;
+        for (int j : idx)
+          if (seg[std::size_t(j)] == c && std::size_t(j) != i) side += signed_distance(P2, pts[std::size_t(j)]);
+        const double dq = signed_distance(P2, q);
+        if (side * dq < 0 && std::abs(dq) > 0.1 * delta) valid = false;
+      }
+      for (int j : idx)
+        if (seg[std::size_t(j)] == c && std::size_t(j) != i) {
+          first = j;
+          break;
+        }
+      if (valid) best = c, d_best = d, sign_from = first;
+    }
+    if (best < 0 || best == own || sign_from < 0) return;
+    Vec3 nb = normal_at(prims[std::size_t(best)], pts[i]);
+    if (!nb.allFinite()) return;
+    if (nb.dot(nrm[std::size_t(sign_from)]) < 0) nb = -nb;
+    new_seg[i] = best;
+    new_nrm[i] = nb;
+  });
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < m; ++i) changed += new_seg[i] != seg[i];
+  seg.swap(new_seg);
+  nrm.swap(new_nrm);
+  return changed;
+}
+
+// The pull of our extended eq. (3.1): λ_i (x_i − t_i)², t_i the move along n_i that lands on the
+// primitive, corrected by the primitive's local bias. Stage 2 fits each primitive to thousands of
+// points, so where the primitive is the true surface it is far less noisy than any 2δ
+// neighbourhood average (at 1% noise the filtered neighbourhood alone leaves precision at 0.87).
+// Where it only approximates the surface (a plane or cylinder over a gently curved free-form
+// face: the trust test cannot see an approximation error below the noise, yet τ is below the
+// noise), its distance to the patch's points is biased, smoothly along the patch: a weighted
+// linear fit of the residuals of the patch's points within `bias_radius` estimates that bias at
+// the point, and the target is the primitive shifted by it. The bias is soft-thresholded by
+// `bias_threshold` standard errors, so that a true primitive (bias ≈ 0 ± noise/√K) stays exact.
+// Points farther than `primitive_inlier_rms` robust scales from the corrected surface and
+// feature points get no pull.
+std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::vector<int>& seg,
+                                   const std::vector<char>& feature, const std::vector<Vec3>& pts,
+                                   const std::vector<Vec3>& nrm, std::span<const Primitive> prims,
+                                   const PatchTrust& t, double delta, const DenoiseParams& prm,
+                                   std::vector<double>& target, DenoiseResult::Diagnostics& diag) {
+  const std::size_t m = pts.size(), np = prims.size();
+  std::vector<double> pull(m, 0.0);
+  target.assign(m, 0.0);
+  if (prm.primitive_weight <= 0 || np == 0) return pull;
+  const double floor = 1e-4 * delta;
+  std::vector<double> r(m, std::numeric_limits<double>::quiet_NaN());
+  parallel_for(ctx, m, [&](std::size_t i) {
+    if (seg[i] >= 0 && std::size_t(seg[i]) < np && !feature[i]) r[i] = signed_distance(prims[std::size_t(seg[i])], pts[i]);
+  });
+  std::vector<double> bias(m, 0.0), confidence(m, 1.0);
+  const double R = prm.bias_radius * delta, h2 = 2 * 0.25 * R * R;  // Gaussian weights, σ = R / 2
+  parallel_for(ctx, m, [&](std::size_t i) {
+    const int s = seg[i];
+    if (R <= 0 || !std::isfinite(r[i]) || t.trust[std::size_t(s)] <= 0) return;
+    std::vector<int> idx;
+    std::vector<double> d2;
+    tree.radius(pts[i], R, idx, &d2);
+    Vec3 t1 = nrm[i].unitOrthogonal(), t2 = nrm[i].cross(t1);
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    double sw = 0, sw2 = 0, swr = 0;
+    int K = 0;
+    for (std::size_t c = 0; c < idx.size(); ++c) {
+      const std::size_t j = std::size_t(idx[c]);
+      if (seg[j] != s || !std::isfinite(r[j])) continue;
+      const double w = std::exp(-d2[c] / h2);
+      const Vec3 d = pts[j] - pts[i];
+      const Eigen::Vector3d u(1.0, d.dot(t1) / R, d.dot(t2) / R);
+      A += w * u * u.transpose();
+      b += w * r[j] * u;
+      sw += w, sw2 += w * w, swr += w * r[j];
+      ++K;
+    }
+    if (K < 6) return;
+    // Linear in the tangent coordinates, so that a one-sided neighbourhood at a patch border still
+    // estimates the bias at the point; the plain weighted mean when that is ill-conditioned.
+    double a = swr / sw;
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
+    if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-3) a = ldlt.solve(b)[0];
+    const double se = t.noise[std::size_t(s)] * std::sqrt(sw2) / sw;
+    const double shrink = std::max(0.0, std::abs(a) - prm.bias_threshold * se);
+    bias[i] = std::copysign(shrink, a);
+    // A significant bias means the primitive is not the surface here and the shifted target carries
+    // the fit's own noise: weaken the pull, so that eq. (3.1)'s neighbourhood term shares the work.
+    if (shrink > 0) confidence[i] = std::pow(prm.bias_threshold * se / std::abs(a), prm.bias_pull_exponent);
+  });
+  double bias_sum = 0;
   for (std::size_t i = 0; i < m; ++i) {
-    if (!ok[i]) continue;
-    const int s = in.segment[index[i]];
-    if (trust[s] <= 0 || std::abs(sd[i]) > prm.primitive_inlier_rms * rms[s] + floor) continue;
-    pull[i] = prm.primitive_weight * trust[s];
-    target[i] = -sd[i] / delta;
+    const int s = seg[i];
+    if (!std::isfinite(r[i]) || t.trust[std::size_t(s)] <= 0) continue;
+    const double resid = r[i] - bias[i];
+    if (std::abs(resid) > prm.primitive_inlier_rms * t.rms[std::size_t(s)] + floor) continue;
+    // Signed along n_i: flip when n_i points to the primitive's inside.
+    const double flip = normal_at(prims[std::size_t(s)], pts[i]).dot(nrm[i]) < 0 ? -1.0 : 1.0;
+    pull[i] = prm.primitive_weight * t.trust[std::size_t(s)] * confidence[i];
+    target[i] = -resid * flip / delta;
+    bias_sum += std::abs(bias[i]);
     ++diag.pulled;
   }
+  diag.mean_abs_bias = diag.pulled ? bias_sum / double(diag.pulled) : 0.0;
   return pull;
 }
 
@@ -226,27 +403,32 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
 
   // Filtered neighbourhoods (radius r, normals within the angle), as a CSR.
   const KdTree tree(pts);
-  const double cos_max = std::cos(prm.max_normal_angle_deg * std::numbers::pi / 180.0);
-  std::vector<std::vector<int>> lists(m);
-  parallel_for(ctx, m, [&](std::size_t i) {
-    std::vector<int> idx;
-    tree.radius(pts[i], prm.radius * delta, idx);
-    std::sort(idx.begin(), idx.end());  // radius() orders by distance; ties would depend on the tree
-    for (int j : idx)
-      if (std::size_t(j) != i && nrm[i].dot(nrm[j]) >= cos_max) lists[i].push_back(j);
-  });
   detail::DenoiseObjective obj;
-  obj.offsets.assign(m + 1, 0);
-  for (std::size_t i = 0; i < m; ++i) obj.offsets[i + 1] = obj.offsets[i] + int(lists[i].size());
-  obj.nbr.reserve(obj.offsets[m]);
-  for (auto& l : lists) obj.nbr.insert(obj.nbr.end(), l.begin(), l.end());
-  res.diagnostics.mean_neighbours = double(obj.nbr.size()) / double(m);
+  filtered_neighbourhoods(ctx, tree, pts, nrm, prm, delta, obj.offsets, obj.nbr);
   progress.advance();
 
-  // Per-patch fitting quality: ξ_i = ξ · (global mean squared error) / (patch mean squared error).
-  const auto seg_of = [&](std::size_t k) { return in.segment.empty() ? -1 : in.segment[res.index[k]]; };
+  std::vector<int> seg(m, -1);
+  std::vector<char> feature(m, 0);
+  for (std::size_t k = 0; k < m; ++k) {
+    if (!in.segment.empty()) seg[k] = in.segment[res.index[k]];
+    if (!in.is_feature.empty()) feature[k] = in.is_feature[res.index[k]] != 0;
+  }
   int nseg = 0;
-  for (std::size_t k = 0; k < m; ++k) nseg = std::max(nseg, seg_of(k) + 1);
+  for (int s : seg) nseg = std::max(nseg, s + 1);
+  std::vector<double> pull(m, 0.0);
+  obj.target.assign(m, 0.0);
+  if (prm.primitive_weight > 0 && !in.primitives.empty() && !in.segment.empty()) {
+    const auto prims = in.primitives.first(std::min(std::size_t(nseg), in.primitives.size()));
+    const PatchTrust trust = patch_trust(seg, feature, pts, nrm, obj.offsets, obj.nbr, prims, delta, prm);
+    res.diagnostics.mean_fit_ratio = trust.mean_ratio;
+    res.diagnostics.relabelled = relabel_to_closest_primitive(ctx, tree, pts, nrm, seg, feature, prims, trust, delta, prm);
+    if (res.diagnostics.relabelled > 0) filtered_neighbourhoods(ctx, tree, pts, nrm, prm, delta, obj.offsets, obj.nbr);
+    pull = primitive_pull(ctx, tree, seg, feature, pts, nrm, prims, trust, delta, prm, obj.target, res.diagnostics);
+  }
+  res.diagnostics.mean_neighbours = double(obj.nbr.size()) / double(m);
+
+  // Per-patch fitting quality: ξ_i = ξ · (global mean squared error) / (patch mean squared error).
+  const auto seg_of = [&](std::size_t k) { return seg[k]; };
   std::vector<double> mse(nseg, 0.0), count(nseg, 0.0);
   for (int s = 0; s < nseg; ++s) {
     if (s < int(in.segment_rms.size())) mse[s] = in.segment_rms[s] * in.segment_rms[s];
@@ -260,8 +442,6 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
     if (mse[s] > 0) total_err += mse[s] * count[s], total_pts += count[s];
   const double global_mse = total_pts > 0 ? total_err / total_pts : 0.0;
 
-  const std::vector<double> pull = primitive_pull(in, res.index, pts, nrm, obj.offsets, obj.nbr, nseg, delta, prm,
-                                                 obj.target, res.diagnostics);
   const double r_norm = prm.radius;  // r / δ
   obj.p.resize(m);
   obj.n = nrm;
@@ -280,12 +460,13 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
     }
     obj.xi[i] = prm.xi * ratio;
     const double bound = std::max(prm.max_displacement, prm.max_displacement_rms * rms / delta);
-    const bool fixed = !in.is_feature.empty() && in.is_feature[res.index[i]];
+    const bool fixed = feature[i];
     lb[i] = fixed ? 0.0 : -bound;
     ub[i] = fixed ? 0.0 : bound;
     if (!fixed && pull[i] > 0) obj.target[i] = std::clamp(obj.target[i], -bound, bound);
   }
   obj.lambda = pull;
+  res.pull = pull;
   obj.prepare();
 
   // Eq. (3.1) with L-BFGS-B; the best iterate is kept if the line search gives up.

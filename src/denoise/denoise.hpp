@@ -35,6 +35,18 @@ struct DenoiseParams {
                                          // primitives read 1.0-1.4, the local estimate runs low at 1% noise)
   double primitive_inlier_rms = 3.0;     // × patch RMS, default 3: points farther from their primitive are
                                          // not pulled (likely mislabelled)
+  double relabel_radius = 2.0;    // × δ, default 2: a point takes the closest trusted primitive among its own and
+                                  // those of the patches within this radius, when closer and within the
+                                  // inlier distance (the GA's borders are only as sharp as the noise); 0 = off
+  double relabel_min_angle_deg = 30.0;  // degrees, default 30 (stage 3's feature threshold): only across borders
+                                        // whose two primitives' normals differ this much at the point
+  double bias_radius = 6.0;       // × δ, default 6: radius of the weighted linear fit of the residuals of a
+                                  // patch's points around each point, the local bias of a primitive that only
+                                  // approximates the surface; the pull targets the primitive shifted by it; 0 = off
+  double bias_threshold = 2.0;    // standard errors (patch noise / √K_eff), default 2: the bias is shrunk by
+                                  // this much, so that true primitives (bias = noise) stay exact
+  double bias_pull_exponent = 2.0;  // default 2: a significant bias b weakens the pull by the factor
+                                    // (bias_threshold × se / |b|)^this (0 = full pull on the shifted primitive)
   double delta = 0.0;             // length, default 0 = computed: average spacing δ
 
   void visit(ParamVisitor& v);
@@ -57,6 +69,7 @@ struct DenoiseResult {
   std::vector<int> index;       // input index of each kept point
   std::vector<int> removed;     // input indices of the outliers
   std::vector<double> displacement;  // ε_i of each kept point (length)
+  std::vector<double> pull;          // λ_i of each kept point: weight of its pull towards its primitive (0 = none)
 
   struct Diagnostics {
     double delta = 0;
@@ -67,6 +80,8 @@ struct DenoiseResult {
     std::size_t outliers = 0;
     double mean_neighbours = 0;
     std::size_t pulled = 0;            // points with a pull towards their primitive
+    std::size_t relabelled = 0;        // points moved to a neighbouring patch's primitive (relabel_radius)
+    double mean_abs_bias = 0;          // length: mean |local bias| of the pulled points' primitives
     double mean_fit_ratio = 0;         // patch RMS / local noise, averaged over the points of patches
   } diagnostics;
 };
