@@ -126,18 +126,19 @@ int main(int argc, char** argv) {
   }
 
   // Time of stages 3 + 4 (medians of 3 runs).
-  if (sections.find('t') != std::string::npos) fmt::print("\n## Time of stages 3 + 4, {} points, {} threads (median of 3)\n\n| part | features (s) | denoise (s) | total (s) |\n|---|---|---|---|\n",
+  if (sections.find('t') != std::string::npos) fmt::print("\n## Time of stages 3 + 4, {} points, {} threads (median of 3)\n\n| part | features (s) | denoise (s) | total wall (s) | total CPU (s) |\n|---|---|---|---|---|\n",
              n_time, ctx.arena().max_concurrency());
   for (const auto& s : sections.find('t') == std::string::npos ? std::vector<ts::Shape>{}
                                                                 : std::vector<ts::Shape>{ts::box(), ts::cone_on_cylinder()}) {
     const Prepared p = prepare(ctx, s, n_time, 0.005);
-    std::vector<double> tf, td, tt;
+    std::vector<double> tf, td, tt, tc;
     for (int r = 0; r < 3; ++r) {
       const Ours o = run_ours(ctx, p);
       tf.push_back(o.t_features), td.push_back(o.t_denoise), tt.push_back(o.t_features + o.t_denoise);
+      tc.push_back(o.cpu_features + o.cpu_denoise);
     }
-    for (auto* v : {&tf, &td, &tt}) std::sort(v->begin(), v->end());
-    fmt::print("| {} | {:.2f} | {:.2f} | {:.2f} |\n", s.name, tf[1], td[1], tt[1]);
+    for (auto* v : {&tf, &td, &tt, &tc}) std::sort(v->begin(), v->end());
+    fmt::print("| {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", s.name, tf[1], td[1], tt[1], tc[1]);
   }
   return 0;
 }

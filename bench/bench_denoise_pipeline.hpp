@@ -8,6 +8,7 @@
 #include "features/features.hpp"
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -43,13 +44,16 @@ struct Ours {
   std::vector<Vec3> points, normals;  // denoised input points only (feature points left out)
   std::vector<int> index;             // their input indices
   double t_features = 0, t_denoise = 0;
+  double cpu_features = 0, cpu_denoise = 0;  // process CPU seconds (user + sys of all threads, std::clock)
 };
 
 inline Ours run_ours(Context& ctx, const Prepared& p, const DenoiseParams& dp = {}, const FeatureParams& fp = {}) {
   Ours o;
   auto t0 = std::chrono::steady_clock::now();
+  std::clock_t c0 = std::clock();
   o.features = detect_features(ctx, {p.data.points, p.normals, p.data.segment, p.prims, p.rms, p.edges}, fp);
   o.t_features = seconds_since(t0);
+  o.cpu_features = double(std::clock() - c0) / CLOCKS_PER_SEC;
   std::vector<Vec3> pts = p.data.points, nrm = p.normals;
   std::vector<int> seg = p.data.segment, flag(pts.size(), 0);
   for (std::size_t i = 0; i < o.features.size(); ++i) {
@@ -59,8 +63,10 @@ inline Ours run_ours(Context& ctx, const Prepared& p, const DenoiseParams& dp = 
     flag.push_back(1);
   }
   t0 = std::chrono::steady_clock::now();
+  c0 = std::clock();
   o.denoised = denoise(ctx, {pts, nrm, seg, p.rms, {}, flag, p.prims}, dp);
   o.t_denoise = seconds_since(t0);
+  o.cpu_denoise = double(std::clock() - c0) / CLOCKS_PER_SEC;
   for (std::size_t k = 0; k < o.denoised.index.size(); ++k)
     if (std::size_t(o.denoised.index[k]) < p.data.points.size()) {
       o.points.push_back(o.denoised.points[k]);

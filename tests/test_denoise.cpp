@@ -195,9 +195,9 @@ TEST(Denoise, PointsLabelledAcrossASharpEdgeTakeTheRightPrimitive) {
     nrm.push_back(v.dot(s.faces[std::size_t(d.segment[i])].prim.axis) < 0 ? Vec3(-v) : v);
   }
   const DenoiseInput in{d.points, nrm, d.segment, rms, {}, {}, prims};
-  DenoiseParams keep;
-  keep.relabel_radius = 0;
-  const DenoiseResult on = denoise(ctx, in), off = denoise(ctx, in, keep);
+  DenoiseParams relabel;  // off by default (the pipeline's projection relabels too)
+  relabel.relabel_radius = 2;
+  const DenoiseResult on = denoise(ctx, in, relabel), off = denoise(ctx, in);
   const ts::SurfaceDistance dist(s);
   const auto wrong_precision = [&](const DenoiseResult& r) {
     std::size_t ok = 0, n = 0;
@@ -235,10 +235,10 @@ TEST(Denoise, BiasOfAPrimitiveThatApproximatesTheSurfaceIsCorrected) {
   }
   const std::vector<Primitive> plane{Primitive{PrimitiveType::plane, Vec3::Zero(), Vec3::UnitZ(), 0, 0}};
   const std::vector<double> rms{std::sqrt(sq / 8000)};
-  DenoiseParams plain;
-  plain.bias_radius = 0;
-  const DenoiseResult r = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane});
-  const DenoiseResult q = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane}, plain);
+  DenoiseParams corrected;  // off by default
+  corrected.bias_radius = 6;
+  const DenoiseResult r = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane}, corrected);
+  const DenoiseResult q = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane});
   EXPECT_GT(r.diagnostics.pulled, 7000u);
   EXPECT_GT(r.diagnostics.mean_abs_bias, 0.001);
   const auto mean_error = [&](const DenoiseResult& res) {

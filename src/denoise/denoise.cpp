@@ -211,11 +211,12 @@ PatchTrust patch_trust(const std::vector<int>& seg, const std::vector<char>& fea
 
 // The GA can only place a border between two faces within the noise, and leaves some points
 // unassigned there: such a point, pulled onto its own primitive, lands on that primitive's
-// extension past the edge, off the part (on box at 0.5% noise these were 70% of the points left
-// farther than τ = 0.005). Each point (unassigned ones too) takes the closest trusted primitive
-// among its own and those of the patches within `relabel_radius`, when that one is closer than its
-// own and within the inlier distance; its normal becomes that primitive's, signed like the
-// nearest point of that patch. Decisions read the input labels only: order-independent.
+// extension past the edge, off the part (on box at 0.5% noise, 50k points, these were 70% of the
+// points left farther than τ = 0.005). Each point (unassigned ones too) may take the primitive of
+// a trusted patch within `relabel_radius` that meets its own at a sharp angle: the closest
+// primitive whose projection lies on the part (see the loop), within the inlier distance. Its
+// normal becomes that primitive's, signed like the nearest point of that patch. Decisions read
+// the input labels only: order-independent.
 std::size_t relabel_to_closest_primitive(Context& ctx, const KdTree& tree, const std::vector<Vec3>& pts,
                                          std::vector<Vec3>& nrm, std::vector<int>& seg,
                                          const std::vector<char>& feature, std::span<const Primitive> prims,
@@ -304,7 +305,8 @@ std::size_t relabel_to_closest_primitive(Context& ctx, const KdTree& tree, const
 // Points farther than `primitive_inlier_rms` robust scales from the corrected surface and
 // feature points get no pull.
 std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::vector<int>& seg,
-                                   const std::vector<char>& feature, const std::vector<Vec3>& pts,
+                                   const std::vector<char>& feature, const std::vector<int>& offsets,
+                                   const std::vector<Vec3>& pts,
                                    const std::vector<Vec3>& nrm, std::span<const Primitive> prims,
                                    const PatchTrust& t, double delta, const DenoiseParams& prm,
                                    std::vector<double>& target, DenoiseResult::Diagnostics& diag) {
@@ -314,8 +316,10 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
   if (prm.primitive_weight <= 0 || np == 0) return pull;
   const double floor = 1e-4 * delta;
   std::vector<double> r(m, std::numeric_limits<double>::quiet_NaN());
+  // Points with fewer than 3 filtered neighbours are not pulled (their local noise is unknown).
   parallel_for(ctx, m, [&](std::size_t i) {
-    if (seg[i] >= 0 && std::size_t(seg[i]) < np && !feature[i]) r[i] = signed_distance(prims[std::size_t(seg[i])], pts[i]);
+    if (seg[i] >= 0 && std::size_t(seg[i]) < np && !feature[i] && offsets[i + 1] - offsets[i] >= 3)
+      r[i] = signed_distance(prims[std::size_t(seg[i])], pts[i]);
   });
   std::vector<double> bias(m, 0.0), confidence(m, 1.0);
   const double R = prm.bias_radius * delta, h2 = 2 * 0.25 * R * R;  // Gaussian weights, σ = R / 2
@@ -326,7 +330,7 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
     std::vector<double> d2;
     tree.radius(pts[i], R, idx, &d2);
     Vec3 t1 = nrm[i].unitOrthogonal(), t2 = nrm[i].cross(t1);
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero(), B = Eigen::Matrix3d::Zero();
     Eigen::Vector3d b = Eigen::Vector3d::Zero();
     double sw = 0, sw2 = 0, swr = 0;
     int K = 0;
@@ -337,6 +341,7 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
       const Vec3 d = pts[j] - pts[i];
       const Eigen::Vector3d u(1.0, d.dot(t1) / R, d.dot(t2) / R);
       A += w * u * u.transpose();
+      B += w * w * u * u.transpose();
       b += w * r[j] * u;
       sw += w, sw2 += w * w, swr += w * r[j];
       ++K;
@@ -344,10 +349,17 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
     if (K < 6) return;
     // Linear in the tangent coordinates, so that a one-sided neighbourhood at a patch border still
     // estimates the bias at the point; the plain weighted mean when that is ill-conditioned.
-    double a = swr / sw;
+    // Its standard error is the weighted least squares one, σ √((A⁻¹ B A⁻¹)₀₀): at a border the
+    // extrapolated intercept is several times noisier than a mean. σ is the patch's robust fit
+    // scale (the local noise estimate runs ~30% low at 1% noise, which made pure noise look like bias).
+    const double sigma = t.rms[std::size_t(s)];
+    double a = swr / sw, se = sigma * std::sqrt(sw2) / sw;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
-    if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-3) a = ldlt.solve(b)[0];
-    const double se = t.noise[std::size_t(s)] * std::sqrt(sw2) / sw;
+    if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-3) {
+      a = ldlt.solve(b)[0];
+      const Eigen::Matrix3d Ainv = ldlt.solve(Eigen::Matrix3d::Identity());
+      se = sigma * std::sqrt(std::max(0.0, (Ainv * B * Ainv)(0, 0)));
+    }
     const double shrink = std::max(0.0, std::abs(a) - prm.bias_threshold * se);
     bias[i] = std::copysign(shrink, a);
     // A significant bias means the primitive is not the surface here and the shifted target carries
@@ -423,7 +435,8 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
     res.diagnostics.mean_fit_ratio = trust.mean_ratio;
     res.diagnostics.relabelled = relabel_to_closest_primitive(ctx, tree, pts, nrm, seg, feature, prims, trust, delta, prm);
     if (res.diagnostics.relabelled > 0) filtered_neighbourhoods(ctx, tree, pts, nrm, prm, delta, obj.offsets, obj.nbr);
-    pull = primitive_pull(ctx, tree, seg, feature, pts, nrm, prims, trust, delta, prm, obj.target, res.diagnostics);
+    pull = primitive_pull(ctx, tree, seg, feature, obj.offsets, pts, nrm, prims, trust, delta, prm, obj.target,
+                          res.diagnostics);
   }
   res.diagnostics.mean_neighbours = double(obj.nbr.size()) / double(m);
 

@@ -35,12 +35,15 @@ struct DenoiseParams {
                                          // primitives read 1.0-1.4, the local estimate runs low at 1% noise)
   double primitive_inlier_rms = 3.0;     // × patch RMS, default 3: points farther from their primitive are
                                          // not pulled (likely mislabelled)
-  double relabel_radius = 2.0;    // × δ, default 2: a point takes the closest trusted primitive among its own and
-                                  // those of the patches within this radius, when closer and within the
-                                  // inlier distance (the GA's borders are only as sharp as the noise); 0 = off
+  double relabel_radius = 0.0;    // × δ, default 0 = off (2 recommended for `primrecon denoise`): a point may take
+                                  // the primitive of a trusted patch within this radius across a sharp border,
+                                  // the closest whose projection lies on the part (the GA's borders are only as
+                                  // sharp as the noise). Off by default: the pipeline's projection already does
+                                  // this, and on freeform the mesh lost 0.002 F1 with both
+                                  // (docs/method.md, stage 4)
   double relabel_min_angle_deg = 30.0;  // degrees, default 30 (stage 3's feature threshold): only across borders
                                         // whose two primitives' normals differ this much at the point
-  double bias_radius = 6.0;       // × δ, default 6: radius of the weighted linear fit of the residuals of a
+  double bias_radius = 0.0;       // × δ, default 0 = off (6 recommended up to 0.5% noise): radius of the weighted linear fit of the residuals of a
                                   // patch's points around each point, the local bias of a primitive that only
                                   // approximates the surface; the pull targets the primitive shifted by it; 0 = off
   double bias_threshold = 2.0;    // standard errors (patch noise / √K_eff), default 2: the bias is shrunk by
