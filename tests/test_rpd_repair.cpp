@@ -42,7 +42,7 @@ TEST(RpdRepair, ClosedMeshIsLeftAlone) {
   const auto faces = m.faces;
   Context ctx;
   RepairCounts c;
-  repair_dual(ctx, m.faces, m.vertices, 32, c);
+  repair_dual(ctx, m.faces, m.vertices, {}, c);
   EXPECT_EQ(m.faces, faces);
   EXPECT_EQ(c.holes_filled + c.nonmanifold_removed + c.orientation_flips + c.nonmanifold_vertex_removed, 0u);
 }
@@ -59,7 +59,7 @@ TEST(RpdRepair, HolesAreFilledFlippedFacesReorientedExtraFacesRemoved) {
   m.faces.push_back(fin);
   Context ctx;
   RepairCounts c;
-  repair_dual(ctx, m.faces, m.vertices, 32, c);
+  repair_dual(ctx, m.faces, m.vertices, {}, c);
   const MeshTopology t = mesh_topology(m);
   EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges << " " << t.non_manifold_edges << " "
                                    << t.non_manifold_vertices << " " << t.inconsistent_edges;
@@ -81,10 +81,75 @@ TEST(RpdRepair, LargeHolesAreLeftAndCounted) {
   m.faces.erase(m.faces.begin(), m.faces.begin() + 12);  // 12-edge hole
   Context ctx;
   RepairCounts c;
-  repair_dual(ctx, m.faces, m.vertices, 8, c);
+  repair_dual(ctx, m.faces, m.vertices, {8, 16, 3}, c);
   EXPECT_EQ(c.holes_filled, 0u);
   EXPECT_EQ(c.holes_left, 1u);
   EXPECT_EQ(mesh_topology(m).boundary_edges, 12u);
+}
+
+// hex_nut at 50k points, 0.5% noise: the other repairs left one face on three feature points
+// apart from the surface, the hole filler closed it with its reverse (a pillow: a duplicate face and
+// a second component). Small pieces are now removed instead, and counted.
+TEST(RpdRepair, ASmallLoosePieceIsRemovedNotClosedIntoAPillow) {
+  TriangleMesh m = uv_sphere(8, 12);
+  const std::size_t sphere_faces = m.faces.size();
+  const int a = int(m.vertices.size());
+  m.vertices.push_back({2.0, 0.0, 0.0});
+  m.vertices.push_back({2.1, 0.0, 0.0});
+  m.vertices.push_back({2.0, 0.1, 0.0});
+  m.faces.push_back({a, a + 1, a + 2});
+  Context ctx;
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, {}, c);
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold());
+  EXPECT_EQ(t.components, 1u);
+  EXPECT_EQ(c.small_component_faces_removed, 1u);
+  EXPECT_EQ(c.holes_filled, 0u);
+  EXPECT_EQ(m.faces.size(), sphere_faces);
+
+  // With the removal off, the old behaviour: closed into a pillow, which is not a valid mesh.
+  TriangleMesh p = uv_sphere(8, 12);
+  p.vertices = m.vertices;
+  p.faces.push_back({a, a + 1, a + 2});
+  RepairCounts keep;
+  repair_dual(ctx, p.faces, p.vertices, {32, 0, 3}, keep);
+  EXPECT_EQ(mesh_topology(p).duplicate_faces, 1u);
+  EXPECT_EQ(mesh_topology(p).components, 2u);
+}
+
+// A hole whose rim is half turned the wrong way: the north cap is missing, and a strip of the
+// band below it is reversed, wide enough that the neighbour-majority re-orientation keeps it. The
+// hole's boundary then cannot be traced into one oriented loop; without regrowing it stays open.
+// Regrowing removes the band (one ring round the hole's vertices) and clips the ring below.
+TEST(RpdRepair, AHoleWithAReversedRimIsClosedByRegrowing) {
+  auto broken = [] {
+    TriangleMesh m = uv_sphere(8, 12);
+    m.faces.erase(m.faces.begin(), m.faces.begin() + 12);  // the cap: a 12-edge hole
+    for (int s = 0; s < 6; ++s)
+      for (int k : {2 * s, 2 * s + 1}) std::swap(m.faces[std::size_t(k)][1], m.faces[std::size_t(k)][2]);
+    return m;
+  };
+  Context ctx;
+  TriangleMesh off = broken();
+  RepairCounts c0;
+  repair_dual(ctx, off.faces, off.vertices, {32, 16, 0}, c0);
+  EXPECT_GE(c0.holes_left, 1u);
+  EXPECT_FALSE(mesh_topology(off).closed_manifold());
+
+  TriangleMesh m = broken();
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, {}, c);
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges << " " << t.inconsistent_edges;
+  EXPECT_EQ(c.holes_left, 0u);
+  EXPECT_EQ(c.holes_regrown, 1u);
+  EXPECT_EQ(c.hole_faces_removed, 24u);   // the whole band under the cap
+  EXPECT_EQ(c.hole_triangles_added, 10u);  // the 12-gon of the next ring
+  double vol = 0;
+  for (const Triangle& f : m.faces)
+    vol += m.vertices[std::size_t(f[0])].dot(m.vertices[std::size_t(f[1])].cross(m.vertices[std::size_t(f[2])]));
+  EXPECT_GT(vol, 0.0);
 }
 
 // Sparse random seeds on a cube's 12 triangles: the restricted Delaunay triangulation near the

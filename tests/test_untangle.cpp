@@ -3,6 +3,7 @@
 #include "eval/mesh_validity.hpp"
 #include "eval_test_meshes.hpp"
 #include "pipeline/untangle.hpp"
+#include "core/mesh_topology.hpp"
 
 #include <gtest/gtest.h>
 
@@ -71,10 +72,57 @@ TEST(Untangle, LeavesACleanMeshAndADisabledStepAlone) {
   TriangleMesh p = pierced_sphere();
   UntangleParams off;
   off.max_rounds = 0;
+  off.retriangulate_rings = 0;
   const UntangleResult q = untangle_self_intersections(ctx, p, {}, off);
   EXPECT_GT(q.pairs_after, 0u);
   EXPECT_EQ(p.vertices, pierced_sphere().vertices);
   UntangleParams bad;
   bad.step = 1.5;
   EXPECT_THROW(untangle_self_intersections(ctx, p, {}, bad), UsageError);
+}
+
+namespace {
+
+double signed_volume(const TriangleMesh& m) {
+  double v = 0;
+  for (const Triangle& t : m.faces)
+    v += m.vertices[std::size_t(t[0])].dot(m.vertices[std::size_t(t[1])].cross(m.vertices[std::size_t(t[2])])) / 6;
+  return v;
+}
+
+}  // namespace
+
+// A vertex slid along the sphere past its neighbour folds its fan over the neighbour's faces.
+// With smoothing off, the fallback must cut the fold out and triangulate it again: no crossing
+// left, still a closed outward 2-manifold, only a few faces and the folded vertex changed.
+TEST(Untangle, RetriangulatesAFoldSmoothingIsNotAllowedToTouch) {
+  Context ctx;
+  TriangleMesh m = test::icosphere(3);
+  const int v = 0;
+  int u = -1;
+  for (const Triangle& t : m.faces)
+    if (t[0] == v) u = t[1];
+  ASSERT_GE(u, 0);
+  m.vertices[std::size_t(v)] += 1.6 * (m.vertices[std::size_t(u)] - m.vertices[std::size_t(v)]);
+  const std::size_t faces_before = m.faces.size();
+  UntangleParams only_cut;
+  only_cut.max_rounds = 0;
+  const UntangleResult r = untangle_self_intersections(ctx, m, {}, only_cut);
+  EXPECT_GT(r.pairs_before, 0u);
+  EXPECT_EQ(r.pairs_after_smoothing, r.pairs_before);
+  EXPECT_EQ(r.pairs_after, 0u);
+  EXPECT_EQ(self_intersections(ctx, m).pairs, 0u);
+  EXPECT_GE(r.retriangulated.regions, 1u);
+  EXPECT_EQ(r.retriangulated.pairs_failed, 0u);
+  EXPECT_GE(r.retriangulated.vertices_dropped, 1u);
+  EXPECT_LE(r.retriangulated.faces_removed, 40u);  // local: the sphere has 1280 faces
+  EXPECT_EQ(r.retriangulated.faces_removed - r.retriangulated.faces_added, 2 * r.retriangulated.vertices_dropped);
+  const std::size_t dropped = drop_unused_vertices(m);
+  EXPECT_EQ(dropped, r.retriangulated.vertices_dropped);
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold());
+  EXPECT_EQ(t.isolated_vertices, 0u);
+  EXPECT_EQ(m.faces.size(), faces_before - 2 * dropped);
+  EXPECT_EQ(count_zero_area_faces(m), 0u);
+  EXPECT_GT(signed_volume(m), 0.9 * signed_volume(test::icosphere(3)));
 }

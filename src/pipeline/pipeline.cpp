@@ -5,10 +5,14 @@
 #include "core/memory.hpp"
 #include "core/normalize.hpp"
 #include "eval/mesh_validity.hpp"
+#include "pipeline/retriangulate.hpp"
 #include "spatial/kdtree.hpp"
 #include "spatial/spatial_order.hpp"
 
 #include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
 
 namespace primrecon {
 
@@ -57,8 +61,35 @@ nlohmann::json rpd_json(const RpdDiagnostics& d) {
           {"holes_filled", d.holes_filled},
           {"hole_triangles_added", d.hole_triangles_added},
           {"holes_left", d.holes_left},
+          {"holes_too_large", d.holes_too_large},
+          {"holes_regrown", d.holes_regrown},
+          {"hole_faces_removed", d.hole_faces_removed},
+          {"isolated_inserted", d.isolated_inserted},
+          {"small_component_faces_removed", d.small_component_faces_removed},
           {"orientation_flips", d.orientation_flips},
           {"isolated_seeds", d.isolated_seeds}};
+}
+
+// Topology, zero-area faces and orientation of the mesh as written; the self-intersections were
+// just counted by the untangling.
+MeshValidity final_validity(const TriangleMesh& mesh, std::size_t self_intersecting_pairs) {
+  MeshValidity v;
+  v.faces = mesh.faces.size();
+  v.vertices = mesh.vertices.size();
+  v.topology = mesh_topology(mesh);
+  v.zero_area_faces = count_zero_area_faces(mesh);
+  v.self_intersections.pairs = self_intersecting_pairs;
+  for (const Triangle& t : mesh.faces)
+    v.signed_volume += mesh.vertices[std::size_t(t[0])].dot(mesh.vertices[std::size_t(t[1])].cross(mesh.vertices[std::size_t(t[2])])) / 6.0;
+  v.closed_manifold = v.topology.closed_manifold();
+  return v;
+}
+
+// A closed mesh whose volume comes out negative winds inwards as a whole (every repair orients
+// faces consistently, so it is all or nothing): reversing every face makes it outward.
+std::size_t reverse_faces(TriangleMesh& mesh) {
+  for (Triangle& t : mesh.faces) std::swap(t[1], t[2]);
+  return mesh.faces.size();
 }
 
 }  // namespace
@@ -202,8 +233,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   ReconstructionResult rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
   out.times.t5 = seconds_since(t0);
   out.peak_memory_mb.t5 = peak_resident_memory_mb();
-  out.diagnostics["t5"] = {{"mesh", topology_json(rec.topology)},
-                           {"unused_points", rec.unused_points},
+  out.diagnostics["t5"] = {{"unused_points", rec.unused_points},
                            {"rpd", rpd_json(rec.rpd)},
                            {"poisson_depth", rec.poisson_depth},
                            {"surface_retries", rec.surface_retries},
@@ -213,8 +243,6 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"edge_flips", {{"flips", rec.flips.flips}, {"needle_flips", rec.flips.needle_flips}, {"fold_flips", rec.flips.fold_flips}, {"passes", rec.flips.passes},
                                            {"dihedral_removed_rad", rec.flips.gain}}},
                            {"seconds_flips", rec.seconds_flips}};
-  if (!rec.topology.closed_manifold())
-    out.warnings.push_back("stage 5: the mesh is not a closed 2-manifold (see report: t5.mesh)");
 
   // Back to the input frame.
   invert(frame, points);
@@ -229,16 +257,39 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
     for (std::size_t v = 0; v < on_feature.size(); ++v)
       on_feature[v] = char(out.points.labels.at("is_feature")[std::size_t(it->second[v])] != 0);
   const UntangleResult crossings = untangle_self_intersections(ctx, out.mesh, on_feature, params.untangle);
-  const std::size_t zero_area = count_zero_area_faces(out.mesh);
+  const std::size_t dropped = drop_unused_vertices(out.mesh);
+  const MeshValidity valid = final_validity(out.mesh, crossings.pairs_after);
+  const std::size_t reversed = valid.closed_manifold && valid.signed_volume < 0 ? reverse_faces(out.mesh) : 0;
+  out.diagnostics["t5"]["mesh"] = topology_json(valid.topology);  // as written, after the retriangulation
   out.diagnostics["t5"]["self_intersecting_pairs"] = crossings.pairs_after;
   out.diagnostics["t5"]["untangle"] = {{"pairs_before", crossings.pairs_before},
                                        {"rounds", crossings.rounds},
-                                       {"vertices_moved", crossings.vertices_moved}};
-  out.diagnostics["t5"]["zero_area_faces"] = zero_area;
+                                       {"vertices_moved", crossings.vertices_moved},
+                                       {"pairs_after_smoothing", crossings.pairs_after_smoothing},
+                                       {"regions_retriangulated", crossings.retriangulated.regions},
+                                       {"faces_removed", crossings.retriangulated.faces_removed},
+                                       {"faces_added", crossings.retriangulated.faces_added},
+                                       {"vertices_dropped", dropped},
+                                       {"pairs_not_retriangulated", crossings.retriangulated.pairs_failed}};
+  out.diagnostics["t5"]["zero_area_faces"] = valid.zero_area_faces;
+  out.diagnostics["t5"]["validity"] = {{"closed_manifold", valid.closed_manifold},
+                                       {"self_intersecting_pairs", crossings.pairs_after},
+                                       {"zero_area_faces", valid.zero_area_faces},
+                                       {"signed_volume", std::abs(valid.signed_volume)},  // input units; > 0: outward
+                                       {"faces_reversed_to_outward", reversed},
+                                       {"valid", valid.closed_manifold && crossings.pairs_after == 0 && valid.zero_area_faces == 0}};
   out.diagnostics["t5"]["seconds_validity"] = seconds_since(t0);
+  if (!valid.closed_manifold)
+    out.warnings.push_back(fmt::format("stage 5: the mesh is not a closed 2-manifold: {} boundary edges, {} non-manifold edges, "
+                                       "{} non-manifold vertices, {} inconsistently oriented edges, {} duplicate faces "
+                                       "(report: t5.mesh, t5.rpd.holes_left)",
+                                       valid.topology.boundary_edges, valid.topology.non_manifold_edges,
+                                       valid.topology.non_manifold_vertices, valid.topology.inconsistent_edges,
+                                       valid.topology.duplicate_faces));
   if (crossings.pairs_after > 0)
     out.warnings.push_back("stage 5: " + std::to_string(crossings.pairs_after) + " pairs of mesh faces intersect");
-  if (zero_area > 0) out.warnings.push_back("stage 5: " + std::to_string(zero_area) + " mesh faces have zero area");
+  if (valid.zero_area_faces > 0)
+    out.warnings.push_back("stage 5: " + std::to_string(valid.zero_area_faces) + " mesh faces have zero area");
   out.feature_curves = std::move(feats.curves);
   invert(frame, out.feature_curves);
   for (const Primitive& p : seg.primitives) out.primitives.push_back(inverse_transform(p, frame.center, frame.scale));

@@ -55,6 +55,13 @@ std::string pipeline_summary(const PipelineResult& r, const std::string& mesh_pa
   s += fmt::format("mesh:        {} ({} vertices, {} faces{})\n", mesh_path, r.mesh.vertices.size(), r.mesh.faces.size(),
                    mesh.is_object() ? (mesh["closed_manifold"].get<bool>() ? ", closed 2-manifold" : ", NOT closed/manifold")
                                     : "");
+  if (r.diagnostics.contains("t5") && r.diagnostics["t5"].contains("validity")) {
+    const auto& v = r.diagnostics["t5"]["validity"];
+    const auto& rpd = r.diagnostics["t5"]["rpd"];
+    s += fmt::format("validity:    {} (holes left {}, self-intersecting face pairs {}, zero-area faces {})\n",
+                     v["valid"].get<bool>() ? "valid" : "NOT VALID", rpd["holes_left"].get<std::size_t>(),
+                     v["self_intersecting_pairs"].get<std::size_t>(), v["zero_area_faces"].get<std::size_t>());
+  }
   s += fmt::format("primitives:  {} ({} planes, {} spheres, {} cylinders, {} cones)\n", c["primitives"].get<std::size_t>(),
                    c["planes"].get<std::size_t>(), c["spheres"].get<std::size_t>(), c["cylinders"].get<std::size_t>(),
                    c["cones"].get<std::size_t>());

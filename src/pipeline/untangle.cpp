@@ -25,11 +25,17 @@ FacePairs recheck(Context& ctx, const TriangleMesh& mesh, const std::vector<char
   return out;
 }
 
+void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const UntangleParams& params,
+            const FacePairs& initial, UntangleResult& res);
+
 }  // namespace
 
 void validate(const UntangleParams& params) {
   if (!(params.step > 0 && params.step <= 1))
     throw UsageError("untangle: step must be in (0, 1], got " + std::to_string(params.step));
+  if (params.max_rounds < 0) throw UsageError("untangle: max_rounds must be >= 0, got " + std::to_string(params.max_rounds));
+  if (params.retriangulate_rings < 0)
+    throw UsageError("untangle: retriangulate_rings must be >= 0, got " + std::to_string(params.retriangulate_rings));
 }
 
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
@@ -37,8 +43,22 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
   validate(params);
   UntangleResult res;
   const FacePairs initial = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
-  res.pairs_before = res.pairs_after = initial.size();
-  if (initial.empty() || params.max_rounds <= 0) return res;
+  res.pairs_before = res.pairs_after = res.pairs_after_smoothing = initial.size();
+  if (initial.empty()) return res;
+  if (params.max_rounds > 0) smooth(ctx, mesh, fixed, params, initial, res);
+  res.pairs_after_smoothing = res.pairs_after;
+  if (res.pairs_after == 0 || params.retriangulate_rings <= 0) return res;
+  const FacePairs left = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
+  res.retriangulated = retriangulate_crossings(ctx, mesh, left, params.retriangulate_rings);
+  if (res.retriangulated.regions > 0) res.pairs_after = self_intersections(ctx, mesh, 0).pairs;
+  return res;
+}
+
+namespace {
+
+// Rounds of Jacobi smoothing of the intersecting faces' vertices; keeps the best positions.
+void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const UntangleParams& params,
+            const FacePairs& initial, UntangleResult& res) {
   const PointGraph ring = graph_from_mesh(mesh);
   const std::size_t nv = mesh.vertices.size();
   const std::vector<Vec3> original = mesh.vertices;
@@ -78,7 +98,8 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
   }
   mesh.vertices = std::move(best);
   for (std::size_t v = 0; v < nv; ++v) res.vertices_moved += mesh.vertices[v] != original[v];
-  return res;
 }
+
+}  // namespace
 
 }  // namespace primrecon

@@ -9,6 +9,7 @@
 #include "core/context.hpp"
 #include "core/params.hpp"
 #include "core/types.hpp"
+#include "pipeline/retriangulate.hpp"
 
 #include <vector>
 
@@ -19,10 +20,14 @@ struct UntangleParams {
   int max_rounds = 8;
   // Each round moves a vertex this fraction of the way to its 1-ring mean (default 0.5; in (0, 1]).
   double step = 0.5;
+  // Then the pairs still intersecting are cut out with up to this many rings of faces round them
+  // and triangulated again, flat (retriangulate.hpp; default 3 rings; 0 = off).
+  int retriangulate_rings = 3;
 
   void visit(ParamVisitor& v) {
     v.field("max_rounds", max_rounds, "rounds of smoothing the vertices of self-intersecting faces (0 = off)");
     v.field("step", step, "fraction of the way to the 1-ring mean a vertex moves per round");
+    v.field("retriangulate_rings", retriangulate_rings, "rings of faces cut out round a pair smoothing leaves, triangulated again (0 = off)");
   }
 };
 
@@ -33,12 +38,15 @@ struct UntangleResult {
   std::size_t pairs_before = 0, pairs_after = 0;  // intersecting face pairs
   std::size_t vertices_moved = 0;
   int rounds = 0;
+  std::size_t pairs_after_smoothing = 0;
+  RetriangulateResult retriangulated;  // the fallback after smoothing
 };
 
 // Smooths the vertices of self-intersecting faces, non-`fixed` ones first; the fixed ones (feature
 // points, on their curves) and the 1-ring join in when a round makes no progress. Keeps the
-// positions with the fewest intersecting pairs, so it never makes the count worse. Connectivity is
-// unchanged.
+// positions with the fewest intersecting pairs, so it never makes the count worse. Then the pairs
+// left are retriangulated (retriangulate_crossings): that changes the connectivity locally and
+// leaves the discs' inner vertices in no face (the caller drops them: drop_unused_vertices).
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
                                            const UntangleParams& params);
 

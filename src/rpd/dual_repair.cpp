@@ -146,6 +146,37 @@ std::size_t split_nonmanifold_vertices(const std::vector<Triangle>& faces, std::
   return removed;
 }
 
+// Removes the face-connected components (through shared edges) of fewer than `min_faces` faces.
+// No closed surface of a part is that small at the sampling's resolution; such a piece is a
+// sliver of a cell left over by the other repairs (hex_nut, 50k points, 0.5% noise: one face on
+// three collinear feature points, which the hole filler then closed with its reverse, a pillow).
+// Their seeds are inserted into the main surface afterwards, like every isolated seed.
+std::size_t remove_small_components(const std::vector<EdgeRec>& recs, std::vector<char>& alive, int min_faces) {
+  if (min_faces <= 1) return 0;
+  std::vector<int> root(alive.size());
+  std::iota(root.begin(), root.end(), 0);
+  auto find = [&](int x) {
+    while (root[std::size_t(x)] != x) x = root[std::size_t(x)] = root[std::size_t(root[std::size_t(x)])];
+    return x;
+  };
+  for_each_edge(recs, [&](std::size_t b, std::size_t e) {
+    for (std::size_t r = b + 1; r < e; ++r) {
+      const int x = find(recs[b].face), y = find(recs[r].face);
+      if (x != y) root[std::size_t(std::max(x, y))] = std::min(x, y);
+    }
+  });
+  std::vector<int> size(alive.size(), 0);
+  for (std::size_t f = 0; f < alive.size(); ++f)
+    if (alive[f]) ++size[std::size_t(find(int(f)))];
+  std::size_t removed = 0;
+  for (std::size_t f = 0; f < alive.size(); ++f)
+    if (alive[f] && size[std::size_t(find(int(f)))] < min_faces) {
+      alive[f] = 0;
+      ++removed;
+    }
+  return removed;
+}
+
 // Re-orients the faces that disagree with most of their neighbours.
 std::size_t orient(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, const std::vector<char>& alive) {
   std::vector<std::array<int, 3>> nbr(faces.size(), {-1, -1, -1});
@@ -205,10 +236,150 @@ std::size_t orient(const std::vector<EdgeRec>& recs, std::vector<Triangle>& face
   return flips;
 }
 
+// Ear clipping of a closed loop (shortest new diagonal first), never creating an edge for which
+// `exists` is true. Empty when it gets stuck (every diagonal exists, or the loop pinches).
+template <class Exists>
+std::vector<Triangle> clip_ears(std::vector<int> loop, const std::vector<Vec3>& p, Exists&& exists) {
+  std::vector<Triangle> added;
+  std::unordered_set<std::uint64_t> diagonals;
+  while (loop.size() > 3) {
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t best_t = loop.size();
+    for (std::size_t t = 0; t < loop.size(); ++t) {
+      const int a = loop[(t + loop.size() - 1) % loop.size()], c = loop[(t + 1) % loop.size()];
+      if (a == c || exists(edge_key(a, c)) || diagonals.count(edge_key(a, c))) continue;
+      const double len = (p[std::size_t(a)] - p[std::size_t(c)]).squaredNorm();
+      if (len < best) {
+        best = len;
+        best_t = t;
+      }
+    }
+    if (best_t == loop.size()) return {};
+    const std::size_t n = loop.size();
+    const int a = loop[(best_t + n - 1) % n], b = loop[best_t], c = loop[(best_t + 1) % n];
+    added.push_back({a, b, c});
+    diagonals.insert(edge_key(a, c));
+    loop.erase(loop.begin() + std::ptrdiff_t(best_t));
+  }
+  if (loop.size() != 3 || loop[0] == loop[1] || loop[1] == loop[2] || loop[2] == loop[0]) return {};
+  added.push_back({loop[0], loop[1], loop[2]});
+  return added;
+}
+
+// The faces, alive flags and edge use counts of one fill_holes call, kept up to date as holes are
+// filled and regrown. The vertex-to-face incidence is only built when a hole needs regrowing.
+struct HoleMesh {
+  std::vector<Triangle>& faces;
+  std::vector<char>& alive;
+  std::unordered_map<std::uint64_t, int> uses;  // alive faces on each edge
+  std::vector<std::vector<int>> vf;             // vertex -> faces (dead ones included; check alive)
+
+  void add(const Triangle& t) {
+    faces.push_back(t);
+    alive.push_back(1);
+    for (int e = 0; e < 3; ++e) ++uses[edge_key(t[e], t[(e + 1) % 3])];
+    if (!vf.empty())
+      for (int v : t) vf[std::size_t(v)].push_back(int(faces.size()) - 1);
+  }
+  void remove(int f) {
+    alive[std::size_t(f)] = 0;
+    const Triangle& t = faces[std::size_t(f)];
+    for (int e = 0; e < 3; ++e) --uses[edge_key(t[e], t[(e + 1) % 3])];
+  }
+  void build_incidence(std::size_t vertex_count) {
+    if (!vf.empty()) return;
+    vf.resize(vertex_count);
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      if (alive[f])
+        for (int v : faces[f]) vf[std::size_t(v)].push_back(int(f));
+  }
+  // The alive face other than those in `skip` that holds edge (x, y), or -1.
+  template <class Skip>
+  int face_on(int x, int y, Skip&& skip) const {
+    for (int g : vf[std::size_t(x)]) {
+      if (!alive[std::size_t(g)] || skip(g)) continue;
+      const Triangle& t = faces[std::size_t(g)];
+      if (t[0] == y || t[1] == y || t[2] == y) return g;
+    }
+    return -1;
+  }
+};
+
+// Fallback for a hole that ear clipping could not close, or whose boundary could not be traced
+// into one oriented loop (a face on its rim turned the wrong way, or the loop pinched at a
+// vertex): remove the faces round the hole's vertices, one more ring per try, and clip the new,
+// larger loop. Every vertex of the removed faces that is not on the new loop leaves the mesh
+// (restricted_power_diagram inserts such seeds again afterwards). The removed region must not
+// touch another hole, and its new boundary must be a single loop, traced from the orientation of
+// the faces outside it. Returns the faces removed (0 = not closed, nothing changed).
+std::size_t regrow_and_fill(HoleMesh& m, const std::vector<int>& hole_vertices,
+                            const std::unordered_set<std::uint64_t>& hole_keys, const std::vector<Vec3>& p,
+                            int max_rings, int max_edges) {
+  m.build_incidence(p.size());
+  std::unordered_set<int> region;
+  std::vector<int> frontier = hole_vertices;
+  for (int ring = 0; ring < max_rings; ++ring) {
+    std::vector<int> next;
+    for (int v : frontier)
+      for (int f : m.vf[std::size_t(v)])
+        if (m.alive[std::size_t(f)] && region.insert(f).second)
+          for (int w : m.faces[std::size_t(f)]) next.push_back(w);
+    std::sort(next.begin(), next.end());
+    next.erase(std::unique(next.begin(), next.end()), next.end());
+    frontier = std::move(next);
+    const auto in_region = [&](int g) { return region.count(g) != 0; };
+
+    std::unordered_map<std::uint64_t, int> region_uses;
+    std::vector<std::pair<int, int>> loop_edges;  // (start, end), against the outside face
+    bool touches_other_hole = false;
+    for (int f : region) {
+      const Triangle& t = m.faces[std::size_t(f)];
+      for (int e = 0; e < 3; ++e) {
+        const int x = t[e], y = t[(e + 1) % 3];
+        const std::uint64_t key = edge_key(x, y);
+        ++region_uses[key];
+        if (m.uses.at(key) == 1 && !hole_keys.count(key)) touches_other_hole = true;
+        const int g = m.face_on(x, y, in_region);
+        if (g < 0) continue;
+        if (traverses(m.faces[std::size_t(g)], x, y)) loop_edges.push_back({y, x});
+        else loop_edges.push_back({x, y});
+      }
+    }
+    if (touches_other_hole) return 0;
+    std::sort(loop_edges.begin(), loop_edges.end());
+    loop_edges.erase(std::unique(loop_edges.begin(), loop_edges.end()), loop_edges.end());
+    if (loop_edges.size() < 3 || int(loop_edges.size()) > max_edges) continue;
+    // One loop through every edge, each vertex left exactly once.
+    bool single = true;
+    for (std::size_t k = 1; k < loop_edges.size(); ++k) single &= loop_edges[k].first != loop_edges[k - 1].first;
+    if (!single) continue;
+    std::vector<int> loop{loop_edges[0].first};
+    for (int v = loop_edges[0].second; v != loop[0] && loop.size() <= loop_edges.size();) {
+      loop.push_back(v);
+      auto it = std::lower_bound(loop_edges.begin(), loop_edges.end(), std::make_pair(v, std::numeric_limits<int>::min()));
+      if (it == loop_edges.end() || it->first != v) break;
+      v = it->second;
+    }
+    if (loop.size() != loop_edges.size()) continue;
+    const std::vector<Triangle> added = clip_ears(loop, p, [&](std::uint64_t key) {
+      auto u = m.uses.find(key);
+      auto r = region_uses.find(key);
+      return u != m.uses.end() && u->second - (r == region_uses.end() ? 0 : r->second) > 0;
+    });
+    if (added.empty()) continue;
+    std::vector<int> removed(region.begin(), region.end());
+    std::sort(removed.begin(), removed.end());
+    for (int f : removed) m.remove(f);
+    for (const Triangle& t : added) m.add(t);
+    return removed.size();
+  }
+  return 0;
+}
+
 // Fills boundary loops of at most max_edges edges by ear clipping (shortest new diagonal first),
-// never creating an edge that already exists.
+// never creating an edge that already exists; holes that fails are regrown (regrow_and_fill).
 void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, std::vector<char>& alive,
-                const std::vector<Vec3>& p, int max_edges, RepairCounts& counts) {
+                const std::vector<Vec3>& p, int max_edges, int regrow_rings, RepairCounts& counts) {
   // Hole edges run opposite to the boundary edges; traced edge by edge so that a vertex where
   // two holes touch (two outgoing hole edges) still decomposes into closed loops.
   std::vector<std::pair<int, int>> hole;  // (start, end)
@@ -222,9 +393,9 @@ void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, 
   });
   if (hole.empty()) return;
   std::sort(hole.begin(), hole.end());
-  std::unordered_set<std::uint64_t> edges;
-  edges.reserve(recs.size());
-  for (const EdgeRec& r : recs) edges.insert(r.key);
+  HoleMesh m{faces, alive, {}, {}};
+  m.uses.reserve(recs.size());
+  for (const EdgeRec& r : recs) ++m.uses[r.key];
   std::vector<char> used(hole.size(), 0);
   // First unused hole edge leaving v, or -1.
   auto next_edge = [&](int v) -> long {
@@ -235,6 +406,8 @@ void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, 
     }
     return -1;
   };
+  // Hole edges by vertex, either end (for the regrowing fallback, built when first needed).
+  std::unordered_map<int, std::vector<std::size_t>> at_vertex;
   std::vector<int> loop;
   for (std::size_t e0 = 0; e0 < hole.size(); ++e0) {
     if (used[e0]) continue;
@@ -253,48 +426,64 @@ void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, 
       loop.push_back(v);
       v = hole[std::size_t(id)].second;
     }
-    if (!ok || loop.size() < 3 || int(loop.size()) > max_edges) {
+    if (ok && int(loop.size()) > max_edges) {
+      ++counts.holes_left;
+      ++counts.holes_too_large;
+      continue;
+    }
+    if (ok && loop.size() >= 3) {
+      const std::vector<Triangle> added = clip_ears(loop, p, [&](std::uint64_t key) {
+        auto u = m.uses.find(key);
+        return u != m.uses.end() && u->second > 0;
+      });
+      if (!added.empty()) {
+        for (const Triangle& t : added) m.add(t);
+        ++counts.holes_filled;
+        counts.hole_triangles_added += added.size();
+        continue;
+      }
+    }
+    // The whole boundary component of e0 (undirected), all its edges consumed here.
+    if (at_vertex.empty())
+      for (std::size_t k = 0; k < hole.size(); ++k) {
+        at_vertex[hole[k].first].push_back(k);
+        at_vertex[hole[k].second].push_back(k);
+      }
+    std::vector<int> verts;
+    std::unordered_set<std::uint64_t> keys;
+    std::vector<std::size_t> stack{e0};
+    std::unordered_set<std::size_t> seen{e0};
+    while (!stack.empty()) {
+      const std::size_t k = stack.back();
+      stack.pop_back();
+      used[k] = 1;
+      keys.insert(edge_key(hole[k].first, hole[k].second));
+      for (int w : {hole[k].first, hole[k].second}) {
+        verts.push_back(w);
+        for (std::size_t j : at_vertex[w])
+          if (seen.insert(j).second) stack.push_back(j);
+      }
+    }
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    const std::size_t before = faces.size();
+    const std::size_t removed =
+        int(keys.size()) > max_edges ? 0 : regrow_and_fill(m, verts, keys, p, regrow_rings, 4 * max_edges);
+    if (removed == 0) {
       ++counts.holes_left;
       continue;
     }
-    std::vector<Triangle> added;
-    while (loop.size() > 3) {
-      double best = std::numeric_limits<double>::infinity();
-      std::size_t best_t = loop.size();
-      for (std::size_t t = 0; t < loop.size(); ++t) {
-        const int a = loop[(t + loop.size() - 1) % loop.size()], c = loop[(t + 1) % loop.size()];
-        if (a == c || edges.count(edge_key(a, c))) continue;
-        const double len = (p[std::size_t(a)] - p[std::size_t(c)]).squaredNorm();
-        if (len < best) {
-          best = len;
-          best_t = t;
-        }
-      }
-      if (best_t == loop.size()) break;
-      const std::size_t n = loop.size();
-      const int a = loop[(best_t + n - 1) % n], b = loop[best_t], c = loop[(best_t + 1) % n];
-      added.push_back({a, b, c});
-      edges.insert(edge_key(a, c));
-      loop.erase(loop.begin() + std::ptrdiff_t(best_t));
-    }
-    if (loop.size() != 3 || loop[0] == loop[1] || loop[1] == loop[2] || loop[2] == loop[0]) {
-      ++counts.holes_left;
-      continue;  // the diagonals already inserted only make later ears more cautious
-    }
-    added.push_back({loop[0], loop[1], loop[2]});
-    for (const Triangle& t : added) {
-      faces.push_back(t);
-      alive.push_back(1);
-    }
     ++counts.holes_filled;
-    counts.hole_triangles_added += added.size();
+    ++counts.holes_regrown;
+    counts.hole_faces_removed += removed;
+    counts.hole_triangles_added += faces.size() - before;
   }
 }
 
 }  // namespace
 
-void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<Vec3>& positions, int max_hole_edges,
-                 RepairCounts& counts) {
+void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<Vec3>& positions,
+                 const RepairLimits& limits, RepairCounts& counts) {
   std::vector<char> alive(faces.size(), 1);
   for (int round = 0; round < 4; ++round) {
     const std::size_t before_faces = faces.size();
@@ -304,12 +493,15 @@ void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<V
     counts.nonmanifold_removed += e;
     counts.nonmanifold_vertex_removed += v;
     if (e != 0 || v != 0) recs = edge_records(ctx, faces, alive);
+    const std::size_t c = remove_small_components(recs, alive, limits.min_component_faces);
+    counts.small_component_faces_removed += c;
+    if (c != 0) recs = edge_records(ctx, faces, alive);
     // Flips keep every edge's key and faces, so the records stay valid for the hole search.
     counts.orientation_flips += orient(recs, faces, alive);
-    const std::size_t left_before = counts.holes_left;
-    fill_holes(recs, faces, alive, positions, max_hole_edges, counts);
-    if (e == 0 && v == 0 && faces.size() == before_faces) break;
-    if (round < 3) counts.holes_left = left_before;  // recounted by the next round
+    const std::size_t left_before = counts.holes_left, large_before = counts.holes_too_large;
+    fill_holes(recs, faces, alive, positions, limits.max_hole_edges, limits.regrow_rings, counts);
+    if (e == 0 && v == 0 && c == 0 && faces.size() == before_faces) break;
+    if (round < 3) counts.holes_left = left_before, counts.holes_too_large = large_before;  // recounted next round
   }
   std::size_t w = 0;
   for (std::size_t f = 0; f < faces.size(); ++f)

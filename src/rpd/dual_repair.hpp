@@ -11,18 +11,29 @@
 
 namespace primrecon::rpd_detail {
 
+// See RpdParams for each (same names, same defaults).
+struct RepairLimits {
+  int max_hole_edges = 32;
+  int min_component_faces = 16;  // 0 or 1 keeps every piece
+  int regrow_rings = 3;          // 0: a hole ear clipping cannot close stays open
+};
+
 struct RepairCounts {
   std::size_t nonmanifold_removed = 0;
   std::size_t nonmanifold_vertex_removed = 0;
   std::size_t holes_filled = 0;
   std::size_t hole_triangles_added = 0;
   std::size_t holes_left = 0;
+  std::size_t holes_too_large = 0;     // of holes_left: loops longer than max_hole_edges
+  std::size_t holes_regrown = 0;       // of holes_filled: closed only after removing faces round them
+  std::size_t hole_faces_removed = 0;  // faces removed by that regrowing
   std::size_t orientation_flips = 0;
+  std::size_t small_component_faces_removed = 0;  // faces of components below min_component_faces
 };
 
 // `faces` index `positions`; the initial orientation of each face is its preferred one (it came
 // from the surface's normal). Deterministic: the result depends only on the input order.
-void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<Vec3>& positions, int max_hole_edges,
-                 RepairCounts& counts);
+void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<Vec3>& positions,
+                 const RepairLimits& limits, RepairCounts& counts);
 
 }  // namespace primrecon::rpd_detail

@@ -57,6 +57,10 @@ void validate(const TriangleMesh& surface, const std::vector<Vec3>& seeds, const
     throw UsageError(fmt::format("rpd sheet_angle must be in (0, 180] degrees (got {})", params.sheet_angle));
   if (params.max_hole_edges < 0)
     throw UsageError(fmt::format("rpd max_hole_edges must be >= 0 (got {})", params.max_hole_edges));
+  if (params.min_component_faces < 0)
+    throw UsageError(fmt::format("rpd min_component_faces must be >= 0 (got {})", params.min_component_faces));
+  if (params.regrow_rings < 0)
+    throw UsageError(fmt::format("rpd regrow_rings must be >= 0 (got {})", params.regrow_rings));
 }
 
 struct DualTri {
@@ -602,12 +606,17 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   if (params.repair && !pillows.empty()) diag.pinched_seeds_inserted = insert_pinched_seeds(result.dual.faces, pillows);
   if (params.repair) {
     RepairCounts rc;
-    rpd_detail::repair_dual(ctx, result.dual.faces, positions, params.max_hole_edges, rc);
+    rpd_detail::repair_dual(ctx, result.dual.faces, positions,
+                            {params.max_hole_edges, params.min_component_faces, params.regrow_rings}, rc);
     diag.nonmanifold_removed = rc.nonmanifold_removed;
     diag.nonmanifold_vertex_removed = rc.nonmanifold_vertex_removed;
     diag.holes_filled = rc.holes_filled;
     diag.hole_triangles_added = rc.hole_triangles_added;
     diag.holes_left = rc.holes_left;
+    diag.holes_too_large = rc.holes_too_large;
+    diag.small_component_faces_removed = rc.small_component_faces_removed;
+    diag.holes_regrown = rc.holes_regrown;
+    diag.hole_faces_removed = rc.hole_faces_removed;
     diag.orientation_flips = rc.orientation_flips;
   }
   std::vector<char> used(seeds.size(), 0);

@@ -42,6 +42,16 @@ struct RpdParams {
   // Largest hole, in boundary edges, that the repair fills (default 32 edges). Larger holes are
   // left open and counted in RpdDiagnostics::holes_left.
   int max_hole_edges = 32;
+  // Face-connected pieces of the dual with fewer faces than this are removed and their seeds
+  // inserted into the rest (default 16 faces; 0 keeps every piece). No closed surface of a sampled
+  // part is that small: such a piece is a sliver the other repairs left, and the hole filler
+  // would close it into a pillow (a face and its reverse).
+  int min_component_faces = 16;
+  // A hole that ear clipping cannot close (every diagonal already an edge, a pinched loop, or a
+  // rim face turned the wrong way) is retried after removing the faces round it, one more ring per
+  // try, up to this many rings (default 3; 0 = off). The removed faces' inner vertices leave the
+  // dual and are inserted again like isolated seeds.
+  int regrow_rings = 3;
 
   void visit(ParamVisitor& v) {
     v.field("neighbours", neighbours, "candidate neighbour seeds per seed (count; more fetched when needed)");
@@ -51,6 +61,8 @@ struct RpdParams {
     v.field("keep_cells", keep_cells, "keep the restricted cell polygons in the result");
     v.field("repair", repair, "repair the dual into a closed, oriented 2-manifold");
     v.field("max_hole_edges", max_hole_edges, "largest hole filled by the repair (boundary edges)");
+    v.field("regrow_rings", regrow_rings, "rings of faces removed round a hole ear clipping cannot close, before retrying (0 = off)");
+    v.field("min_component_faces", min_component_faces, "smaller pieces of the dual are removed, their seeds inserted into the rest (faces)");
   }
 };
 
@@ -86,7 +98,11 @@ struct RpdDiagnostics {
   std::size_t holes_filled = 0;
   std::size_t hole_triangles_added = 0;
   std::size_t holes_left = 0;               // boundary loops too large (or impossible) to fill
+  std::size_t holes_too_large = 0;          // of holes_left: longer than RpdParams::max_hole_edges
+  std::size_t holes_regrown = 0;            // of holes_filled: closed after removing up to 3 rings of faces round them
+  std::size_t hole_faces_removed = 0;       // faces those regrown holes took out
   std::size_t orientation_flips = 0;        // triangles re-oriented to agree with their component
+  std::size_t small_component_faces_removed = 0;  // faces of pieces below RpdParams::min_component_faces
   std::size_t isolated_inserted = 0;         // seeds with a cell but in no repaired triangle, split into the nearest one
   std::size_t isolated_seeds = 0;           // seeds in no triangle of the final dual (includes hidden ones)
 
