@@ -47,12 +47,18 @@ TEST(RpdParts, DualOfSeedsOnCadMeshesIsClosedAndUsesEverySeed) {
       EXPECT_GT(res.diagnostics.pinched_seeds_inserted + res.diagnostics.isolated_inserted, 0u);
     }
 
-    // Without the connected-component rule screw's dual cannot be closed.
+    // Without the connected-component rule the ear clipper alone cannot close screw's dual; the
+    // hole regrowing (on by default) can.
     if (c.split_cells) {
       RpdParams all;
       all.seed_component_only = false;
+      all.regrow_rings = 0;
       const RpdResult raw = restricted_voronoi_diagram(ctx, mesh, seeds, all);
       EXPECT_GT(mesh_topology(raw.dual).boundary_edges, 0u);
+      all.regrow_rings = RpdParams{}.regrow_rings;
+      const RpdResult regrown = restricted_voronoi_diagram(ctx, mesh, seeds, all);
+      EXPECT_EQ(mesh_topology(regrown.dual).boundary_edges, 0u);
+      EXPECT_GT(regrown.diagnostics.holes_regrown, 0u);
     }
   }
 }
