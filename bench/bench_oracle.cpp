@@ -1,9 +1,10 @@
 // What the noise itself takes away (issues 4 and 5): an oracle that knows the exact part labels
 // each noisy point with the face nearest to it and orients it by that face's normal (a point whose
 // nearest face is turned more than 120° from its own is counted wrong). With the
-// benchmark's Gaussian noise that is (up to local density) the Bayes decision, so no method that
-// sees only the positions can beat it on average: the oracle's orientation share and segment mIoU
-// are ceilings for `bench_normals` and `bench_segmentation` on the same files.
+// benchmark's Gaussian noise that is the Bayes decision between two parallel sheets (a thin wall),
+// and close to it elsewhere (near an edge a face's sample density depends on more than the
+// distance), so its orientation share and segment mIoU are near-ceilings for `bench_normals`
+// and `bench_segmentation` on the same files (docs/metrics.md says how near).
 //   bench_oracle [--confusions] GTDIR [GTDIR...]
 // For each `primrecon synth` folder, each of points.ply, noisy_0.2.ply, noisy_0.5.ply and
 // noisy_1.0.ply present is scored: wrong orientations (dot(oracle, true normal) < 0) and the mIoU /
