@@ -7,7 +7,7 @@
 // and `bench_segmentation` on the same files (docs/metrics.md says how near).
 //   bench_oracle [--confusions] GTDIR [GTDIR...]
 // For each `primrecon synth` folder, each of points.ply, noisy_0.2.ply, noisy_0.5.ply and
-// noisy_1.0.ply present is scored: wrong orientations (dot(oracle, true normal) < 0) and the mIoU /
+// noisy_1.0.ply present is scored: wrong orientations (oracle more than 120° from the true normal) and the mIoU /
 // type accuracy of the oracle labels, with the project's metric (eval/segmentation_metrics).
 // --confusions also lists, per (true patch, nearest patch), the points the oracle orients wrongly.
 // SPDX-License-Identifier: GPL-3.0-or-later
