@@ -22,12 +22,16 @@ std::vector<Vec3> noisy_square(std::size_t n, double sigma, std::uint64_t seed) 
   return p;
 }
 
+NoiseScale scale_of(Context& ctx, const std::vector<Vec3>& points, int k, double ratio, int max_k) {
+  return noise_scale(ctx, KdTree(points), points, k, ratio, max_k);
+}
+
 }  // namespace
 
 TEST(NoiseScale, MeasuresTheNoiseOfAPlane) {
   Context ctx;
   const double sigma = 0.004;  // about half the spacing of 20k points on the unit square
-  const NoiseScale s = noise_scale(ctx, noisy_square(20000, sigma, 3), 48, 0.28, 128);
+  const NoiseScale s = scale_of(ctx, noisy_square(20000, sigma, 3), 48, 0.28, 128);
   EXPECT_NEAR(s.sigma, sigma, 0.1 * sigma);
   // The 48th neighbour of a uniform density N on area 1 lies at about sqrt(48 / (π N)).
   EXPECT_NEAR(s.reach, std::sqrt(48.0 / (M_PI * 20000.0)), 0.15 * s.reach);
@@ -35,19 +39,19 @@ TEST(NoiseScale, MeasuresTheNoiseOfAPlane) {
 
 TEST(NoiseScale, KeepsKOnCleanAndLightlyNoisyPoints) {
   Context ctx;
-  EXPECT_EQ(noise_scale(ctx, noisy_square(20000, 0.0, 4), 48, 0.28, 128).k, 48);
+  EXPECT_EQ(scale_of(ctx, noisy_square(20000, 0.0, 4), 48, 0.28, 128).k, 48);
   // σ/R ≈ 0.1: the 48 nearest already span many σ.
-  EXPECT_EQ(noise_scale(ctx, noisy_square(20000, 0.0028, 5), 48, 0.28, 128).k, 48);
+  EXPECT_EQ(scale_of(ctx, noisy_square(20000, 0.0028, 5), 48, 0.28, 128).k, 48);
 }
 
 TEST(NoiseScale, GrowsKWithTheSquareOfTheNoiseAndStopsAtMaxK) {
   Context ctx;
   const std::vector<Vec3> p = noisy_square(20000, 0.0125, 6);  // σ/R ≈ 0.36
-  const NoiseScale s = noise_scale(ctx, p, 48, 0.28, 1000);
+  const NoiseScale s = scale_of(ctx, p, 48, 0.28, 1000);
   const double r = s.sigma / s.reach;
   ASSERT_GT(r, 0.28);
   EXPECT_EQ(s.k, int(48.0 * (r / 0.28) * (r / 0.28)));
   ASSERT_GT(s.k, 60);
-  EXPECT_EQ(noise_scale(ctx, p, 48, 0.28, 60).k, 60);
-  EXPECT_EQ(noise_scale(ctx, p, 48, 0.0, 1000).k, 48);  // ratio 0 = off
+  EXPECT_EQ(scale_of(ctx, p, 48, 0.28, 60).k, 60);
+  EXPECT_EQ(scale_of(ctx, p, 48, 0.0, 1000).k, 48);  // ratio 0 = off
 }

@@ -34,6 +34,16 @@ Outcome run(const LabeledCloud& part, Context& ctx, const DetectionParams& param
   return r;
 }
 
+// A GA problem on `part` with noise levels σ (length) and 3° for the normals, as detect sets them.
+seg::Problem noisy_problem(const LabeledCloud& part, const PointGraph& graph, double sigma) {
+  seg::Problem pb{part.points, part.normals, graph};
+  pb.sigma = sigma;
+  pb.sigma_a = 3 * kPi / 180;
+  pb.fit.noise = pb.sigma;
+  pb.fit.normal_noise = pb.sigma_a;
+  return pb;
+}
+
 }  // namespace
 
 TEST(Segmentation, PartsAtHalfPercentNoise) {
@@ -128,11 +138,7 @@ TEST(Segmentation, EquivalentPatchesMergeAndSharpEdgesStay) {
   LabeledCloud part = box_part(3000, 5);
   add_noise(part, 0.005, 6);
   const PointGraph graph = knn_graph(ctx, part.points, 8);
-  seg::Problem pb{part.points, part.normals, graph};
-  pb.sigma = 0.005;
-  pb.sigma_a = 3 * kPi / 180;
-  pb.fit.noise = pb.sigma;
-  pb.fit.normal_noise = pb.sigma_a;
+  const seg::Problem pb = noisy_problem(part, graph, 0.005);
   seg::Chromosome ch;
   ch.label = part.patch;
   const int faces = *std::max_element(part.patch.begin(), part.patch.end()) + 1;
@@ -171,11 +177,7 @@ TEST(Segmentation, SplitGivesASwallowedNarrowBandItsOwnPatch) {
                              6000, 3);
   add_noise(part, 0.003, 4);
   const PointGraph graph = knn_graph(ctx, part.points, 8);
-  seg::Problem pb{part.points, part.normals, graph};
-  pb.sigma = 0.003 * bounding_box(part.points).diagonal();
-  pb.sigma_a = 3 * kPi / 180;
-  pb.fit.noise = pb.sigma;
-  pb.fit.normal_noise = pb.sigma_a;
+  const seg::Problem pb = noisy_problem(part, graph, 0.003 * bounding_box(part.points).diagonal());
   seg::Chromosome ch;
   ch.label.assign(part.points.size(), 0);
   ch.patches.resize(1);
@@ -213,11 +215,7 @@ TEST(Segmentation, PiecesOfACutChamferMergeAcrossTheGaps) {
                              {cylinder_z(0.5, -0.5, 0.0), frustum_z(0.5, 0.0, 0.4, 0.1), disk(0.4, 0.1, 1.0)}, 6000, 7);
   add_noise(part, 0.002, 8);
   const PointGraph graph = knn_graph(ctx, part.points, 8);
-  seg::Problem pb{part.points, part.normals, graph};
-  pb.sigma = 0.002 * bounding_box(part.points).diagonal();
-  pb.sigma_a = 3 * kPi / 180;
-  pb.fit.noise = pb.sigma;
-  pb.fit.normal_noise = pb.sigma_a;
+  const seg::Problem pb = noisy_problem(part, graph, 0.002 * bounding_box(part.points).diagonal());
   seg::Chromosome ch;
   ch.label = part.patch;  // 0 cylinder, 1 cone, 2 disk
   // Pieces 1, 3, 4 of the cone; the three 20° gaps between them go to the disk.

@@ -2,6 +2,7 @@
 #include "connectivity/noise_scale.hpp"
 
 #include "core/parallel.hpp"
+#include "core/statistics.hpp"
 #include "spatial/kdtree.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -11,16 +12,8 @@
 
 namespace primrecon {
 
-namespace {
-
-double median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
-}  // namespace
-
-NoiseScale noise_scale(Context& ctx, const std::vector<Vec3>& points, int k, double ratio, int max_k) {
+NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>& points, int k, double ratio,
+                       int max_k) {
   NoiseScale s;
   s.k = k;
   constexpr std::size_t kSamples = 2000;
@@ -28,7 +21,6 @@ NoiseScale noise_scale(Context& ctx, const std::vector<Vec3>& points, int k, dou
   // that a part's curvature adds little (box_hole at 0.5%: σ within 10% of the true one).
   const int fit = std::min<int>(160, int(points.size()));
   if (k >= int(points.size()) || fit < 10) return s;
-  const KdTree tree(points);
   const std::size_t m = std::min(points.size(), kSamples);
   std::vector<double> rms(m), reach(m);
   parallel_for(ctx, m, [&](std::size_t a) {

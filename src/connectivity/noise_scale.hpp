@@ -10,6 +10,7 @@
 
 #include "core/context.hpp"
 #include "core/types.hpp"
+#include "spatial/kdtree.hpp"
 
 #include <vector>
 
@@ -23,6 +24,8 @@ struct NoiseScale {
 
 // σ, R, and the neighbourhood for a requested k: k while σ/R ≤ ratio, else k·(σ/(ratio·R))², at
 // most max_k (never below k). Measured on at most 2000 evenly strided points; deterministic.
-NoiseScale noise_scale(Context& ctx, const std::vector<Vec3>& points, int k, double ratio, int max_k);
+// `tree` is the kd-tree of `points` (the caller's, reused by the PCA).
+NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>& points, int k, double ratio,
+                       int max_k);
 
 }  // namespace primrecon

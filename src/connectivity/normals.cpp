@@ -373,7 +373,8 @@ struct WallGroups {
 };
 
 WallGroups wall_groups(Context& ctx, const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
-                       const KnnTable& table, double sigma, double reach_factor, double separation) {
+                       const KnnTable& table, const KdTree& tree, double sigma, double reach_factor,
+                       double separation) {
   const std::size_t n = points.size();
   WallGroups w;
   w.side.assign(n, 0);
@@ -381,7 +382,6 @@ WallGroups wall_groups(Context& ctx, const std::vector<Vec3>& points, const std:
   w.axis.assign(n, Vec3::Zero());
   // No kNN table (radius neighbourhoods, or orient_normals alone): the rule is off.
   if (!(reach_factor > 0) || table.k < 2 || table.index.size() != n * std::size_t(table.k)) return w;
-  KdTree tree(points);
   std::vector<std::vector<int>> rows(n);
   parallel_for(ctx, n, [&](std::size_t i) {
     const double reach2 = table.row_sq_distance(i)[table.k - 1];
@@ -550,14 +550,14 @@ std::size_t consistency_passes(Context& ctx, const std::vector<Vec3>& points, st
 
 namespace {
 
-std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params,
-                                   double spacing, std::vector<double>* planarity, KnnTable* table_out) {
+std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points, const KdTree& tree,
+                                   const NormalParams& params, double spacing, std::vector<double>* planarity,
+                                   KnnTable* table_out) {
   check_params(params);
   check_points(points);
   const std::size_t n = points.size();
   std::vector<Vec3> normals(n);
   if (planarity) planarity->assign(n, 0.0);
-  KdTree tree(points);
   ProgressScope progress(ctx, "normals: PCA", n);
   if (params.radius > 0) {
     if (!(spacing > 0)) throw InternalError("pca_normals: radius neighbourhoods need the average spacing");
@@ -661,8 +661,10 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
   return normals;
 }
 
+// `tree` (of `points`) and `pca_table` come together from estimate_normals, or are both null.
 void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
-                 const NormalParams& params, NormalsDiagnostics* diag_out, const KnnTable* pca_table) {
+                 const NormalParams& params, NormalsDiagnostics* diag_out, const KnnTable* pca_table,
+                 const KdTree* tree) {
   check_params(params);
   check_points(points);
   if (normals.size() != points.size())
@@ -736,8 +738,10 @@ void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3
     if (seeds.empty()) seeds.push_back(choose_seed(points, normals, members));
     propagate(centres, normals, g, seeds, method, noise, visited, diag, progress);
   }
-  const WallGroups wall = wall_groups(ctx, points, normals, pca_table ? *pca_table : KnnTable{}, diag.noise,
-                                      params.consistency_passes > 0 ? params.wall_reach : 0.0, params.wall_separation);
+  const WallGroups wall =
+      pca_table && tree ? wall_groups(ctx, points, normals, *pca_table, *tree, diag.noise,
+                                      params.consistency_passes > 0 ? params.wall_reach : 0.0, params.wall_separation)
+                        : WallGroups{};
   diag.wall_points = wall.rows;
   diag.relaxed = consistency_passes(ctx, points, normals, g, pca_table, diag.noise, params.offset_tolerance,
                                     params.consistency_passes, params.slab_share, vote, wall);
@@ -749,12 +753,12 @@ void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3
 
 std::vector<Vec3> pca_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params,
                               double spacing, std::vector<double>* planarity) {
-  return pca_normals_impl(ctx, points, params, spacing, planarity, nullptr);
+  return pca_normals_impl(ctx, points, KdTree(points), params, spacing, planarity, nullptr);
 }
 
 void orient_normals(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
                     const NormalParams& params, NormalsDiagnostics* diag_out) {
-  orient_impl(ctx, points, normals, params, diag_out, nullptr);
+  orient_impl(ctx, points, normals, params, diag_out, nullptr, nullptr);
 }
 
 NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, const NormalParams& params) {
@@ -764,17 +768,18 @@ NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, co
   r.diagnostics.points = points.size();
   const auto t0 = std::chrono::steady_clock::now();
   if (params.radius > 0) r.diagnostics.spacing = average_spacing(ctx, points);
+  const KdTree tree(points);  // one tree for the noise scale, the PCA and the wall rule
   NormalParams used = params;
   if (params.radius <= 0 && params.noise_ratio > 0) {
-    const NoiseScale s = noise_scale(ctx, points, params.k, params.noise_ratio, params.max_k);
+    const NoiseScale s = noise_scale(ctx, tree, points, params.k, params.noise_ratio, params.max_k);
     used.k = s.k;
     r.diagnostics.noise_to_reach = s.reach > 0 ? s.sigma / s.reach : 0.0;
   }
   r.diagnostics.k = used.k;
   KnnTable table;  // reused by the orientation graph (empty with radius neighbourhoods)
-  r.normals = pca_normals_impl(ctx, points, used, r.diagnostics.spacing, &r.planarity, &table);
+  r.normals = pca_normals_impl(ctx, points, tree, used, r.diagnostics.spacing, &r.planarity, &table);
   r.diagnostics.pca_seconds = seconds_since(t0);
-  orient_impl(ctx, points, r.normals, used, &r.diagnostics, &table);
+  orient_impl(ctx, points, r.normals, used, &r.diagnostics, &table, &tree);
   return r;
 }
 

@@ -2,6 +2,7 @@
 #include "pipeline/projection.hpp"
 
 #include "core/parallel.hpp"
+#include "core/statistics.hpp"
 #include "features/intersection.hpp"
 #include "spatial/kdtree.hpp"
 
@@ -29,15 +30,13 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
                                     const std::vector<double>& scale, double delta, const ProjectionParams& p) {
   ProjectionCounts counts;
   if (p.max_rms_ratio <= 0 || scale.empty()) return counts;
-  std::vector<double> rms = scale;
-  std::nth_element(rms.begin(), rms.begin() + long(rms.size() / 2), rms.end());
-  const double median = rms[rms.size() / 2];
+  const double typical = median(scale);
   std::vector<int>& segment = points.labels.at("segment");
   std::vector<int>& type = points.labels.at("primitive_type");
   const std::vector<int>& is_feature = points.labels.at("is_feature");
   const std::size_t n = points.size();
   // A patch is trusted when it fits well; a point may join it when close enough to its primitive.
-  auto trusted = [&](int s) { return s >= 0 && scale[std::size_t(s)] <= p.max_rms_ratio * median; };
+  auto trusted = [&](int s) { return s >= 0 && scale[std::size_t(s)] <= p.max_rms_ratio * typical; };
   auto distance = [&](int s, std::size_t i) {
     return std::abs(signed_distance(seg.primitives[std::size_t(s)], points.positions[i]));
   };
@@ -188,8 +187,7 @@ std::vector<double> robust_patch_scale(const std::vector<Vec3>& positions, const
   for (std::size_t s = 0; s < scale.size(); ++s) {
     std::vector<double>& r = residual[s];
     if (r.size() < 10) continue;  // too few for a median to mean more than the RMS
-    std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
-    scale[s] = std::min(scale[s], 1.4826 * r[r.size() / 2]);
+    scale[s] = std::min(scale[s], 1.4826 * median(std::move(r)));
   }
   return scale;
 }

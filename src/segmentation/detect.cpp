@@ -5,6 +5,7 @@
 
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
+#include "core/statistics.hpp"
 #include "spatial/kdtree.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -76,12 +77,6 @@ void validate(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
   if (!(p.crossover >= 0 && p.crossover <= 1)) throw UsageError("segmentation: crossover must be in [0, 1]");
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
 
 // Per-point RMS distance of the 16 nearest neighbours to their PCA plane: the flatness that
 // orders seeds, and (its median, bias-corrected) the noise level.

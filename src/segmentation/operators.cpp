@@ -57,6 +57,23 @@ int best_neighbour_patch(const Problem& pb, const Chromosome& ch, int i, double&
   return best;
 }
 
+// Patch `into` takes every point of `from` (leaving it empty) with the union's fitted
+// primitive and cost, so that it needs no refit until it changes again.
+void absorb(Chromosome& ch, int into, int from, const Primitive& prim, std::vector<int> members, double cost) {
+  for (int i : ch.patches[std::size_t(from)].members) ch.label[std::size_t(i)] = into;
+  Patch& ta = ch.patches[std::size_t(into)];
+  ta.prim = PreparedPrimitive(prim);
+  ta.members = std::move(members);
+  ta.cost = cost;
+  ta.cost_valid = true;
+  ta.dirty = false;
+  ta.fitted_size = ta.members.size();
+  Patch& tb = ch.patches[std::size_t(from)];
+  tb.members.clear();
+  tb.dirty = false;
+  tb.cost_valid = false;
+}
+
 }  // namespace
 
 bool merge_adjacent(const Problem& pb, Chromosome& ch, int a) {
@@ -181,18 +198,7 @@ void merge_equivalent(const Problem& pb, Chromosome& ch) {
       Primitive prim;
       double cost = 0;
       if (!equivalent_union(pb, pa, pbb, uni, prim, cost)) continue;
-      for (int i : pbb.members) ch.label[std::size_t(i)] = a;
-      Patch& ta = ch.patches[std::size_t(a)];
-      ta.prim = PreparedPrimitive(prim);
-      ta.members = std::move(uni);
-      ta.cost = cost;
-      ta.cost_valid = true;
-      ta.dirty = false;
-      ta.fitted_size = ta.members.size();
-      Patch& tb = ch.patches[std::size_t(b)];
-      tb.members.clear();
-      tb.dirty = false;
-      tb.cost_valid = false;
+      absorb(ch, a, b, prim, std::move(uni), cost);
       touched[std::size_t(a)] = touched[std::size_t(b)] = 1;
       merged = true;
     }
@@ -372,18 +378,7 @@ bool merge_separated(const Problem& pb, Chromosome& ch) {
       const double prior = -pb.patch_cost + pb.size_term(uni.size()) - pb.size_term(pa.members.size()) -
                            pb.size_term(pc.members.size());
       if (!(pb.w_error * (union_cost - pa.cost - pc.cost) / T + pb.w_prior * prior < 0)) continue;
-      for (int i : pc.members) ch.label[std::size_t(i)] = a;
-      Patch& ta = ch.patches[std::size_t(a)];
-      ta.prim = PreparedPrimitive(f.primitive);
-      ta.members = std::move(uni);
-      ta.cost = union_cost;
-      ta.cost_valid = true;
-      ta.dirty = false;
-      ta.fitted_size = ta.members.size();
-      Patch& tc = ch.patches[std::size_t(c)];
-      tc.members.clear();
-      tc.dirty = false;
-      tc.cost_valid = false;
+      absorb(ch, a, c, f.primitive, std::move(uni), union_cost);
       touched[std::size_t(a)] = touched[std::size_t(c)] = 1;
       merged = true;
     }
