@@ -7,7 +7,7 @@
 
 namespace primrecon {
 
-MeshValidity mesh_validity(Context& ctx, const TriangleMesh& mesh) {
+MeshValidity mesh_validity(Context& ctx, const TriangleMesh& mesh, const SelfIntersections* known_self_intersections) {
   const int nv = int(mesh.vertices.size());
   for (const Triangle& t : mesh.faces)
     for (int v : t)
@@ -18,9 +18,13 @@ MeshValidity mesh_validity(Context& ctx, const TriangleMesh& mesh) {
   r.vertices = mesh.vertices.size();
   r.topology = mesh_topology(mesh);
   r.zero_area_faces = count_zero_area_faces(mesh);
-  ctx.report("eval: self-intersections", 0.0);
-  r.self_intersections = self_intersections(ctx, mesh);
-  ctx.report("eval: self-intersections", 1.0);
+  if (known_self_intersections) {
+    r.self_intersections = *known_self_intersections;
+  } else {
+    ctx.report("eval: self-intersections", 0.0);
+    r.self_intersections = self_intersections(ctx, mesh);
+    ctx.report("eval: self-intersections", 1.0);
+  }
   double six_v = 0.0;
   for (const Triangle& t : mesh.faces)
     six_v += mesh.vertices[t[0]].dot(mesh.vertices[t[1]].cross(mesh.vertices[t[2]]));

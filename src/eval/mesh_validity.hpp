@@ -39,7 +39,10 @@ struct MeshValidity {
   bool valid = false;
 };
 
-// Throws InputError for face indices out of range.
-MeshValidity mesh_validity(Context& ctx, const TriangleMesh& mesh);
+// Throws InputError for face indices out of range. `known_self_intersections`, when given, is
+// taken as the mesh's self-intersections instead of testing every face pair again (a caller that
+// has just counted them, like the pipeline's untangling).
+MeshValidity mesh_validity(Context& ctx, const TriangleMesh& mesh,
+                           const SelfIntersections* known_self_intersections = nullptr);
 
 }  // namespace primrecon

@@ -70,21 +70,6 @@ nlohmann::json rpd_json(const RpdDiagnostics& d) {
           {"isolated_seeds", d.isolated_seeds}};
 }
 
-// Topology, zero-area faces and orientation of the mesh as written; the self-intersections were
-// just counted by the untangling.
-MeshValidity final_validity(const TriangleMesh& mesh, std::size_t self_intersecting_pairs) {
-  MeshValidity v;
-  v.faces = mesh.faces.size();
-  v.vertices = mesh.vertices.size();
-  v.topology = mesh_topology(mesh);
-  v.zero_area_faces = count_zero_area_faces(mesh);
-  v.self_intersections.pairs = self_intersecting_pairs;
-  for (const Triangle& t : mesh.faces)
-    v.signed_volume += mesh.vertices[std::size_t(t[0])].dot(mesh.vertices[std::size_t(t[1])].cross(mesh.vertices[std::size_t(t[2])])) / 6.0;
-  v.closed_manifold = v.topology.closed_manifold();
-  return v;
-}
-
 // A closed mesh whose volume comes out negative winds inwards as a whole (every repair orients
 // faces consistently, so it is all or nothing): reversing every face makes it outward.
 std::size_t reverse_faces(TriangleMesh& mesh) {
@@ -258,7 +243,9 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
       on_feature[v] = char(out.points.labels.at("is_feature")[std::size_t(it->second[v])] != 0);
   const UntangleResult crossings = untangle_self_intersections(ctx, out.mesh, on_feature, params.untangle);
   const std::size_t dropped = drop_unused_vertices(out.mesh);
-  const MeshValidity valid = final_validity(out.mesh, crossings.pairs_after);
+  SelfIntersections left;  // just counted by the untangling
+  left.pairs = crossings.pairs_after;
+  const MeshValidity valid = mesh_validity(ctx, out.mesh, &left);
   const std::size_t reversed = valid.closed_manifold && valid.signed_volume < 0 ? reverse_faces(out.mesh) : 0;
   out.diagnostics["t5"]["mesh"] = topology_json(valid.topology);  // as written, after the retriangulation
   out.diagnostics["t5"]["self_intersecting_pairs"] = crossings.pairs_after;
@@ -277,7 +264,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        {"zero_area_faces", valid.zero_area_faces},
                                        {"signed_volume", std::abs(valid.signed_volume)},  // input units; > 0: outward
                                        {"faces_reversed_to_outward", reversed},
-                                       {"valid", valid.closed_manifold && crossings.pairs_after == 0 && valid.zero_area_faces == 0}};
+                                       {"valid", valid.valid}};
   out.diagnostics["t5"]["seconds_validity"] = seconds_since(t0);
   if (!valid.closed_manifold)
     out.warnings.push_back(fmt::format("stage 5: the mesh is not a closed 2-manifold: {} boundary edges, {} non-manifold edges, "
