@@ -4,7 +4,9 @@
 
 #include "core/types.hpp"
 
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace primrecon {
@@ -28,6 +30,12 @@ struct MeshTopology {
 
 // Face indices must be in range (InternalError otherwise).
 MeshTopology mesh_topology(const TriangleMesh& mesh);
+
+// One key per undirected edge {a, b} of vertex indices (a hash-map key for edge counts).
+inline std::uint64_t undirected_edge_key(int a, int b) {
+  const auto lo = std::uint32_t(std::min(a, b)), hi = std::uint32_t(std::max(a, b));
+  return (std::uint64_t(lo) << 32) | hi;
+}
 
 // Face-connected component id per face (through edges shared by exactly two faces or more).
 std::vector<int> face_components(const TriangleMesh& mesh, std::size_t* count = nullptr);

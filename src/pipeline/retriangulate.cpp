@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "pipeline/retriangulate.hpp"
 
+#include "core/mesh_topology.hpp"
+
 #include "eval/mesh_validity.hpp"
 
 #include <Eigen/Geometry>
@@ -21,10 +23,6 @@ namespace {
 
 using Vec2 = Eigen::Vector2d;
 
-std::uint64_t edge_key(int a, int b) {
-  const auto lo = std::uint32_t(std::min(a, b)), hi = std::uint32_t(std::max(a, b));
-  return (std::uint64_t(lo) << 32) | hi;
-}
 
 double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
   return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
@@ -58,7 +56,7 @@ struct Work {
       const Triangle& t = m.faces[f];
       for (int e = 0; e < 3; ++e) {
         vf[std::size_t(t[e])].push_back(int(f));
-        ++uses[edge_key(t[e], t[(e + 1) % 3])];
+        ++uses[undirected_edge_key(t[e], t[(e + 1) % 3])];
       }
     }
   }
@@ -67,13 +65,13 @@ struct Work {
     alive.push_back(1);
     for (int e = 0; e < 3; ++e) {
       vf[std::size_t(t[e])].push_back(int(mesh.faces.size()) - 1);
-      ++uses[edge_key(t[e], t[(e + 1) % 3])];
+      ++uses[undirected_edge_key(t[e], t[(e + 1) % 3])];
     }
   }
   void remove(int f) {
     alive[std::size_t(f)] = 0;
     const Triangle& t = mesh.faces[std::size_t(f)];
-    for (int e = 0; e < 3; ++e) --uses[edge_key(t[e], t[(e + 1) % 3])];
+    for (int e = 0; e < 3; ++e) --uses[undirected_edge_key(t[e], t[(e + 1) % 3])];
   }
 };
 
@@ -89,7 +87,7 @@ std::vector<int> disc_boundary(const Work& w, const std::vector<int>& region) {
     for (int e = 0; e < 3; ++e) {
       const int x = t[e], y = t[(e + 1) % 3];
       verts.insert(x);
-      all_edges.insert(edge_key(x, y));
+      all_edges.insert(undirected_edge_key(x, y));
       bool inner = false;  // the other face on (x, y) is in the region too
       for (int g : w.vf[std::size_t(x)])
         if (g != f && w.alive[std::size_t(g)] && in.count(g)) {
@@ -141,9 +139,9 @@ std::vector<Triangle> flat_triangulation(const Work& w, const std::vector<int>& 
     }
   std::unordered_map<std::uint64_t, int> region_uses;
   for (int f : region)
-    for (int e = 0; e < 3; ++e) ++region_uses[edge_key(w.mesh.faces[std::size_t(f)][e], w.mesh.faces[std::size_t(f)][(e + 1) % 3])];
+    for (int e = 0; e < 3; ++e) ++region_uses[undirected_edge_key(w.mesh.faces[std::size_t(f)][e], w.mesh.faces[std::size_t(f)][(e + 1) % 3])];
   auto exists_outside = [&](int a, int c) {
-    const std::uint64_t key = edge_key(a, c);
+    const std::uint64_t key = undirected_edge_key(a, c);
     auto it = w.uses.find(key);
     auto r = region_uses.find(key);
     return it != w.uses.end() && it->second - (r == region_uses.end() ? 0 : r->second) > 0;

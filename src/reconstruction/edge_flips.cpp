@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "reconstruction/edge_flips.hpp"
 
+#include "core/mesh_topology.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -9,11 +11,6 @@
 namespace primrecon {
 
 namespace {
-
-std::uint64_t key(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b);
-}
 
 struct EdgeFaces {
   int f[2] = {-1, -1};
@@ -26,7 +23,7 @@ class FlipMesh {
     edges_.reserve(m.faces.size() * 2);
     for (std::size_t fi = 0; fi < m.faces.size(); ++fi)
       for (int c = 0; c < 3; ++c) {
-        EdgeFaces& e = edges_[key(m.faces[fi][c], m.faces[fi][(c + 1) % 3])];
+        EdgeFaces& e = edges_[undirected_edge_key(m.faces[fi][c], m.faces[fi][(c + 1) % 3])];
         e.f[e.f[0] < 0 ? 0 : 1] = int(fi);
       }
   }
@@ -46,7 +43,7 @@ class FlipMesh {
 
   // Dihedral angle at edge (a, b) when the face on one side is replaced by `n_here` (face `here`).
   double dihedral(int a, int b, int here, const Vec3& n_here) const {
-    const auto it = edges_.find(key(a, b));
+    const auto it = edges_.find(undirected_edge_key(a, b));
     if (it == edges_.end()) return 0;
     const int other = it->second.f[0] == here ? it->second.f[1] : it->second.f[0];
     return other < 0 ? 0 : angle(n_here, normal(m_.faces[std::size_t(other)]));
@@ -54,7 +51,7 @@ class FlipMesh {
 
   // Tries to flip the edge (a, b); returns the gain (0 when not flipped).
   double try_flip(int a, int b, double min_gain, double min_shape) {
-    const auto it = edges_.find(key(a, b));
+    const auto it = edges_.find(undirected_edge_key(a, b));
     if (it == edges_.end() || it->second.f[1] < 0) return 0;
     int f1 = it->second.f[0], f2 = it->second.f[1];
     // Orient so that f1 = (a, b, c) and f2 = (b, a, d).
@@ -63,7 +60,7 @@ class FlipMesh {
       std::swap(f1, f2);
       if (!opposite(f1, a, b, c)) return 0;
     }
-    if (!opposite(f2, b, a, d) || c == d || edges_.count(key(c, d))) return 0;
+    if (!opposite(f2, b, a, d) || c == d || edges_.count(undirected_edge_key(c, d))) return 0;
     const Triangle n1{c, a, d}, n2{d, b, c};
     const Vec3 o1 = normal(m_.faces[std::size_t(f1)]), o2 = normal(m_.faces[std::size_t(f2)]);
     const Vec3 q1 = normal(n1), q2 = normal(n2);
@@ -102,11 +99,11 @@ class FlipMesh {
       }
     }
     const int a = t[longest], b = t[(longest + 1) % 3], c = t[(longest + 2) % 3];
-    const auto it = edges_.find(key(a, b));
+    const auto it = edges_.find(undirected_edge_key(a, b));
     if (it == edges_.end() || it->second.f[1] < 0) return false;
     const int f2 = it->second.f[0] == f1 ? it->second.f[1] : it->second.f[0];
     int d = -1;
-    if (!opposite(f2, b, a, d) || c == d || edges_.count(key(c, d))) return false;
+    if (!opposite(f2, b, a, d) || c == d || edges_.count(undirected_edge_key(c, d))) return false;
     const Triangle n1{c, a, d}, n2{d, b, c};
     const Vec3 ref = normal(m_.faces[std::size_t(f2)]);
     if (shape(m_.faces[std::size_t(f2)]) < min_shape || normal(n1).dot(ref) <= 0 || normal(n2).dot(ref) <= 0)
@@ -129,11 +126,11 @@ class FlipMesh {
     if (agrees(t)) return false;
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
-      const auto it = edges_.find(key(a, b));
+      const auto it = edges_.find(undirected_edge_key(a, b));
       if (it == edges_.end() || it->second.f[1] < 0) continue;
       const int f2 = it->second.f[0] == f1 ? it->second.f[1] : it->second.f[0];
       int d = -1;
-      if (!opposite(f2, b, a, d) || c == d || edges_.count(key(c, d))) continue;
+      if (!opposite(f2, b, a, d) || c == d || edges_.count(undirected_edge_key(c, d))) continue;
       const Triangle n1{c, a, d}, n2{d, b, c};
       if (!agrees(n1) || !agrees(n2) || shape(n1) <= 0 || shape(n2) <= 0) continue;
       apply(a, b, c, d, f1, f2);
@@ -157,10 +154,10 @@ class FlipMesh {
 
   // f1 = (a, b, c) and f2 = (b, a, d) become (c, a, d) and (d, b, c).
   void apply(int a, int b, int c, int d, int f1, int f2) {
-    edges_.erase(key(a, b));
-    edges_[key(a, d)].replace(f2, f1);
-    edges_[key(b, c)].replace(f1, f2);
-    EdgeFaces& cd = edges_[key(c, d)];
+    edges_.erase(undirected_edge_key(a, b));
+    edges_[undirected_edge_key(a, d)].replace(f2, f1);
+    edges_[undirected_edge_key(b, c)].replace(f1, f2);
+    EdgeFaces& cd = edges_[undirected_edge_key(c, d)];
     cd.f[0] = f1;
     cd.f[1] = f2;
     m_.faces[std::size_t(f1)] = {c, a, d};

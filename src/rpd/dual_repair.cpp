@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "rpd/dual_repair.hpp"
 
+#include "core/mesh_topology.hpp"
+
 #include <algorithm>
 #include <limits>
 #include <cmath>
@@ -15,10 +17,6 @@
 namespace primrecon::rpd_detail {
 namespace {
 
-std::uint64_t edge_key(int a, int b) {
-  const auto lo = std::uint32_t(std::min(a, b)), hi = std::uint32_t(std::max(a, b));
-  return (std::uint64_t(lo) << 32) | hi;
-}
 
 struct EdgeRec {
   std::uint64_t key;
@@ -31,7 +29,7 @@ std::vector<EdgeRec> edge_records(Context& ctx, const std::vector<Triangle>& fac
   recs.reserve(faces.size() * 3);
   for (std::size_t f = 0; f < faces.size(); ++f) {
     if (!alive[f]) continue;
-    for (int e = 0; e < 3; ++e) recs.push_back({edge_key(faces[f][e], faces[f][(e + 1) % 3]), int(f)});
+    for (int e = 0; e < 3; ++e) recs.push_back({undirected_edge_key(faces[f][e], faces[f][(e + 1) % 3]), int(f)});
   }
   ctx.arena().execute([&] { tbb::parallel_sort(recs.begin(), recs.end()); });  // keys are unique
   return recs;
@@ -196,7 +194,7 @@ std::size_t orient(const std::vector<EdgeRec>& recs, std::vector<Triangle>& face
     int a = -1, c = -1;
     for (int k = 0; k < 3; ++k) {
       const int x = tf[k], y = tf[(k + 1) % 3];
-      if (edge_key(x, y) == recs[b].key) {
+      if (undirected_edge_key(x, y) == recs[b].key) {
         a = x;
         c = y;
       }
@@ -247,7 +245,7 @@ std::vector<Triangle> clip_ears(std::vector<int> loop, const std::vector<Vec3>& 
     std::size_t best_t = loop.size();
     for (std::size_t t = 0; t < loop.size(); ++t) {
       const int a = loop[(t + loop.size() - 1) % loop.size()], c = loop[(t + 1) % loop.size()];
-      if (a == c || exists(edge_key(a, c)) || diagonals.count(edge_key(a, c))) continue;
+      if (a == c || exists(undirected_edge_key(a, c)) || diagonals.count(undirected_edge_key(a, c))) continue;
       const double len = (p[std::size_t(a)] - p[std::size_t(c)]).squaredNorm();
       if (len < best) {
         best = len;
@@ -258,7 +256,7 @@ std::vector<Triangle> clip_ears(std::vector<int> loop, const std::vector<Vec3>& 
     const std::size_t n = loop.size();
     const int a = loop[(best_t + n - 1) % n], b = loop[best_t], c = loop[(best_t + 1) % n];
     added.push_back({a, b, c});
-    diagonals.insert(edge_key(a, c));
+    diagonals.insert(undirected_edge_key(a, c));
     loop.erase(loop.begin() + std::ptrdiff_t(best_t));
   }
   if (loop.size() != 3 || loop[0] == loop[1] || loop[1] == loop[2] || loop[2] == loop[0]) return {};
@@ -277,14 +275,14 @@ struct HoleMesh {
   void add(const Triangle& t) {
     faces.push_back(t);
     alive.push_back(1);
-    for (int e = 0; e < 3; ++e) ++uses[edge_key(t[e], t[(e + 1) % 3])];
+    for (int e = 0; e < 3; ++e) ++uses[undirected_edge_key(t[e], t[(e + 1) % 3])];
     if (!vf.empty())
       for (int v : t) vf[std::size_t(v)].push_back(int(faces.size()) - 1);
   }
   void remove(int f) {
     alive[std::size_t(f)] = 0;
     const Triangle& t = faces[std::size_t(f)];
-    for (int e = 0; e < 3; ++e) --uses[edge_key(t[e], t[(e + 1) % 3])];
+    for (int e = 0; e < 3; ++e) --uses[undirected_edge_key(t[e], t[(e + 1) % 3])];
   }
   void build_incidence(std::size_t vertex_count) {
     if (!vf.empty()) return;
@@ -336,7 +334,7 @@ std::size_t regrow_and_fill(HoleMesh& m, const std::vector<int>& hole_vertices,
       const Triangle& t = m.faces[std::size_t(f)];
       for (int e = 0; e < 3; ++e) {
         const int x = t[e], y = t[(e + 1) % 3];
-        const std::uint64_t key = edge_key(x, y);
+        const std::uint64_t key = undirected_edge_key(x, y);
         ++region_uses[key];
         if (m.uses.at(key) == 1 && !hole_keys.count(key)) touches_other_hole = true;
         const int g = m.face_on(x, y, in_region);
@@ -388,7 +386,7 @@ void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, 
     const Triangle& t = faces[std::size_t(recs[b].face)];
     for (int k = 0; k < 3; ++k) {
       const int x = t[k], y = t[(k + 1) % 3];
-      if (edge_key(x, y) == recs[b].key) hole.push_back({y, x});
+      if (undirected_edge_key(x, y) == recs[b].key) hole.push_back({y, x});
     }
   });
   if (hole.empty()) return;
@@ -457,7 +455,7 @@ void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, 
       const std::size_t k = stack.back();
       stack.pop_back();
       used[k] = 1;
-      keys.insert(edge_key(hole[k].first, hole[k].second));
+      keys.insert(undirected_edge_key(hole[k].first, hole[k].second));
       for (int w : {hole[k].first, hole[k].second}) {
         verts.push_back(w);
         for (std::size_t j : at_vertex[w])
