@@ -385,6 +385,12 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
 
 }  // namespace
 
+void validate(const DenoiseParams& prm) {
+  if (prm.radius <= 0 || prm.max_iterations < 0 || prm.xi < 0) throw UsageError("denoise: radius must be > 0, xi and max_iterations >= 0");
+  if (!(prm.relabel_radius >= 0) || !(prm.bias_radius >= 0))
+    throw UsageError("denoise: relabel_radius and bias_radius must be >= 0 (0 = off)");
+}
+
 DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& prm) {
   const std::size_t n0 = in.points.size();
   if (in.normals.size() != n0) throw InputError("denoise: need one normal per point");
@@ -394,7 +400,7 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
   for (std::size_t i = 0; i < n0; ++i)
     if (!in.points[i].allFinite() || !in.normals[i].allFinite())
       throw InputError("denoise: point " + std::to_string(i) + " has a non-finite coordinate or normal");
-  if (prm.radius <= 0 || prm.max_iterations < 0 || prm.xi < 0) throw UsageError("denoise: radius must be > 0, xi and max_iterations >= 0");
+  validate(prm);
   ProgressScope progress(ctx, "denoise", 4);
 
   DenoiseResult res;

@@ -89,7 +89,11 @@ struct DenoiseResult {
   } diagnostics;
 };
 
-// Throws InputError on inconsistent lengths, non-finite input or fewer than 3 points.
+// Throws UsageError for parameters out of range (run_pipeline checks them before any work).
+void validate(const DenoiseParams& params);
+
+// Throws InputError on inconsistent lengths, non-finite input or fewer than 3 points; UsageError
+// as validate().
 DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& params = {});
 
 namespace detail {
