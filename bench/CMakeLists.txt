@@ -58,7 +58,7 @@ target_link_libraries(bench_mesh_errors PRIVATE primrecon::eval primrecon::io)
 primrecon_warnings(bench_mesh_errors)
 # Issues 4 and 5: the ceiling the noise sets (nearest-true-face orientation and labels).
 add_executable(bench_oracle bench_oracle.cpp)
-target_link_libraries(bench_oracle PRIVATE primrecon::eval primrecon::io)
+target_link_libraries(bench_oracle PRIVATE primrecon::eval primrecon::io primrecon::spatial nlohmann_json::nlohmann_json)
 primrecon_warnings(bench_oracle)
 # `cmake --build build --target benchmarks` builds every benchmark above.
 add_custom_target(benchmarks)
