@@ -1,7 +1,7 @@
 // Normal orientation against exact ground truth on analytic parts, side by side with CGAL's
 // mst_orient_normals. Prints one row per (part, noise, method): share of normals whose sign
 // agrees with the truth, wrong signs, normals more than 120° from the truth, mean unsigned angle error, time.
-//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=12] [slab_share=0.25] [visibility=1] [thin_tolerance=3] [thin_gain=1.1] [wall_reach=2] [wall_separation=2]
+//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=12] [slab_share=0.25] [visibility=1] [thin_tolerance=3] [thin_gain=1.1] [wall_reach=2] [wall_separation=2] [noise_clipped=0]
 // With parts = gt:DIR1,DIR2,... the parts are `primrecon synth` folders instead: points.ply (noise 0),
 // noisy_0.5.ply and noisy_1.0.ply (env BENCH_NORMALS_FILES=points.ply,noisy_0.2.ply,... picks others), whose
 // normals are the exact ones (points = 0 there).
@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
   const double thin_gain = argc > 11 ? std::atof(argv[11]) : NormalParams{}.thin_gain;
   const double wall_reach = argc > 12 ? std::atof(argv[12]) : NormalParams{}.wall_reach;
   const double wall_separation = argc > 13 ? std::atof(argv[13]) : NormalParams{}.wall_separation;
+  const bool noise_clipped = argc > 14 ? std::atoi(argv[14]) != 0 : NormalParams{}.noise_clipped;
   // Inputs read from each gt: folder (env BENCH_NORMALS_FILES, comma-separated; default the three
   // of the table; noisy_0.2.ply can be added).
   const auto noise_levels = std::getenv("BENCH_NORMALS_FILES") ? split(std::getenv("BENCH_NORMALS_FILES"))
@@ -121,10 +122,11 @@ int main(int argc, char** argv) {
         p.thin_gain = thin_gain;
         p.wall_reach = wall_reach;
         p.wall_separation = wall_separation;
+        p.noise_clipped = noise_clipped;
         p.orientation = m;
         auto r = estimate_normals(ctx, s.points, p);
         normals = std::move(r.normals);
-        detail = " pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
+        detail = " k " + std::to_string(r.diagnostics.k) + ", pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
                  std::to_string(r.diagnostics.orient_seconds) + " s, relaxed " + std::to_string(r.diagnostics.relaxed) +
                  ", wall " + std::to_string(r.diagnostics.wall_points);
       }

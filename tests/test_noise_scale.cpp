@@ -1,5 +1,6 @@
 // The noise-adaptive PCA neighbourhood (connectivity/noise_scale): σ measured on a noisy plane,
-// k kept on clean or lightly noisy points, grown as (σ/R)² and capped under heavy noise.
+// k kept on clean or lightly noisy points, grown as (σ/R)² and capped under heavy noise; clipped fits
+// (noise_clipped) on a thin wall.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "connectivity/noise_scale.hpp"
 #include "core/random.hpp"
@@ -22,8 +23,9 @@ std::vector<Vec3> noisy_square(std::size_t n, double sigma, std::uint64_t seed) 
   return p;
 }
 
-NoiseScale scale_of(Context& ctx, const std::vector<Vec3>& points, int k, double ratio, int max_k) {
-  return noise_scale(ctx, KdTree(points), points, k, ratio, max_k);
+NoiseScale scale_of(Context& ctx, const std::vector<Vec3>& points, int k, double ratio, int max_k,
+                    bool clipped = false) {
+  return noise_scale(ctx, KdTree(points), points, k, ratio, max_k, clipped);
 }
 
 }  // namespace
@@ -54,4 +56,30 @@ TEST(NoiseScale, GrowsKWithTheSquareOfTheNoiseAndStopsAtMaxK) {
   ASSERT_GT(s.k, 60);
   EXPECT_EQ(scale_of(ctx, p, 48, 0.28, 60).k, 60);
   EXPECT_EQ(scale_of(ctx, p, 48, 0.0, 1000).k, 48);  // ratio 0 = off
+}
+
+TEST(NoiseScale, ClippedFitsDoNotCountTheSecondSheetOfAThinWallAsNoise) {
+  // A wall 6.5σ thick (pipe_tee's at 0.5% noise): every 160-point ball holds both sheets, whose
+  // plain plane fit sees σ ≈ 3.5× the truth and takes k from 48 to the cap.
+  Context ctx;
+  const double sigma = 0.004, wall = 6.5 * sigma;
+  std::vector<Vec3> p = noisy_square(10000, sigma, 7);
+  for (const Vec3& q : noisy_square(10000, sigma, 8)) p.push_back(q + Vec3(0, 0, wall));
+  const NoiseScale plain = scale_of(ctx, p, 48, 0.28, 96);
+  EXPECT_GT(plain.sigma, 2.5 * sigma);
+  EXPECT_GT(plain.k, 80);
+  const NoiseScale s = scale_of(ctx, p, 48, 0.28, 96, true);
+  EXPECT_NEAR(s.sigma, sigma, 0.1 * sigma);
+  EXPECT_EQ(s.k, 48);
+}
+
+TEST(NoiseScale, ClippedFitsMeasureTheNoiseOfASingleSheetLikePlainOnes) {
+  // The clipped tails are corrected for: on one noisy plane both estimates agree.
+  Context ctx;
+  for (double sigma : {0.004, 0.0125}) {
+    const std::vector<Vec3> p = noisy_square(20000, sigma, 9);
+    const NoiseScale s = scale_of(ctx, p, 48, 0.28, 96, true);
+    EXPECT_NEAR(s.sigma, sigma, 0.1 * sigma);
+    EXPECT_NEAR(s.sigma, scale_of(ctx, p, 48, 0.28, 96).sigma, 0.05 * sigma);
+  }
 }

@@ -12,8 +12,64 @@
 
 namespace primrecon {
 
+namespace {
+
+// Weighted plane of the first n of idx (weight 0 or 1); returns the rms offset of the kept points
+// and sets `normal`/`centre`.
+double plane_rms(const std::vector<Vec3>& points, const std::vector<int>& idx, int n, const std::vector<char>& keep,
+                 Vec3& normal, Vec3& centre) {
+  Vec3 c = Vec3::Zero();
+  int used = 0;
+  for (int j = 0; j < n; ++j)
+    if (keep[std::size_t(j)]) c += points[std::size_t(idx[std::size_t(j)])], ++used;
+  if (used < 4) return -1;
+  c /= used;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int j = 0; j < n; ++j)
+    if (keep[std::size_t(j)]) {
+      const Vec3 d = points[std::size_t(idx[std::size_t(j)])] - c;
+      cov += d * d.transpose();
+    }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov / used);
+  normal = eig.eigenvectors().col(0);
+  centre = c;
+  return std::sqrt(std::max(eig.eigenvalues()[0], 0.0));
+}
+
+// RMS noise of the `fit` nearest points (idx, sorted by distance) about their plane, robust to a
+// second sheet or face inside the ball: starting from the plane of the nearest quarter (on the
+// query's own sheet), the plane is refit to the points within kClip of its current noise estimate,
+// whose rms is corrected for the clipped tails of a Gaussian. A thin wall (pipe_tee, 6.5σ thick at
+// 0.5% noise) otherwise puts both sheets in the ball and doubled σ.
+double clipped_residual(const std::vector<Vec3>& points, const std::vector<int>& idx, int fit) {
+  constexpr double kClip = 2.5;
+  // rms of a unit Gaussian restricted to |x| < kClip: sqrt(1 − 2cφ(c) / (2Φ(c) − 1)).
+  const double phi = std::exp(-0.5 * kClip * kClip) / std::sqrt(2 * M_PI);
+  const double trunc = std::sqrt(1 - 2 * kClip * phi / std::erf(kClip / std::sqrt(2.0)));
+  thread_local std::vector<char> keep;
+  keep.assign(std::size_t(fit), 0);
+  const int start = std::max(10, fit / 8);
+  for (int j = 0; j < start; ++j) keep[std::size_t(j)] = 1;
+  Vec3 normal, centre;
+  double s = plane_rms(points, idx, fit, keep, normal, centre);
+  if (s < 0) return 0;
+  for (int iter = 0; iter < 12 && s > 0; ++iter) {
+    for (int j = 0; j < fit; ++j)
+      keep[std::size_t(j)] = std::abs(normal.dot(points[std::size_t(idx[std::size_t(j)])] - centre)) < kClip * s;
+    const double r = plane_rms(points, idx, fit, keep, normal, centre);
+    if (r < 0) break;
+    const double next = r / trunc;
+    const bool done = std::abs(next - s) < 1e-3 * s;
+    s = next;
+    if (done) break;
+  }
+  return s;
+}
+
+}  // namespace
+
 NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>& points, int k, double ratio,
-                       int max_k) {
+                       int max_k, bool clipped) {
   NoiseScale s;
   s.k = k;
   constexpr std::size_t kSamples = 2000;
@@ -29,6 +85,7 @@ NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>
     thread_local std::vector<double> d2;
     tree.knn(q, std::max(fit, k + 1), idx, d2);  // includes the point itself
     reach[a] = std::sqrt(d2[std::size_t(k)]);
+    if (clipped) return void(rms[a] = clipped_residual(points, idx, fit));
     Vec3 c = Vec3::Zero();
     for (int j = 0; j < fit; ++j) c += points[std::size_t(idx[std::size_t(j)])];
     c /= fit;

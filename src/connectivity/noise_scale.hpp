@@ -17,15 +17,17 @@
 namespace primrecon {
 
 struct NoiseScale {
-  double sigma = 0;  // noise: median RMS offset of 160-point neighbourhoods from their plane
+  double sigma = 0;  // noise: median RMS offset of 160-point neighbourhoods from their plane (or clipped fits)
   double reach = 0;  // R: median distance to the k-th nearest neighbour
   int k = 0;         // the PCA neighbourhood to use
 };
 
 // σ, R, and the neighbourhood for a requested k: k while σ/R ≤ ratio, else k·(σ/(ratio·R))², at
 // most max_k (never below k). Measured on at most 2000 evenly strided points; deterministic.
-// `tree` is the kd-tree of `points` (the caller's, reused by the PCA).
+// `tree` is the kd-tree of `points` (the caller's, reused by the PCA). With `clipped`, each fit
+// keeps only the points within 2.5 of its own noise estimate of its plane (started from the
+// nearest eighth), so that a second sheet or face in the ball does not count as noise.
 NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>& points, int k, double ratio,
-                       int max_k);
+                       int max_k, bool clipped = false);
 
 }  // namespace primrecon

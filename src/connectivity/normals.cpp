@@ -2,6 +2,8 @@
 #include "connectivity/normals.hpp"
 
 #include "connectivity/noise_scale.hpp"
+#include "connectivity/normals_detail.hpp"
+#include "connectivity/sign_rules.hpp"
 
 #include "connectivity/visibility.hpp"
 
@@ -23,12 +25,17 @@
 
 namespace primrecon {
 
+using namespace normals_detail;
+
 void NormalParams::visit(ParamVisitor& v) {
   v.field("k", k, "PCA neighbourhood size: the point and its k nearest neighbours (default 48)");
   v.field("noise_ratio", noise_ratio,
           "noise over the reach of the k-th neighbour, sigma/R, above which k grows as (sigma/R)^2 up to max_k "
           "(default 0.28; 0 = off)");
   v.field("max_k", max_k, "largest PCA neighbourhood the noise-adaptive k grows to (default 96)");
+  v.field("noise_clipped", noise_clipped,
+          "measure sigma for the noise-adaptive k with clipped plane fits (points within 2.5 sigma of the plane), "
+          "so that thin walls and creases do not inflate it (default false)");
   v.field("offset_tolerance", offset_tolerance,
           "PCA refit tolerance in multiples of the noise level σ: neighbours farther than this from the plane "
           "stop pulling it (default 12)");
@@ -96,63 +103,6 @@ void check_params(const NormalParams& p) {
   if (p.orientation != "mst" && p.orientation != "bfs" && p.orientation != "hoppe" && p.orientation != "none")
     throw UsageError(fmt::format("normals: unknown orientation '{}' (use mst, bfs, hoppe or none)", p.orientation));
 }
-
-// Plane of a (weighted) neighbourhood: smallest-eigenvalue eigenvector of the covariance.
-struct PlaneFit {
-  Vec3 normal = Vec3::UnitZ();
-  Vec3 centre = Vec3::Zero();
-  double residual = 0;   // rms offset from the plane (sqrt of the smallest eigenvalue / weight)
-  double planarity = 1;  // λ_min / (λ0 + λ1 + λ2)
-};
-
-// weight(j) < 0 skips entry j. The sign is made deterministic (largest component positive) so
-// that orientation "none" is reproducible.
-template <class Weight>
-PlaneFit fit_plane(const std::vector<Vec3>& pts, const int* idx, std::size_t n, const Weight& weight) {
-  PlaneFit f;
-  Vec3 mean = Vec3::Zero();
-  double wsum = 0;
-  std::size_t used = 0;
-  for (std::size_t j = 0; j < n; ++j) {
-    if (idx[j] < 0) continue;
-    const double w = weight(j);
-    if (w <= 0) continue;
-    mean += w * pts[std::size_t(idx[j])], wsum += w, ++used;
-  }
-  if (used < 3 || !(wsum > 0)) return f;
-  mean /= wsum;
-  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
-  for (std::size_t j = 0; j < n; ++j) {
-    if (idx[j] < 0) continue;
-    const double w = weight(j);
-    if (w <= 0) continue;
-    const Vec3 d = pts[std::size_t(idx[j])] - mean;
-    c += w * d * d.transpose();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c);
-  Vec3 nrm = es.eigenvectors().col(0);  // eigenvalues ascending
-  const double sum = es.eigenvalues().sum();
-  f.centre = mean;
-  f.planarity = sum > 0 ? std::max(0.0, es.eigenvalues()(0)) / sum : 1.0;
-  f.residual = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / wsum);
-  if (!nrm.allFinite() || nrm.norm() < 0.5) return f;
-  nrm.normalize();
-  Eigen::Index m;
-  nrm.cwiseAbs().maxCoeff(&m);
-  f.normal = nrm(m) < 0 ? Vec3(-nrm) : nrm;
-  return f;
-}
-
-PlaneFit fit_plane(const std::vector<Vec3>& pts, const int* idx, std::size_t n) {
-  return fit_plane(pts, idx, n, [](std::size_t) { return 1.0; });
-}
-
-// Symmetric kNN graph in CSR form, neighbours sorted by index (deterministic).
-struct Graph {
-  std::vector<std::size_t> start;
-  std::vector<int> adj;
-  std::size_t degree(std::size_t i) const { return start[i + 1] - start[i]; }
-};
 
 // `pca_table`, when given, is the PCA's kNN table of the same points (self included, sorted by
 // distance, k > this k): its first k other points are the k nearest, so no second tree or search.
@@ -345,210 +295,6 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
     push_neighbours(std::size_t(j));
   }
 }
-
-// Neighbourhoods across a thin wall (`wall_reach`). On a wall about as thick as the noise, a
-// point's k nearest hold few points of the other sheet, so neither the plain vote nor the
-// two-sheet rule sees the wall, and near the mid-plane the vote is a coin toss (thin_plate at 0.5%:
-// 2,659 wrong points that had not crossed the mid-plane). Here a point takes the ball of
-// `wall_reach` × its k-neighbour reach; the ball's plane is the wall's axis (the ball spans both
-// sheets and is wider than the wall, so noise hardly tilts it, while the point's own PCA normal
-// can be 30° off); the ball's points within one reach of the axis line whose normals lie along the
-// axis split into two sheets by a 1D 2-means of their offsets. A row is kept where both sheets
-// hold ≥ 20% of them and their means are ≥ max(wall_separation σ, 0.25 reach) apart; the passes
-// then use it (see consistency_passes).
-constexpr double kWallParallel = 0.5;    // least |cos| between a sheet point's normal and the wall's axis
-constexpr double kWallEnd = 0.15;        // lateral centroid offset of a wall's end, share of the ball radius
-constexpr double kWallSheetSpread = 2.5; // a sheet's points lie within this many of its rms spreads
-constexpr double kWallMinGap = 0.25;     // least sheet distance, share of the k-neighbour reach
-constexpr double kWallMinNoise = 0.05;   // least noise level σ for the rule, share of the k-neighbour reach
-constexpr double kWallOpposed = 0.02;    // least share of the k nearest with opposed normals (n_i·n_j < −0.5)
-constexpr double kWallTilted = 0.5;      // |cos| from the axis beyond which a normal counts as along it
-
-struct WallGroups {
-  std::vector<std::size_t> start;  // CSR over points
-  std::vector<int> nb;             // j + 1 for a neighbour above the mid-plane (along +n_i), −(j + 1) below
-  std::vector<std::int8_t> side;   // the point's own side: +1 above, −1 below, 0 = no two-sheet row
-  std::vector<Vec3> axis;          // the wall's axis (unit; "above" is along it), zero without a row
-  std::size_t rows = 0;
-};
-
-WallGroups wall_groups(Context& ctx, const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
-                       const KnnTable& table, const KdTree& tree, double sigma, double reach_factor,
-                       double separation) {
-  const std::size_t n = points.size();
-  WallGroups w;
-  w.side.assign(n, 0);
-  w.start.assign(n + 1, 0);
-  w.axis.assign(n, Vec3::Zero());
-  // No kNN table (radius neighbourhoods, or orient_normals alone): the rule is off.
-  if (!(reach_factor > 0) || table.k < 2 || table.index.size() != n * std::size_t(table.k)) return w;
-  std::vector<std::vector<int>> rows(n);
-  parallel_for(ctx, n, [&](std::size_t i) {
-    const double reach2 = table.row_sq_distance(i)[table.k - 1];
-    if (!std::isfinite(reach2) || !(reach2 > 0)) return;
-    // Clean or nearly clean input: the offset-weighted vote already keeps the sheets apart (and the
-    // ball query would cost 50% more normals time on a clean thin plate for nothing).
-    if (sigma < kWallMinNoise * std::sqrt(reach2)) return;
-    // Only where the k nearest already hold opposed normals (another sheet, or signs in doubt) can
-    // the rule change anything; elsewhere the ball query is skipped (most points of most parts).
-    std::size_t opposed = 0;
-    for (int c = 0; c < table.k; ++c) {
-      const int j = table.row(i)[c];
-      if (j >= 0 && normals[i].dot(normals[std::size_t(j)]) < -0.5) ++opposed;
-    }
-    if (double(opposed) < kWallOpposed * double(table.k)) return;
-    thread_local std::vector<int> idx;
-    thread_local std::vector<std::pair<int, double>> cand;
-    tree.radius(points[i], reach_factor * std::sqrt(reach2), idx);
-    // The wall's axis: the plane of the whole ball, which spans both sheets and is much wider than
-    // the wall, so noise hardly tilts it (the point's own PCA normal can be 30° off there).
-    const PlaneFit ball = fit_plane(points, idx.data(), idx.size());
-    const Vec3 axis = ball.normal;
-    cand.clear();
-    for (int j : idx) {
-      if (std::size_t(j) == i) continue;
-      const Vec3 d = points[std::size_t(j)] - points[i];
-      const double o = axis.dot(d);
-      if (d.squaredNorm() - o * o > reach2 || std::abs(axis.dot(normals[std::size_t(j)])) < kWallParallel) continue;
-      cand.emplace_back(j, o);
-    }
-    if (cand.size() < 10) return;
-    // 1D 2-means of the offsets; the point itself (offset 0) counts in its own group.
-    double m = 0;
-    for (const auto& c : cand) m += c.second;
-    m /= double(cand.size() + 1);
-    double mean[2] = {0, 0}, sq[2] = {0, 0};
-    std::size_t cnt[2] = {0, 0};
-    for (int iter = 0; iter < 8; ++iter) {
-      mean[0] = mean[1] = sq[0] = sq[1] = 0, cnt[0] = cnt[1] = 0;
-      ++cnt[0 > m ? 0 : 1];
-      for (const auto& c : cand) {
-        const int g = c.second > m ? 0 : 1;
-        mean[g] += c.second, sq[g] += c.second * c.second, ++cnt[g];
-      }
-      if (cnt[0] == 0 || cnt[1] == 0) return;
-      mean[0] /= double(cnt[0]), mean[1] /= double(cnt[1]);
-      const double next = 0.5 * (mean[0] + mean[1]);
-      if (next == m) break;
-      m = next;
-    }
-    const double total = double(cand.size() + 1);
-    // The floor of 0.25 reach keeps clean single sheets (σ ≈ 0, offsets ≈ 0) out.
-    if (double(cnt[0]) < 0.2 * total || double(cnt[1]) < 0.2 * total ||
-        mean[0] - mean[1] < std::max(separation * sigma, kWallMinGap * std::sqrt(reach2)))
-      return;
-    // Near a wall's end (its rim) the ball holds the rim's face too, its plane tilts towards it and
-    // the rim's own normals lie across the axis: no row there (the ball's centroid then lies off to
-    // one side; clean thin plate: 3 rim points flipped without this test).
-    const Vec3 off = ball.centre - points[i];
-    if ((off - axis * axis.dot(off)).norm() > kWallEnd * reach_factor * std::sqrt(reach2)) return;
-    const int own = 0 > m ? 0 : 1;
-    const double spread = std::sqrt(std::max(0.0, sq[own] / double(cnt[own]) - mean[own] * mean[own]));
-    // A point farther from its sheet's mean offset than 2.5 times the sheet's spread (a rim point
-    // between two clean sheets) may keep a normal that lies across the axis (side ±2); on a sheet
-    // the rule also turns normals that noise tilted across it (side ±1).
-    const bool on_sheet = std::abs(mean[own]) <= kWallSheetSpread * spread;
-    auto& row = rows[i];
-    for (const auto& c : cand) row.push_back(c.second > m ? c.first + 1 : -(c.first + 1));
-    w.side[i] = std::int8_t((own == 0 ? 1 : -1) * (on_sheet ? 1 : 2));
-    w.axis[i] = axis;
-  }, 256);
-  for (std::size_t i = 0; i < n; ++i) w.start[i + 1] = w.start[i] + rows[i].size(), w.rows += !rows[i].empty();
-  w.nb.reserve(w.start[n]);
-  for (auto& r : rows) w.nb.insert(w.nb.end(), r.begin(), r.end());
-  return w;
-}
-
-// The traversal decides each sign from the neighbours visited before it, through one tree
-// edge's worth of evidence; under noise, points whose normal is nearly perpendicular to the
-// truth (near sharp edges) then get a sign that is a coin toss. Each pass re-decides every sign
-// by the sum of n_i·n_j over its whole PCA neighbourhood (the graph when there is no kNN table),
-// i.e. by the side of the neighbours' mean oriented normal: ~4x more votes than the tree's one.
-// Neighbours vote with the PCA refit's weight exp(-(offset/h)²), h = max(tolerance × σ, 0.1 ×
-// reach), so that the other sheet of a clean thin wall, which did not pull the plane, does not
-// vote either; under noise h is wide and every neighbour votes. Plain dot products, not the
-// mirrored rule: with noise-level offsets the mirror term only adds noise (measured, see
-// docs/method.md). Where the neighbourhood holds two outward sheets (the two-sheet rule,
-// `slab_share`) the side of their mid-plane decides instead. Points with a `fixed` (visibility)
-// sign are not re-decided. Jacobi passes: decisions use the previous pass's signs, so the result
-// does not depend on the thread count.
-std::size_t consistency_passes(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3>& normals,
-                               const Graph& g, const KnnTable* table, double sigma, double tolerance, int passes,
-                               double slab_share, const std::vector<std::int8_t>& fixed, const WallGroups& wall) {
-  const std::size_t n = normals.size();
-  const bool use_table = table && table->index.size() == n * std::size_t(table->k);
-  std::vector<char> flip(n, 0);
-  std::size_t total = 0;
-  for (int pass = 0; pass < passes; ++pass) {
-    parallel_for(ctx, n, [&](std::size_t i) {
-      if (fixed[i] != 0) return void(flip[i] = 0);
-      if (wall.side[i] != 0) {
-        // Two sheets along the wall's axis: each sheet's mean normal component along it. Opposed
-        // majorities (a wall with outward sheets, or a gap with facing ones) give the point its own
-        // sheet's direction; its normal, however far its PCA tilted, takes the matching sign.
-        const Vec3& axis = wall.axis[i];
-        double a[2] = {0, 0};
-        std::size_t c[2] = {0, 0};
-        for (std::size_t e = wall.start[i]; e < wall.start[i + 1]; ++e) {
-          const int code = wall.nb[e];
-          const int s = code > 0 ? 0 : 1;
-          a[s] += normals[std::size_t(std::abs(code) - 1)].dot(axis), ++c[s];
-        }
-        const double up = a[0] / double(std::max<std::size_t>(c[0], 1)), dn = a[1] / double(std::max<std::size_t>(c[1], 1));
-        const double own = normals[i].dot(axis);
-        const bool strict = std::abs(wall.side[i]) == 2;
-        if (up * dn < 0 && std::min(std::abs(up), std::abs(dn)) > 0.2 && own != 0 &&
-            (!strict || std::abs(own) >= kWallTilted))
-          return void(flip[i] = (wall.side[i] > 0 ? up : dn) * own < 0);
-      }
-      thread_local std::vector<int> nb;
-      nb.clear();
-      if (use_table) {
-        const int* row = table->row(i);
-        for (int c = 0; c < table->k; ++c)
-          if (row[c] >= 0 && std::size_t(row[c]) != i) nb.push_back(row[c]);
-      } else {
-        nb.assign(g.adj.begin() + long(g.start[i]), g.adj.begin() + long(g.start[i + 1]));
-      }
-      double reach2 = 0;
-      for (int j : nb) reach2 = std::max(reach2, (points[std::size_t(j)] - points[i]).squaredNorm());
-      const double h = std::max(tolerance * sigma, 0.1 * std::sqrt(reach2));
-      double vote = 0;
-      // Sheets: the neighbours whose normal agrees with n_i (+) and those opposed (−), each
-      // weighted by |n_i·n_j|, with their mean offset along n_i.
-      double wp = 0, wm = 0, op = 0, om = 0;
-      for (int j : nb) {
-        const double o = normals[i].dot(points[std::size_t(j)] - points[i]);
-        const double d = normals[std::size_t(j)].dot(normals[i]);
-        const double off = h > 0 ? o / h : 0.0;
-        vote += std::exp(-off * off) * d;
-        // Only near-parallel planes count as sheets: a tilted neighbour (another face at a
-        // sharp edge, or a point whose PCA normal is off) says nothing about a mid-plane.
-        if (d > 0.5) wp += d, op += d * o;
-        else if (d < -0.5) wm -= d, om -= d * o;
-      }
-      const double need = slab_share * double(nb.size());
-      if (slab_share > 0 && wp > 0 && wm > 0 && wp >= need && wm >= need && op / wp > om / wm) {
-        // Two sheets with outward normals, each on its normal's side (a thin wall, or the two faces
-        // of an acute edge): the point belongs to the sheet on its side of the mid-plane between
-        // their mean offsets, the best any rule of position can do when noise mixes the sheets.
-        flip[i] = 0.5 * (op / wp + om / wm) > 0;
-      } else {
-        flip[i] = vote < 0;
-      }
-    }, 1024);
-    std::size_t count = 0;
-    for (std::size_t j = 0; j < n; ++j)
-      if (flip[j]) normals[j] = -normals[j], ++count;
-    total += count;
-    if (count == 0) break;
-  }
-  return total;
-}
-
-}  // namespace
-
-namespace {
 
 std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points, const KdTree& tree,
                                    const NormalParams& params, double spacing, std::vector<double>* planarity,
@@ -771,9 +517,10 @@ NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, co
   const KdTree tree(points);  // one tree for the noise scale, the PCA and the wall rule
   NormalParams used = params;
   if (params.radius <= 0 && params.noise_ratio > 0) {
-    const NoiseScale s = noise_scale(ctx, tree, points, params.k, params.noise_ratio, params.max_k);
+    const NoiseScale s = noise_scale(ctx, tree, points, params.k, params.noise_ratio, params.max_k, params.noise_clipped);
     used.k = s.k;
     r.diagnostics.noise_to_reach = s.reach > 0 ? s.sigma / s.reach : 0.0;
+    r.diagnostics.noise_sigma = s.sigma;
   }
   r.diagnostics.k = used.k;
   KnnTable table;  // reused by the orientation graph (empty with radius neighbourhoods)

@@ -25,6 +25,12 @@ struct NormalParams {
   // parts; 128 broke the thin-walled flange and l_bracket (docs/method.md).
   double noise_ratio = 0.28;
   int max_k = 96;
+  // σ for the noise-adaptive k from clipped plane fits (default false = plain 160-point fits): each
+  // fit keeps the points within 2.5σ of its plane, so that a thin wall's second sheet or a
+  // crease's other face is not counted as noise (pipe_tee at 0.5%: σ 2.5x the truth, k 96 instead
+  // of 48, 269 wrong signs instead of 213). Off by default: the 14-part meshes at 0.5% did not
+  // improve on the mean (docs/method.md).
+  bool noise_clipped = false;
   // Offset weighting of the PCA refit: tolerance h = max(offset_tolerance × σ, 0.1 × distance to
   // the k-th neighbour), σ = the cloud's noise level (median 10-point fit residual); unitless
   // multiple of σ (default 12: under noise the refit then keeps the whole neighbourhood, which
@@ -75,6 +81,7 @@ struct NormalsDiagnostics {
   double spacing = 0;             // average spacing δ of the input, input units
   int k = 0;                      // the PCA neighbourhood used (k, or more under noise: noise_ratio)
   double noise_to_reach = 0;      // σ/R measured for the noise-adaptive k (0 when it is off)
+  double noise_sigma = 0;         // that σ, input units (0 when it is off)
   std::size_t points = 0;
   std::size_t components = 0;     // connected components of the orientation graph (one seed each)
   std::size_t flipped = 0;        // normals whose PCA sign was flipped by the orientation

@@ -133,6 +133,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"poisson_depth", stage1.diagnostics.poisson_depth},
                            {"normals_k", stage1.diagnostics.normals.k},
                            {"noise_to_reach", stage1.diagnostics.normals.noise_to_reach},
+                           {"noise_sigma", stage1.diagnostics.normals.noise_sigma},
                            {"seconds_normals", stage1.diagnostics.seconds_normals},
                            {"seconds_poisson", stage1.diagnostics.seconds_poisson},
                            {"seconds_rvd", stage1.diagnostics.seconds_rvd}};
