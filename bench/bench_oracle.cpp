@@ -12,8 +12,9 @@
 // the sum over f's dense samples y of exp(-|x - y|²/2σ²): the Bayes posterior, edges included (the
 // nearest face ignores that a face ends at its edge). Its argmax labels maximise the expected number
 // of correct labels; dividing the posterior by (samples of f)^γ favours small faces, and the best
-// γ of a few shows how much a mean over faces (mIoU) can gain from that. Its sign decision is
-// sign(Σ w_y n_y·n): the most probable orientation given the position and the true normal's line.
+// γ of a few shows how much a mean over faces (mIoU) can gain from that. Its sign column is a
+// position-only vote, sign(Σ w_y n_y·n) with the true normal's line n: an illustration, not a
+// ceiling (given the true line, only parallel opposite sheets leave the sign undecided).
 // For each `primrecon synth` folder, each of points.ply, noisy_0.2.ply, noisy_0.5.ply and
 // noisy_1.0.ply present is scored: wrong orientations (oracle more than 120° from the true normal) and the mIoU /
 // type accuracy of the oracle labels, with the project's metric (eval/segmentation_metrics).
