@@ -8,7 +8,7 @@
 // Synth mode (ground truth from `primrecon synth` folders, metrics by `primrecon eval`):
 //   bench_segmentation --synth GT1,GT2,... --out DIR [--noise 0,0.005,0.01] [--stage1 real|standin]
 //                      [--stage1-cache DIR] [--split-offset SIGMA] [--ring-band DEG]
-//                      [--merge-separated 0|1]
+//                      [--merge-separated 0|1] [--ga-json '{"band_rings": 0, ...}']  (any DetectionParams)
 // reads each folder's points.ply (noise 0) or noisy_<0.2|0.5|1.0>.ply, positions only, runs stage 1
 // (build_connectivity; "standin": PCA normals + kNN graph), then each method on the same normals,
 // and writes DIR/<part>/<noise>/<method>.ply (int "segment", "primitive_type") and
@@ -262,6 +262,7 @@ DetectionParams ga_params = [] {  // --population, --generations, --offspring
   DetectionParams d;
   d.assign_leftovers = true;
   d.merge_equivalent = true;  // as `primrecon segment`
+  d.band_rings = 4;
   return d;
 }();
 
@@ -366,6 +367,7 @@ int main(int argc, char** argv) {
     else if (k == "--split-offset") ga_params.split_offset = std::stod(v);
     else if (k == "--ring-band") ga_params.ring_band = std::stod(v);
     else if (k == "--merge-separated") ga_params.merge_separated = v != "0";
+    else if (k == "--ga-json") params_from_json(nlohmann::json::parse(v), ga_params, "--ga-json");
     else if (k == "--out") out_dir = v;
     else if (k == "--stage1") real_stage1 = v != "standin";
     else if (k == "--stage1-cache") stage1_cache = v;

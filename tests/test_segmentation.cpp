@@ -245,6 +245,89 @@ TEST(Segmentation, PiecesOfACutChamferMergeAcrossTheGaps) {
   }
 }
 
+// A short cylinder whose patch took a sliver of its end disk and was typed a sphere (as flange's
+// hub, where growth chose the type while the patch was small and later changes only refined it):
+// retype chooses the cylinder on the patch's core and keeps it, and leaves the disk a plane.
+TEST(Segmentation, RetypeGivesAWronglyTypedPatchTheTypeOfItsCore) {
+  Context ctx;
+  LabeledCloud part = sample("short_cylinder", {cylinder_z(0.3, 0.0, 0.2), disk(0.3, 0.2, 1.0)}, 6000, 11);
+  add_noise(part, 0.002, 12);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  const seg::Problem pb = noisy_problem(part, graph, 0.002 * bounding_box(part.points).diagonal());
+  seg::Chromosome ch;
+  ch.label = part.patch;  // 0 cylinder, 1 disk
+  for (std::size_t i = 0; i < part.points.size(); ++i)
+    if (part.patch[i] == 1 && part.points[i].head<2>().norm() > 0.28) ch.label[i] = 0;
+  ch.patches.resize(2);
+  seg::refresh(pb, ch);
+  ASSERT_EQ(ch.patches.size(), 2u);
+  seg::Patch& p = ch.patches[0];
+  const Fit sphere = fit_sphere(FitData{pb.points, pb.normals, &p.members}, pb.fit);
+  ASSERT_TRUE(sphere.valid);
+  p.prim = PreparedPrimitive(sphere.primitive);
+  p.cost = 0;
+  for (int i : p.members) p.cost += pb.rho(i, p.prim);
+  ch.energy = seg::energy(pb, ch);
+  const double before = ch.energy;
+  ASSERT_TRUE(seg::retype(pb, ch));
+  const Primitive& got = ch.patches[0].prim.primitive();
+  EXPECT_EQ(got.type, PrimitiveType::cylinder);
+  EXPECT_NEAR(got.radius, 0.3, 0.006);
+  EXPECT_GT(std::abs(got.axis.z()), std::cos(kPi / 180));
+  EXPECT_EQ(ch.patches[1].prim.primitive().type, PrimitiveType::plane);
+  EXPECT_LT(ch.energy, before);
+  EXPECT_FALSE(seg::retype(pb, ch)) << "a second pass has nothing to change";
+}
+
+// A narrow chamfer cone between a cylinder and its end disk, shared between the two faces (each
+// took the half nearer to it, within the truncation), as the GA leaves stepped_shaft's and
+// pipe_tee's narrow bands: insert_bands gives the band its own patch and leaves the faces alone.
+TEST(Segmentation, ABandTwoFacesSharedBecomesAPatch) {
+  Context ctx;
+  LabeledCloud part = sample("chamfered_edge",
+                             {cylinder_z(0.5, -0.5, 0.0), frustum_z(0.5, 0.0, 0.44, 0.06), disk(0.44, 0.06, 1.0)},
+                             9000, 13);
+  add_noise(part, 0.002, 14);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  const seg::Problem pb = noisy_problem(part, graph, 0.002 * bounding_box(part.points).diagonal());
+  seg::Chromosome ch;
+  ch.label = part.patch;  // 0 cylinder, 1 cone, 2 disk
+  for (std::size_t i = 0; i < part.points.size(); ++i)
+    if (part.patch[i] == 1) ch.label[i] = part.points[i].z() < 0.03 ? 0 : 2;
+  ch.patches.resize(3);
+  seg::refresh(pb, ch);
+  ASSERT_EQ(ch.patches.size(), 2u);
+  const double before = ch.energy;
+  ASSERT_TRUE(seg::insert_bands(pb, ch, 4));
+  EXPECT_LT(ch.energy, before);
+  ASSERT_EQ(ch.patches.size(), 3u);
+  // The band's patch: the label most chamfer points carry.
+  std::vector<std::size_t> votes(3, 0);
+  for (std::size_t i = 0; i < part.points.size(); ++i)
+    if (part.patch[i] == 1 && ch.label[i] >= 0) ++votes[std::size_t(ch.label[i])];
+  const int band = int(std::max_element(votes.begin(), votes.end()) - votes.begin());
+  std::size_t chamfer = 0, in_band = 0, others = 0, others_in_band = 0;
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    const bool b = ch.label[i] == band;
+    if (part.patch[i] == 1) ++chamfer, in_band += b;
+    else ++others, others_in_band += b;
+  }
+  EXPECT_GT(double(in_band), 0.6 * double(chamfer)) << in_band << " of " << chamfer;
+  EXPECT_LT(double(others_in_band), 0.02 * double(others)) << others_in_band << " of " << others;
+  EXPECT_EQ(ch.patches[std::size_t(band)].prim.primitive().type, PrimitiveType::cone);
+  // Faces that meet at a sharp edge without a band keep their two patches.
+  LabeledCloud plain = sample("plain_edge", {cylinder_z(0.5, -0.5, 0.0), disk(0.5, 0.0, 1.0)}, 6000, 15);
+  add_noise(plain, 0.002, 16);
+  const PointGraph g2 = knn_graph(ctx, plain.points, 8);
+  const seg::Problem pb2 = noisy_problem(plain, g2, 0.002 * bounding_box(plain.points).diagonal());
+  seg::Chromosome c2;
+  c2.label = plain.patch;
+  c2.patches.resize(2);
+  seg::refresh(pb2, c2);
+  EXPECT_FALSE(seg::insert_bands(pb2, c2, 4));
+  EXPECT_EQ(c2.patches.size(), 2u);
+}
+
 TEST(Segmentation, RejectsBadInput) {
   Context ctx;
   const LabeledCloud part = box_part(500, 1);

@@ -34,6 +34,7 @@ struct SegmentOptions {
     DetectionParams d;
     d.assign_leftovers = true;  // segmentation as the output: every point near a primitive labelled
     d.merge_equivalent = true;  // and one patch per surface where one primitive explains both parts
+    d.band_rings = 4;           // and narrow bands (chamfers) two faces shared as patches of their own
     return d;
   }();
   ConnectivityParams stage1;
@@ -85,6 +86,7 @@ void run_segment(SegmentOptions& o, const std::vector<std::shared_ptr<ParamGroup
   io::format_from_path(o.out);
   const std::string prim_path = o.primitives.empty() ? default_primitives_path(o.out) : o.primitives;
   if (o.graph_k < 3) throw UsageError("--graph-k must be at least 3");
+  validate(o.params);
   // Fail before minutes of work, not at the write.
   for (const std::string& path : {o.out, prim_path}) {
     const std::filesystem::path dir = std::filesystem::path(path).parent_path();

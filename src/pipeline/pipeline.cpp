@@ -98,6 +98,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   for (const Vec3& p : raw.positions)
     if (!p.allFinite()) throw InputError("the point cloud has NaN or infinite coordinates (use --drop-invalid)");
   raw.check_consistent();
+  validate(params.detection);
   validate(params.denoise);
   validate(params.untangle);
   const auto start = Clock::now();

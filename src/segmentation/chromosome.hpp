@@ -110,6 +110,15 @@ void merge_equivalent(const Problem& pb, Chromosome& ch);
 // neighbour cut apart where the band is narrowest, which no merge of adjacent patches can join.
 bool merge_separated(const Problem& pb, Chromosome& ch);
 void dissolve_small(const Problem& pb, Chromosome& ch);
+// Chooses each patch's type again on its current members (fit_patch without a previous
+// primitive) and keeps the new primitive when it lowers the patch's Σρ: during the generations
+// small changes only refine the type chosen when the patch was smaller.
+bool retype(const Problem& pb, Chromosome& ch);
+// For each pair of adjacent patches, the points within `rings` graph rings of their boundary that
+// lie off their own primitive (neighbourhood-mean signed distance beyond pb.split_offset σ),
+// connected across the boundary, become a patch of their own when E_fit drops after the
+// boundaries settle: a chamfer band the two faces shared between them.
+bool insert_bands(const Problem& pb, Chromosome& ch, int rings);
 void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
 void contract_patch(const Problem& pb, Chromosome& ch, int patch);
 void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps);

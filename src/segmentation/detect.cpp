@@ -38,10 +38,30 @@ void DetectionParams::visit(ParamVisitor& v) {
           "sphere fits of ring bands narrower than this become their tangent cone or cylinder (degrees; 0 = off)");
   v.field("merge_separated", merge_separated,
           "after the generations: merge non-touching curved patches sharing a neighbour when E_fit drops");
+  v.field("retype", retype, "after the generations: choose each patch's type again when its residual drops");
+  v.field("band_rings", band_rings,
+          "after the generations: rings each side of a patch boundary searched for a shared band (0 = off)");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
           "after the generations, merge adjacent patches one primitive explains as well as the parts");
+}
+
+void validate(const DetectionParams& p) {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0)) throw UsageError(std::string("segmentation: ") + name + " must be positive");
+  };
+  positive(p.truncation, "truncation");
+  positive(p.w_error, "w_error");
+  if (!(p.ring_band >= 0 && p.ring_band < 180))
+    throw UsageError("segmentation: ring_band must be in [0, 180) degrees (0 turns it off)");
+  if (p.split_offset < 0) throw UsageError("segmentation: split_offset must be >= 0 (0 turns the split off)");
+  if (p.noise < 0 || p.normal_noise < 0 || p.patch_cost < 0 || p.edge_cost < 0 || p.w_prior < 0 || p.min_size < 0)
+    throw UsageError("segmentation: noise, normal_noise, patch_cost, edge_cost, w_prior and min_size must be >= 0");
+  if (p.band_rings < 0) throw UsageError("segmentation: band_rings must be >= 0 (0 turns the band search off)");
+  if (p.population < 1 || p.offspring < 1 || p.generations < 0 || p.stagnation < 1 || p.average_individuals < 0)
+    throw UsageError("segmentation: population and offspring >= 1, generations >= 0, stagnation >= 1");
+  if (!(p.crossover >= 0 && p.crossover <= 1)) throw UsageError("segmentation: crossover must be in [0, 1]");
 }
 
 namespace {
@@ -62,19 +82,7 @@ void validate(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
   for (std::size_t i = 0; i < points.size(); ++i)
     if (!points[i].allFinite() || !normals[i].allFinite() || !(normals[i].norm() > 0.5))
       throw InputError("point " + std::to_string(i) + " has a non-finite coordinate or an invalid normal");
-  auto positive = [](double v, const char* name) {
-    if (!(v > 0)) throw UsageError(std::string("segmentation: ") + name + " must be positive");
-  };
-  positive(p.truncation, "truncation");
-  positive(p.w_error, "w_error");
-  if (!(p.ring_band >= 0 && p.ring_band < 180))
-    throw UsageError("segmentation: ring_band must be in [0, 180) degrees (0 turns it off)");
-  if (p.split_offset < 0) throw UsageError("segmentation: split_offset must be >= 0 (0 turns the split off)");
-  if (p.noise < 0 || p.normal_noise < 0 || p.patch_cost < 0 || p.edge_cost < 0 || p.w_prior < 0 || p.min_size < 0)
-    throw UsageError("segmentation: noise, normal_noise, patch_cost, edge_cost, w_prior and min_size must be >= 0");
-  if (p.population < 1 || p.offspring < 1 || p.generations < 0 || p.stagnation < 1 || p.average_individuals < 0)
-    throw UsageError("segmentation: population and offspring >= 1, generations >= 0, stagnation >= 1");
-  if (!(p.crossover >= 0 && p.crossover <= 1)) throw UsageError("segmentation: crossover must be in [0, 1]");
+  validate(p);
 }
 
 
@@ -257,6 +265,8 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
 
   seg::Chromosome& best = pop[best_of()];
   seg::dissolve_small(pb, best);
+  if (params.retype) seg::retype(pb, best);
+  if (params.band_rings > 0) seg::insert_bands(pb, best, params.band_rings);
   if (params.merge_separated && seg::merge_separated(pb, best)) seg::fine_tune_boundaries(pb, best, 2);
   if (params.merge_equivalent) seg::merge_equivalent(pb, best);
   seg::fine_tune_boundaries(pb, best, 2);

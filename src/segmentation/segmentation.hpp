@@ -54,6 +54,15 @@ struct DetectionParams {
   // share a neighbour patch merge when one refitted primitive for both lowers E_fit and the gap
   // between them lies on it (a chamfer ring cut into pieces where it is narrowest) (default true).
   bool merge_separated = true;
+  // After the generations (departure, docs/method.md): each patch's type chosen again on its final
+  // points, kept when its Σρ drops (default true).
+  bool retype = true;
+  // After the generations (departure, docs/method.md): graph rings on each side of the boundary
+  // of two adjacent patches searched for a band off both primitives (a chamfer the two faces
+  // shared), which becomes a patch when E_fit drops (default 0 = off: on screw, a part the
+  // primitives only approximate, it adds five small patches and stage 5's EF1 drops 0.48 -> 0.37;
+  // `primrecon segment` and bench_segmentation set 4).
+  int band_rings = 0;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
@@ -67,6 +76,9 @@ struct DetectionParams {
 
   void visit(ParamVisitor& v);
 };
+
+// Throws UsageError naming the first invalid field (callers run it before any work).
+void validate(const DetectionParams& params);
 
 struct SegmentationDiagnostics {
   double noise = 0;              // σ used (length)
