@@ -2,6 +2,7 @@
 #include "core/mesh_topology.hpp"
 #include "core/random.hpp"
 #include "rpd/dual_repair.hpp"
+#include "rpd/hole_fill.hpp"
 #include "rpd/restricted_power_diagram.hpp"
 
 #include <gtest/gtest.h>
@@ -81,10 +82,85 @@ TEST(RpdRepair, LargeHolesAreLeftAndCounted) {
   m.faces.erase(m.faces.begin(), m.faces.begin() + 12);  // 12-edge hole
   Context ctx;
   RepairCounts c;
-  repair_dual(ctx, m.faces, m.vertices, {8, 16, 3}, c);
+  repair_dual(ctx, m.faces, m.vertices, {8, 16, 3, 0}, c);  // the large-hole fill off
   EXPECT_EQ(c.holes_filled, 0u);
   EXPECT_EQ(c.holes_left, 1u);
   EXPECT_EQ(mesh_topology(m).boundary_edges, 12u);
+}
+
+double signed_volume(const TriangleMesh& m) {
+  double vol = 0;
+  for (const Triangle& f : m.faces)
+    vol += m.vertices[std::size_t(f[0])].dot(m.vertices[std::size_t(f[1])].cross(m.vertices[std::size_t(f[2])]));
+  return vol / 6;
+}
+
+// freeform at 1% noise had one 33-edge hole, beyond max_hole_edges: the last-resort fill closes
+// such a hole in its own plane, and counts it.
+TEST(RpdRepair, AHoleLongerThanTheLimitIsFilledInItsPlane) {
+  TriangleMesh m = uv_sphere(8, 12);
+  m.faces.erase(m.faces.begin(), m.faces.begin() + 12);  // 12-edge hole
+  Context ctx;
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, {8, 16, 3}, c);
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges;
+  EXPECT_EQ(c.holes_filled, 1u);
+  EXPECT_EQ(c.holes_filled_large, 1u);
+  EXPECT_EQ(c.holes_left, 0u);
+  EXPECT_EQ(c.hole_triangles_added, 10u);
+  EXPECT_GT(signed_volume(m), 0.0);
+  // The cap is closed flat, in the plane of the 12-gon at z = cos(π/8): the volume lost is the
+  // pyramid from the removed pole over that polygon.
+  const double pi = 3.14159265358979323846, h = 1 - std::cos(pi / 8);
+  const double r = std::sin(pi / 8), polygon = 0.5 * 12 * r * r * std::sin(2 * pi / 12);
+  EXPECT_NEAR(signed_volume(uv_sphere(8, 12)) - signed_volume(m), polygon * h / 3, 1e-12);
+}
+
+// A long loop round a thin wall's rim must not be closed through the other sheet: here a small
+// closed sphere sits in the hole's plane, the fill would cut it, so the hole stays open (counted).
+TEST(RpdRepair, ALargeHoleFillThatWouldCrossAnotherFaceIsNotMade) {
+  TriangleMesh m = uv_sphere(8, 12);
+  m.faces.erase(m.faces.begin(), m.faces.begin() + 12);
+  const TriangleMesh small = uv_sphere(4, 6);
+  const int base = int(m.vertices.size());
+  const double z = std::cos(3.14159265358979323846 / 8);
+  for (const Vec3& v : small.vertices) m.vertices.push_back(0.1 * v + Vec3(0, 0, z));
+  for (const Triangle& f : small.faces) m.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  ASSERT_GE(small.faces.size(), 16u);  // not removed as a small piece
+  Context ctx;
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, {8, 16, 3}, c);
+  EXPECT_EQ(c.holes_filled_large, 0u);
+  EXPECT_EQ(c.holes_left, 1u);
+  EXPECT_EQ(mesh_topology(m).boundary_edges, 12u);
+}
+
+// A star-shaped planar loop, where clipping the shortest diagonal first would cut across a spike:
+// the planar fill gives n - 2 triangles, all turned like the loop, whose areas add up to the
+// polygon's (no overlap, no fold).
+TEST(HoleFill, AStarShapedLoopIsTriangulatedWithoutOverlap) {
+  std::vector<Vec3> p;
+  std::vector<int> loop;
+  const double pi = 3.14159265358979323846;
+  for (int i = 0; i < 16; ++i) {
+    const double r = i % 2 ? 0.3 : 1.0, a = 2 * pi * i / 16;
+    p.emplace_back(r * std::cos(a), r * std::sin(a), 0.01 * std::sin(3 * a));  // slightly warped
+    loop.push_back(i);
+  }
+  const auto tris = rpd_detail::fill_planar_loop(loop, p, [](std::uint64_t) { return false; });
+  ASSERT_EQ(tris.size(), 14u);
+  double area = 0;
+  for (const Triangle& t : tris) {
+    const Vec3 n = (p[std::size_t(t[1])] - p[std::size_t(t[0])]).cross(p[std::size_t(t[2])] - p[std::size_t(t[0])]);
+    EXPECT_GT(n.z(), 0.0);
+    area += 0.5 * n.z();
+  }
+  const double polygon = 16 * 0.5 * 1.0 * 0.3 * std::sin(2 * pi / 16);
+  EXPECT_NEAR(area, polygon, 1e-9);
+  // A loop that crosses itself in every plane near its own has no planar fill.
+  std::vector<Vec3> bow = {{0, 0, 0}, {1, 1, 0}, {1, 0, 0}, {0, 1, 0}};
+  EXPECT_TRUE(rpd_detail::fill_planar_loop({0, 1, 2, 3}, bow, [](std::uint64_t) { return false; }).empty());
 }
 
 // hex_nut at 50k points, 0.5% noise: the other repairs left one face on three feature points

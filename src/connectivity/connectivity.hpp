@@ -19,6 +19,7 @@ inline RpdParams graph_rvd_params() {
   RpdParams p;
   p.regrow_rings = 0;
   p.min_component_faces = 0;
+  p.max_large_hole_edges = 0;
   return p;
 }
 
@@ -30,7 +31,7 @@ struct ConnectivityParams {
   // Depth from δ, cells ≤ 1.0δ (default 1.0 here): depth 7 at 20k–50k points, about half the
   // time of depth 8 at the same graph F1; 1.5δ (depth 6 at 20k) cost flange EF1 0.99 -> 0.92.
   PoissonResolution resolution{1.0};
-  // Without the hole regrowing and the small-piece removal of stage 5 (both 0): the graph only
+  // Without the hole regrowing, the large-hole fill and the small-piece removal of stage 5 (all 0): the graph only
   // gives stage 2 its neighbourhoods, and those repairs would change them (not measured there).
   RpdParams rvd = graph_rvd_params();
   // Use the input's normals instead of estimating them, when it has some (default false: the

@@ -64,6 +64,7 @@ nlohmann::json rpd_json(const RpdDiagnostics& d) {
           {"holes_too_large", d.holes_too_large},
           {"holes_regrown", d.holes_regrown},
           {"hole_faces_removed", d.hole_faces_removed},
+          {"holes_filled_large", d.holes_filled_large},
           {"isolated_inserted", d.isolated_inserted},
           {"small_component_faces_removed", d.small_component_faces_removed},
           {"orientation_flips", d.orientation_flips},

@@ -2,6 +2,7 @@
 #include "rpd/dual_repair.hpp"
 
 #include "core/mesh_topology.hpp"
+#include "rpd/hole_fill.hpp"
 
 #include <algorithm>
 #include <limits>
@@ -376,8 +377,12 @@ std::size_t regrow_and_fill(HoleMesh& m, const std::vector<int>& hole_vertices,
 
 // Fills boundary loops of at most max_edges edges by ear clipping (shortest new diagonal first),
 // never creating an edge that already exists; holes that fails are regrown (regrow_and_fill).
-void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, std::vector<char>& alive,
-                const std::vector<Vec3>& p, int max_edges, int regrow_rings, RepairCounts& counts) {
+// Longer loops, up to max_large_edges, are filled by fill_planar_loop, whose triangles cannot cross
+// one another, or failing that by the same ear clipping, provided the new faces meet no other face
+// (a long loop round a thin wall's rim would otherwise be closed through the other sheet).
+void fill_holes(Context& ctx, const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, std::vector<char>& alive,
+                const std::vector<Vec3>& p, int max_edges, int max_large_edges, int regrow_rings,
+                RepairCounts& counts) {
   // Hole edges run opposite to the boundary edges; traced edge by edge so that a vertex where
   // two holes touch (two outgoing hole edges) still decomposes into closed loops.
   std::vector<std::pair<int, int>> hole;  // (start, end)
@@ -425,6 +430,23 @@ void fill_holes(const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, 
       v = hole[std::size_t(id)].second;
     }
     if (ok && int(loop.size()) > max_edges) {
+      if (int(loop.size()) <= max_large_edges) {
+        const auto exists = [&](std::uint64_t key) {
+          auto u = m.uses.find(key);
+          return u != m.uses.end() && u->second > 0;
+        };
+        std::vector<Triangle> added = fill_planar_loop(loop, p, exists);
+        if (!added.empty() && fill_meets_others(ctx, faces, alive, p, added)) added.clear();
+        if (added.empty()) added = clip_ears(loop, p, exists);
+        if (!added.empty() && fill_meets_others(ctx, faces, alive, p, added)) added.clear();
+        if (!added.empty()) {
+          for (const Triangle& t : added) m.add(t);
+          ++counts.holes_filled;
+          ++counts.holes_filled_large;
+          counts.hole_triangles_added += added.size();
+          continue;
+        }
+      }
       ++counts.holes_left;
       ++counts.holes_too_large;
       continue;
@@ -497,7 +519,8 @@ void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<V
     // Flips keep every edge's key and faces, so the records stay valid for the hole search.
     counts.orientation_flips += orient(recs, faces, alive);
     const std::size_t left_before = counts.holes_left, large_before = counts.holes_too_large;
-    fill_holes(recs, faces, alive, positions, limits.max_hole_edges, limits.regrow_rings, counts);
+    fill_holes(ctx, recs, faces, alive, positions, limits.max_hole_edges, limits.max_large_hole_edges, limits.regrow_rings,
+               counts);
     if (e == 0 && v == 0 && c == 0 && faces.size() == before_faces) break;
     if (round < 3) counts.holes_left = left_before, counts.holes_too_large = large_before;  // recounted next round
   }

@@ -16,6 +16,7 @@ struct RepairLimits {
   int max_hole_edges = 32;
   int min_component_faces = 16;  // 0 or 1 keeps every piece
   int regrow_rings = 3;          // 0: a hole ear clipping cannot close stays open
+  int max_large_hole_edges = 1024;  // 0: holes longer than max_hole_edges stay open
 };
 
 struct RepairCounts {
@@ -26,6 +27,7 @@ struct RepairCounts {
   std::size_t holes_left = 0;
   std::size_t holes_too_large = 0;     // of holes_left: loops longer than max_hole_edges
   std::size_t holes_regrown = 0;       // of holes_filled: closed only after removing faces round them
+  std::size_t holes_filled_large = 0;  // of holes_filled: longer than max_hole_edges (fill_planar_loop)
   std::size_t hole_faces_removed = 0;  // faces removed by that regrowing
   std::size_t orientation_flips = 0;
   std::size_t small_component_faces_removed = 0;  // faces of components below min_component_faces

@@ -59,6 +59,8 @@ void validate(const TriangleMesh& surface, const std::vector<Vec3>& seeds, const
     throw UsageError(fmt::format("rpd max_hole_edges must be >= 0 (got {})", params.max_hole_edges));
   if (params.min_component_faces < 0)
     throw UsageError(fmt::format("rpd min_component_faces must be >= 0 (got {})", params.min_component_faces));
+  if (params.max_large_hole_edges < 0)
+    throw UsageError(fmt::format("rpd max_large_hole_edges must be >= 0 (got {})", params.max_large_hole_edges));
   if (params.regrow_rings < 0)
     throw UsageError(fmt::format("rpd regrow_rings must be >= 0 (got {})", params.regrow_rings));
 }
@@ -607,7 +609,9 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   if (params.repair) {
     RepairCounts rc;
     rpd_detail::repair_dual(ctx, result.dual.faces, positions,
-                            {params.max_hole_edges, params.min_component_faces, params.regrow_rings}, rc);
+                            {params.max_hole_edges, params.min_component_faces, params.regrow_rings,
+                             params.max_large_hole_edges},
+                            rc);
     diag.nonmanifold_removed = rc.nonmanifold_removed;
     diag.nonmanifold_vertex_removed = rc.nonmanifold_vertex_removed;
     diag.holes_filled = rc.holes_filled;
@@ -617,6 +621,7 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
     diag.small_component_faces_removed = rc.small_component_faces_removed;
     diag.holes_regrown = rc.holes_regrown;
     diag.hole_faces_removed = rc.hole_faces_removed;
+    diag.holes_filled_large = rc.holes_filled_large;
     diag.orientation_flips = rc.orientation_flips;
   }
   std::vector<char> used(seeds.size(), 0);

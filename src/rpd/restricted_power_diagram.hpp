@@ -52,6 +52,12 @@ struct RpdParams {
   // try, up to this many rings (default 3; 0 = off). The removed faces' inner vertices leave the
   // dual and are inserted again like isolated seeds.
   int regrow_rings = 3;
+  // Last resort for holes longer than max_hole_edges, up to this many boundary edges (default
+  // 1024; 0 leaves them open): the loop is triangulated in the plane of its Newell normal when it
+  // projects to a simple polygon there (a height field: its triangles cannot cross one another),
+  // else by the same ear clipping. A closed part's output must be closed; thin_plate and freeform
+  // at 1% noise each had one such hole (84 and 33 edges). Counted in holes_filled_large.
+  int max_large_hole_edges = 1024;
 
   void visit(ParamVisitor& v) {
     v.field("neighbours", neighbours, "candidate neighbour seeds per seed (count; more fetched when needed)");
@@ -62,6 +68,7 @@ struct RpdParams {
     v.field("repair", repair, "repair the dual into a closed, oriented 2-manifold");
     v.field("max_hole_edges", max_hole_edges, "largest hole filled by the repair (boundary edges)");
     v.field("regrow_rings", regrow_rings, "rings of faces removed round a hole ear clipping cannot close, before retrying (0 = off)");
+    v.field("max_large_hole_edges", max_large_hole_edges, "holes longer than max_hole_edges, up to this many edges, are filled in their best plane (0 = left open)");
     v.field("min_component_faces", min_component_faces, "smaller pieces of the dual are removed, their seeds inserted into the rest (faces)");
   }
 };
@@ -101,6 +108,7 @@ struct RpdDiagnostics {
   std::size_t holes_too_large = 0;          // of holes_left: longer than RpdParams::max_hole_edges
   std::size_t holes_regrown = 0;            // of holes_filled: closed after removing up to 3 rings of faces round them
   std::size_t hole_faces_removed = 0;       // faces those regrown holes took out
+  std::size_t holes_filled_large = 0;       // of holes_filled: longer than max_hole_edges (last resort)
   std::size_t orientation_flips = 0;        // triangles re-oriented to agree with their component
   std::size_t small_component_faces_removed = 0;  // faces of pieces below RpdParams::min_component_faces
   std::size_t isolated_inserted = 0;         // seeds with a cell but in no repaired triangle, split into the nearest one
