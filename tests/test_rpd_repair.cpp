@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "core/mesh_topology.hpp"
 #include "core/random.hpp"
+#include "eval/mesh_validity.hpp"
 #include "rpd/dual_repair.hpp"
 #include "rpd/hole_fill.hpp"
 #include "rpd/restricted_power_diagram.hpp"
@@ -118,22 +119,40 @@ TEST(RpdRepair, AHoleLongerThanTheLimitIsFilledInItsPlane) {
 }
 
 // A long loop round a thin wall's rim must not be closed through the other sheet: here a small
-// closed sphere sits in the hole's plane, the fill would cut it, so the hole stays open (counted).
-TEST(RpdRepair, ALargeHoleFillThatWouldCrossAnotherFaceIsNotMade) {
-  TriangleMesh m = uv_sphere(8, 12);
-  m.faces.erase(m.faces.begin(), m.faces.begin() + 12);
-  const TriangleMesh small = uv_sphere(4, 6);
-  const int base = int(m.vertices.size());
-  const double z = std::cos(3.14159265358979323846 / 8);
-  for (const Vec3& v : small.vertices) m.vertices.push_back(0.1 * v + Vec3(0, 0, z));
-  for (const Triangle& f : small.faces) m.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
-  ASSERT_GE(small.faces.size(), 16u);  // not removed as a small piece
+// closed sphere sits in the hole's plane and the flat fill would cut it. Without regrowing the hole
+// stays open (counted); with it (default) the band under the cap goes and the next ring's 12-gon,
+// clear of the small sphere, is filled instead.
+TEST(RpdRepair, ALargeHoleFillThatWouldCrossAnotherFaceIsRegrownFirst) {
+  auto broken = [] {
+    TriangleMesh m = uv_sphere(8, 12);
+    m.faces.erase(m.faces.begin(), m.faces.begin() + 12);
+    const TriangleMesh small = uv_sphere(4, 6);
+    const int base = int(m.vertices.size());
+    const double z = std::cos(3.14159265358979323846 / 8);
+    for (const Vec3& v : small.vertices) m.vertices.push_back(0.1 * v + Vec3(0, 0, z));
+    for (const Triangle& f : small.faces) m.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+    return m;
+  };
+  ASSERT_GE(uv_sphere(4, 6).faces.size(), 16u);  // not removed as a small piece
   Context ctx;
+  TriangleMesh off = broken();
+  RepairCounts c0;
+  repair_dual(ctx, off.faces, off.vertices, {8, 16, 0}, c0);
+  EXPECT_EQ(c0.holes_filled_large, 0u);
+  EXPECT_EQ(c0.holes_left, 1u);
+  EXPECT_EQ(mesh_topology(off).boundary_edges, 12u);
+
+  TriangleMesh m = broken();
   RepairCounts c;
   repair_dual(ctx, m.faces, m.vertices, {8, 16, 3}, c);
-  EXPECT_EQ(c.holes_filled_large, 0u);
-  EXPECT_EQ(c.holes_left, 1u);
-  EXPECT_EQ(mesh_topology(m).boundary_edges, 12u);
+  EXPECT_EQ(c.holes_filled_large, 1u);
+  EXPECT_EQ(c.holes_regrown, 1u);
+  EXPECT_EQ(c.hole_faces_removed, 24u);  // the band between the first and second rings
+  EXPECT_EQ(c.holes_left, 0u);
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges;
+  EXPECT_EQ(t.components, 2u);
+  EXPECT_EQ(self_intersections(ctx, m).pairs, 0u);
 }
 
 // A star-shaped planar loop, where clipping the shortest diagonal first would cut across a spike:

@@ -311,9 +311,9 @@ struct HoleMesh {
 // (restricted_power_diagram inserts such seeds again afterwards). The removed region must not
 // touch another hole, and its new boundary must be a single loop, traced from the orientation of
 // the faces outside it. Returns the faces removed (0 = not closed, nothing changed).
-std::size_t regrow_and_fill(HoleMesh& m, const std::vector<int>& hole_vertices,
+std::size_t regrow_and_fill(Context& ctx, HoleMesh& m, const std::vector<int>& hole_vertices,
                             const std::unordered_set<std::uint64_t>& hole_keys, const std::vector<Vec3>& p,
-                            int max_rings, int max_edges) {
+                            int max_rings, int max_edges, bool large) {
   m.build_incidence(p.size());
   std::unordered_set<int> region;
   std::vector<int> frontier = hole_vertices;
@@ -360,11 +360,21 @@ std::size_t regrow_and_fill(HoleMesh& m, const std::vector<int>& hole_vertices,
       v = it->second;
     }
     if (loop.size() != loop_edges.size()) continue;
-    const std::vector<Triangle> added = clip_ears(loop, p, [&](std::uint64_t key) {
+    const auto exists = [&](std::uint64_t key) {
       auto u = m.uses.find(key);
       auto r = region_uses.find(key);
       return u != m.uses.end() && u->second - (r == region_uses.end() ? 0 : r->second) > 0;
-    });
+    };
+    std::vector<Triangle> added;
+    if (large) {  // see fill_holes: planar first, and never through another face
+      const auto outside = [&](std::size_t f) { return m.alive[f] && !region.count(int(f)); };
+      added = fill_planar_loop(loop, p, exists);
+      if (!added.empty() && fill_meets_others(ctx, m.faces, outside, p, added)) added.clear();
+      if (added.empty()) added = clip_ears(loop, p, exists);
+      if (!added.empty() && fill_meets_others(ctx, m.faces, outside, p, added)) added.clear();
+    } else {
+      added = clip_ears(loop, p, exists);
+    }
     if (added.empty()) continue;
     std::vector<int> removed(region.begin(), region.end());
     std::sort(removed.begin(), removed.end());
@@ -435,15 +445,32 @@ void fill_holes(Context& ctx, const std::vector<EdgeRec>& recs, std::vector<Tria
           auto u = m.uses.find(key);
           return u != m.uses.end() && u->second > 0;
         };
+        const auto is_alive = [&](std::size_t f) { return alive[f] != 0; };
         std::vector<Triangle> added = fill_planar_loop(loop, p, exists);
-        if (!added.empty() && fill_meets_others(ctx, faces, alive, p, added)) added.clear();
+        if (!added.empty() && fill_meets_others(ctx, faces, is_alive, p, added)) added.clear();
         if (added.empty()) added = clip_ears(loop, p, exists);
-        if (!added.empty() && fill_meets_others(ctx, faces, alive, p, added)) added.clear();
+        if (!added.empty() && fill_meets_others(ctx, faces, is_alive, p, added)) added.clear();
         if (!added.empty()) {
           for (const Triangle& t : added) m.add(t);
           ++counts.holes_filled;
           ++counts.holes_filled_large;
           counts.hole_triangles_added += added.size();
+          continue;
+        }
+        // Else the faces round it go, ring by ring, as for a small hole the clipper cannot close.
+        std::vector<int> verts = loop;
+        std::sort(verts.begin(), verts.end());
+        verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+        std::unordered_set<std::uint64_t> keys;
+        for (std::size_t k = 0; k < loop.size(); ++k) keys.insert(undirected_edge_key(loop[k], loop[(k + 1) % loop.size()]));
+        const std::size_t before = faces.size();
+        const std::size_t removed = regrow_and_fill(ctx, m, verts, keys, p, regrow_rings, 2 * max_large_edges, true);
+        if (removed > 0) {
+          ++counts.holes_filled;
+          ++counts.holes_filled_large;
+          ++counts.holes_regrown;
+          counts.hole_faces_removed += removed;
+          counts.hole_triangles_added += faces.size() - before;
           continue;
         }
       }
@@ -488,7 +515,7 @@ void fill_holes(Context& ctx, const std::vector<EdgeRec>& recs, std::vector<Tria
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
     const std::size_t before = faces.size();
     const std::size_t removed =
-        int(keys.size()) > max_edges ? 0 : regrow_and_fill(m, verts, keys, p, regrow_rings, 4 * max_edges);
+        int(keys.size()) > max_edges ? 0 : regrow_and_fill(ctx, m, verts, keys, p, regrow_rings, 4 * max_edges, false);
     if (removed == 0) {
       ++counts.holes_left;
       continue;

@@ -102,7 +102,7 @@ std::vector<Triangle> fill_planar_loop(const std::vector<int>& loop, const std::
   return added;
 }
 
-bool fill_meets_others(Context& ctx, const std::vector<Triangle>& faces, const std::vector<char>& alive,
+bool fill_meets_others(Context& ctx, const std::vector<Triangle>& faces, const std::function<bool(std::size_t)>& alive,
                        const std::vector<Vec3>& p, const std::vector<Triangle>& added) {
   Eigen::AlignedBox3d box;
   for (const Triangle& t : added)
@@ -122,7 +122,7 @@ bool fill_meets_others(Context& ctx, const std::vector<Triangle>& faces, const s
     local.faces.push_back(u);
   };
   for (std::size_t f = 0; f < faces.size(); ++f) {
-    if (!alive[f]) continue;
+    if (!alive(f)) continue;
     Eigen::AlignedBox3d fb;
     for (int x : faces[f]) fb.extend(p[std::size_t(x)]);
     if (fb.intersects(box)) local_face(faces[f]);

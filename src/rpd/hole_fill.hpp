@@ -23,7 +23,7 @@ std::vector<Triangle> fill_planar_loop(const std::vector<int>& loop, const std::
 
 // Whether the triangles `added` meet one another, or an alive face of `faces` near them, other than
 // along what they share (exact predicates, src/eval's self-intersection test).
-bool fill_meets_others(Context& ctx, const std::vector<Triangle>& faces, const std::vector<char>& alive,
+bool fill_meets_others(Context& ctx, const std::vector<Triangle>& faces, const std::function<bool(std::size_t)>& alive,
                        const std::vector<Vec3>& p, const std::vector<Triangle>& added);
 
 }  // namespace primrecon::rpd_detail
