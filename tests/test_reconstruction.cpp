@@ -152,6 +152,42 @@ TEST(EdgeFlips, UndoTrianglesThatCutTheCubesEdges) {
   EXPECT_EQ(untouched.faces, copy.faces);
 }
 
+// thin_plate at 50k, 0.5% noise: near the rims the flip zone holds both sheets, and a flip that
+// lowers the dihedral angle can put a diagonal from one sheet to the other. Two faces of a bent
+// quad (43.6 degrees across edge a-b, 22.6 across c-d): the flip is made when c and d face the same
+// way, refused when their normals are opposite (beyond max_normal_angle, 120 by default).
+TEST(EdgeFlips, NoFlipJoinsVerticesWhoseNormalsAreOpposite) {
+  auto quad = [] {
+    TriangleMesh m;
+    m.vertices = {{0.5, 1, -0.2}, {0.5, -1, -0.2}, {1, 0, 0}, {0, 0, 0}};  // a, b, c, d
+    m.faces = {{0, 1, 2}, {1, 0, 3}};
+    return m;
+  };
+  const std::vector<char> zone(4, 1);
+  const Vec3 up(0, 0, 1);
+  TriangleMesh same = quad();
+  const EdgeFlipResult r = flip_edges_to_features(same, zone, {}, {up, up, up, up});
+  EXPECT_EQ(r.fold_flips, 0u);
+  EXPECT_EQ(r.flips, 1u);
+  EXPECT_NEAR(r.gain, 2 * std::atan(0.4) - 2 * std::atan(0.2), 1e-9);
+  EXPECT_EQ(same.faces, (std::vector<Triangle>{{2, 0, 3}, {3, 1, 2}}));
+
+  TriangleMesh sheets = quad();
+  const EdgeFlipResult s = flip_edges_to_features(sheets, zone, {}, {up, up, up, -up});
+  EXPECT_EQ(s.fold_flips, 0u);
+  EXPECT_EQ(s.flips, 0u);
+  EXPECT_EQ(sheets.faces, quad().faces);
+  EdgeFlipParams off;
+  off.max_normal_angle = 180;
+  EXPECT_EQ(flip_edges_to_features(sheets, zone, off, {up, up, up, -up}).flips, 1u);
+
+  EdgeFlipParams bad;
+  bad.max_normal_angle = 0;
+  EXPECT_THROW(validate(bad), UsageError);
+  bad.max_normal_angle = 181;
+  EXPECT_THROW(validate(bad), UsageError);
+}
+
 TEST(PowerWeights, AdaptiveFollowsTheMaximumNormalAngle) {
   std::vector<Vec3> p, n;
   const double h = 0.01;

@@ -101,6 +101,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   raw.check_consistent();
   validate(params.denoise);
   validate(params.untangle);
+  validate(params.reconstruction.flips);
   const auto start = Clock::now();
   PipelineResult out;
   // Duplicates share one power cell, so all but one stay out of the mesh: say so up front.

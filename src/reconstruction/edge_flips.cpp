@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "reconstruction/edge_flips.hpp"
 
+#include "core/errors.hpp"
 #include "core/mesh_topology.hpp"
 
 #include <algorithm>
@@ -19,7 +20,8 @@ struct EdgeFaces {
 
 class FlipMesh {
  public:
-  explicit FlipMesh(TriangleMesh& m) : m_(m) {
+  explicit FlipMesh(TriangleMesh& m, const std::vector<Vec3>* normals = nullptr, double min_cos = -1.0)
+      : m_(m), normals_(normals), min_cos_(min_cos) {
     edges_.reserve(m.faces.size() * 2);
     for (std::size_t fi = 0; fi < m.faces.size(); ++fi)
       for (int c = 0; c < 3; ++c) {
@@ -60,7 +62,7 @@ class FlipMesh {
       std::swap(f1, f2);
       if (!opposite(f1, a, b, c)) return 0;
     }
-    if (!opposite(f2, b, a, d) || c == d || edges_.count(undirected_edge_key(c, d))) return 0;
+    if (!opposite(f2, b, a, d) || c == d || edges_.count(undirected_edge_key(c, d)) || bridges(c, d)) return 0;
     const Triangle n1{c, a, d}, n2{d, b, c};
     const Vec3 o1 = normal(m_.faces[std::size_t(f1)]), o2 = normal(m_.faces[std::size_t(f2)]);
     const Vec3 q1 = normal(n1), q2 = normal(n2);
@@ -103,7 +105,7 @@ class FlipMesh {
     if (it == edges_.end() || it->second.f[1] < 0) return false;
     const int f2 = it->second.f[0] == f1 ? it->second.f[1] : it->second.f[0];
     int d = -1;
-    if (!opposite(f2, b, a, d) || c == d || edges_.count(undirected_edge_key(c, d))) return false;
+    if (!opposite(f2, b, a, d) || c == d || edges_.count(undirected_edge_key(c, d)) || bridges(c, d)) return false;
     const Triangle n1{c, a, d}, n2{d, b, c};
     const Vec3 ref = normal(m_.faces[std::size_t(f2)]);
     if (shape(m_.faces[std::size_t(f2)]) < min_shape || normal(n1).dot(ref) <= 0 || normal(n2).dot(ref) <= 0)
@@ -164,18 +166,38 @@ class FlipMesh {
     m_.faces[std::size_t(f2)] = {d, b, c};
   }
 
+  // Whether an edge c-d would join two sheets (vertex normals too far apart).
+  bool bridges(int c, int d) const {
+    if (!normals_ || min_cos_ <= -1.0) return false;
+    const Vec3& nc = (*normals_)[std::size_t(c)];
+    const Vec3& nd = (*normals_)[std::size_t(d)];
+    return nc.dot(nd) < min_cos_ * nc.norm() * nd.norm();
+  }
+
   TriangleMesh& m_;
+  const std::vector<Vec3>* normals_;
+  double min_cos_;
   std::unordered_map<std::uint64_t, EdgeFaces> edges_;
 };
 
 }  // namespace
 
+void validate(const EdgeFlipParams& params) {
+  if (!(params.max_normal_angle > 0 && params.max_normal_angle <= 180))
+    throw UsageError("flips max_normal_angle must be in (0, 180] degrees (got " + std::to_string(params.max_normal_angle) + ")");
+  if (params.max_passes < 0)
+    throw UsageError("flips max_passes must be >= 0 (got " + std::to_string(params.max_passes) + ")");
+}
+
 EdgeFlipResult flip_edges_to_features(TriangleMesh& mesh, const std::vector<char>& zone, const EdgeFlipParams& params,
                                       const std::vector<Vec3>& vertex_normals) {
+  validate(params);
   EdgeFlipResult r;
   if (mesh.faces.empty()) return r;
-  FlipMesh fm(mesh);
-  if (vertex_normals.size() == mesh.vertices.size()) {
+  const bool with_normals = vertex_normals.size() == mesh.vertices.size();
+  FlipMesh fm(mesh, with_normals ? &vertex_normals : nullptr,
+              params.max_normal_angle >= 180 ? -1.0 : std::cos(params.max_normal_angle * M_PI / 180));
+  if (with_normals) {
     for (int pass = 0; pass < params.max_passes; ++pass) {
       std::size_t flipped = 0;
       for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) flipped += fm.try_unfold(int(fi), vertex_normals);

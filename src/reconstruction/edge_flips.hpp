@@ -22,12 +22,18 @@ struct EdgeFlipParams {
   // Smallest shape (2 × area / longest edge², 0.87 equilateral) of a face a flip may create
   // (default 0.05, about a 3° angle).
   double min_shape = 0.05;
+  // A dihedral or needle flip never creates an edge between two vertices whose normals differ by
+  // more than this (degrees, default 120; 180 = no limit): on a thin wall the zone holds both
+  // sheets, and a diagonal from one sheet to the other is a bridge through the part.
+  double max_normal_angle = 120.0;
 
   void visit(ParamVisitor& v) {
     v.field("min_gain", min_gain, "flip a mesh edge near a feature when the total dihedral angle of its quad drops by "
                                   "at least this (radians; <= 0 disables the flips)");
     v.field("max_passes", max_passes, "passes of feature-aligning edge flips");
     v.field("min_shape", min_shape, "smallest 2 x area / longest edge^2 of a face an edge flip may create");
+    v.field("max_normal_angle", max_normal_angle, "largest angle between the vertex normals of an edge a flip may create "
+                                                  "(degrees; 180 = no limit)");
   }
 };
 
@@ -38,6 +44,9 @@ struct EdgeFlipResult {
   int passes = 0;
   double gain = 0;  // total dihedral angle removed, radians
 };
+
+// Throws UsageError for a max_normal_angle outside (0, 180] or a negative max_passes.
+void validate(const EdgeFlipParams& params);
 
 // `zone[v]` marks the vertices near features (a feature point, or a point whose neighbours lie in
 // another patch); an edge is a candidate when one of its quad's vertices is in the zone. After the
