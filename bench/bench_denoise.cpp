@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   const std::string sections = argc > 4 ? argv[4] : "bat";
   std::vector<std::string> gt_dirs(argv + std::min(argc, 5), argv + argc);
   Context ctx;
+  if (const char* t = std::getenv("BENCH_THREADS"); t && *t) ctx.set_threads(std::atoi(t));  // same output, fewer cores
   const std::vector<double> noises{0.002, 0.005, 0.010};
   std::vector<std::string> methods{"noisy input", "CGAL jet (k=18)", "CGAL bilateral (k=30, 25°, 3 it.)",
                                          "ours (stage 4)"};

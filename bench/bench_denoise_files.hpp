@@ -204,7 +204,7 @@ inline std::vector<Vec3> with_pipeline_projection(Context& ctx, const Prepared& 
     type.push_back(s >= 0 ? int(p.prims[std::size_t(s)].type) : -1);
   }
   project_onto_primitives(ctx, pts, seg, robust_patch_scale(p.data.points, seg), o.features,
-                          average_spacing(ctx, p.data.points), ProjectionParams{});
+                          average_spacing(ctx, p.data.points), ProjectionParams{}, o.denoised.bias);
   std::vector<Vec3> out;
   for (std::size_t k = 0; k < o.denoised.index.size(); ++k)
     if (std::size_t(o.denoised.index[k]) < n) out.push_back(pts.positions[k]);

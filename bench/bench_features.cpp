@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   const std::string sections = argc > 3 ? argv[3] : "bs";
   const std::vector<std::string> gt_dirs(argv + std::min(argc, 4), argv + argc);
   Context ctx;
+  if (const char* t = std::getenv("BENCH_THREADS"); t && *t) ctx.set_threads(std::atoi(t));  // same output, fewer cores
   const auto shapes = sections.find('b') == std::string::npos ? std::vector<ts::Shape>{} : ts::all_shapes();
   std::map<std::string, std::map<double, bench::FeatureMetrics>> sum;
   const std::vector<std::string> methods{"CGAL VCM", "CGAL EAR + VCM", "ours (stage 3)"};

@@ -251,6 +251,39 @@ TEST(Denoise, BiasOfAPrimitiveThatApproximatesTheSurfaceIsCorrected) {
   EXPECT_LT(mean_error(r), 0.6 * mean_error(q)) << mean_error(q);
 }
 
+TEST(Denoise, BiasOfAnExactPrimitiveIsSignificantAtTheStatedRate) {
+  // A noisy plane labelled with the exact plane: the bias test at 2 standard errors should flag
+  // about 4.6% of the points. Neighbours chosen by 3D distance leaned towards each point's own noise
+  // (the intercept's variance was 2x the stated one) and flagged 15%.
+  Context ctx;
+  Rng g = make_rng(21, 3);
+  std::vector<Vec3> pts, nrm;
+  std::vector<int> seg;
+  for (int i = 0; i < 20000; ++i) {
+    pts.push_back(Vec3(uniform01(g) - 0.5, uniform01(g) - 0.5, 0.008 * standard_normal(g)));
+    nrm.push_back(Vec3::UnitZ());
+    seg.push_back(0);
+  }
+  const std::vector<Primitive> plane{Primitive{PrimitiveType::plane, Vec3::Zero(), Vec3::UnitZ(), 0, 0}};
+  const std::vector<double> rms{0.008};
+  for (int degree : {1, 2}) {
+    DenoiseParams dp;
+    dp.bias_radius = 6;
+    dp.bias_degree = degree;
+    const DenoiseResult r = denoise(ctx, {pts, nrm, seg, rms, {}, {}, plane}, dp);
+    std::size_t flagged = 0, inner = 0;
+    for (std::size_t k = 0; k < r.points.size(); ++k) {
+      const Vec3& p = pts[std::size_t(r.index[k])];
+      if (std::max(std::abs(p.x()), std::abs(p.y())) > 0.4) continue;  // away from the sheet's border
+      ++inner;
+      flagged += r.bias[k] != 0;
+    }
+    const double rate = double(flagged) / double(inner);
+    EXPECT_GT(rate, 0.01) << degree;
+    EXPECT_LT(rate, 0.08) << degree;
+  }
+}
+
 TEST(Denoise, WellFittedPatchesMoveLeast) {
   // One noisy plane split into two patches; patch 0 reports a 10x smaller fitting error.
   Context ctx;

@@ -37,6 +37,9 @@ void DenoiseParams::visit(ParamVisitor& v) {
   v.field("relabel_min_angle_deg", relabel_min_angle_deg, "only across borders whose primitives' normals differ by "
                                                           "at least this (degrees)");
   v.field("bias_radius", bias_radius, "radius of the local fit of a primitive's bias (x delta; 0 = no correction)");
+  v.field("bias_degree", bias_degree, "degree of the local polynomial fit of the bias (0 = weighted mean, 1, 2)");
+  v.field("bias_local_sigma", bias_local_sigma, "standard error of the bias from the local fit's residuals (else the patch's fit scale)");
+  v.field("bias_min_trust", bias_min_trust, "pull weight of the bias-corrected primitive of a patch the fit test does not trust (0 = none)");
   v.field("bias_threshold", bias_threshold, "bias below this many standard errors is taken as noise");
   v.field("bias_pull_exponent", bias_pull_exponent, "a significant bias weakens the pull by (threshold x se / |bias|)^this");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
@@ -309,10 +312,12 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
                                    const std::vector<Vec3>& pts,
                                    const std::vector<Vec3>& nrm, std::span<const Primitive> prims,
                                    const PatchTrust& t, double delta, const DenoiseParams& prm,
-                                   std::vector<double>& target, DenoiseResult::Diagnostics& diag) {
+                                   std::vector<double>& target, std::vector<double>& bias_out,
+                                   DenoiseResult::Diagnostics& diag) {
   const std::size_t m = pts.size(), np = prims.size();
   std::vector<double> pull(m, 0.0);
   target.assign(m, 0.0);
+  bias_out.assign(m, 0.0);
   if (prm.primitive_weight <= 0 || np == 0) return pull;
   const double floor = 1e-4 * delta;
   std::vector<double> r(m, std::numeric_limits<double>::quiet_NaN());
@@ -322,44 +327,82 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
       r[i] = signed_distance(prims[std::size_t(seg[i])], pts[i]);
   });
   std::vector<double> bias(m, 0.0), confidence(m, 1.0);
+  std::vector<char> has_bias(m, 0);
   const double R = prm.bias_radius * delta, h2 = 2 * 0.25 * R * R;  // Gaussian weights, σ = R / 2
   parallel_for(ctx, m, [&](std::size_t i) {
     const int s = seg[i];
-    if (R <= 0 || !std::isfinite(r[i]) || t.trust[std::size_t(s)] <= 0) return;
+    // Untrusted patches too: the pipeline's projection judges patches by another scale and must
+    // know where any primitive is off the points.
+    if (R <= 0 || !std::isfinite(r[i])) return;
     std::vector<int> idx;
     std::vector<double> d2;
-    tree.radius(pts[i], R, idx, &d2);
+    // Selected and weighted by the distance in the tangent plane: a 3D ball (or 3D weights) holds
+    // more of the neighbours on the point's own side of the surface, which biases the intercept
+    // towards the point's own noise (its variance was 2x the stated standard error on a noisy
+    // plane, so 15% of a true primitive's points read as biased instead of 4.6%).
+    tree.radius(pts[i], 1.25 * R, idx, &d2);
     Vec3 t1 = nrm[i].unitOrthogonal(), t2 = nrm[i].cross(t1);
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero(), B = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    // A polynomial of degree `bias_degree` in the tangent coordinates: degree 1 so that a one-sided
+    // neighbourhood at a patch border still estimates the bias at the point, degree 2 so that a
+    // residual field that curves within R (a plane over a free-form face) is not averaged flat.
+    const int nb = prm.bias_degree >= 2 ? 6 : prm.bias_degree == 1 ? 3 : 1;
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nb, nb), B = Eigen::MatrixXd::Zero(nb, nb);
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(nb), u(nb);
     double sw = 0, sw2 = 0, swr = 0;
     int K = 0;
     for (std::size_t c = 0; c < idx.size(); ++c) {
       const std::size_t j = std::size_t(idx[c]);
       if (seg[j] != s || !std::isfinite(r[j])) continue;
-      const double w = std::exp(-d2[c] / h2);
       const Vec3 d = pts[j] - pts[i];
-      const Eigen::Vector3d u(1.0, d.dot(t1) / R, d.dot(t2) / R);
-      A += w * u * u.transpose();
-      B += w * w * u * u.transpose();
+      const double dn = d.dot(nrm[i]), d2t = d2[c] - dn * dn;
+      if (d2t > R * R) continue;
+      const double w = std::exp(-d2t / h2);
+      const double x = d.dot(t1) / R, y = d.dot(t2) / R;
+      u[0] = 1.0;
+      if (nb >= 3) u[1] = x, u[2] = y;
+      if (nb >= 6) u[3] = x * x, u[4] = x * y, u[5] = y * y;
+      A.noalias() += w * u * u.transpose();
+      B.noalias() += w * w * u * u.transpose();
       b += w * r[j] * u;
       sw += w, sw2 += w * w, swr += w * r[j];
       ++K;
     }
-    if (K < 6) return;
-    // Linear in the tangent coordinates, so that a one-sided neighbourhood at a patch border still
-    // estimates the bias at the point; the plain weighted mean when that is ill-conditioned.
-    // Its standard error is the weighted least squares one, σ √((A⁻¹ B A⁻¹)₀₀): at a border the
-    // extrapolated intercept is several times noisier than a mean. σ is the patch's robust fit
-    // scale (the local noise estimate runs ~30% low at 1% noise, which made pure noise look like bias).
-    const double sigma = t.rms[std::size_t(s)];
-    double a = swr / sw, se = sigma * std::sqrt(sw2) / sw;
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
-    if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-3) {
-      a = ldlt.solve(b)[0];
-      const Eigen::Matrix3d Ainv = ldlt.solve(Eigen::Matrix3d::Identity());
-      se = sigma * std::sqrt(std::max(0.0, (Ainv * B * Ainv)(0, 0)));
+    if (K < 2 * nb + 4) return;
+    has_bias[i] = 1;
+    // The plain weighted mean when the polynomial is ill-conditioned. The standard error is the
+    // weighted least squares one, σ √((A⁻¹ B A⁻¹)₀₀): at a border the extrapolated intercept is
+    // several times noisier than a mean. σ is the patch's robust fit scale (the local noise
+    // estimate runs ~30% low at 1% noise, which made pure noise look like bias).
+    double sigma = t.rms[std::size_t(s)];
+    Eigen::VectorXd coef = Eigen::VectorXd::Zero(nb);
+    coef[0] = swr / sw;
+    double se_factor = std::sqrt(sw2) / sw;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
+    if (nb > 1 && ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-4) {
+      coef = ldlt.solve(b);
+      const Eigen::MatrixXd Ainv = ldlt.solve(Eigen::MatrixXd::Identity(nb, nb));
+      se_factor = std::sqrt(std::max(0.0, (Ainv * B * Ainv)(0, 0)));
     }
+    if (prm.bias_local_sigma) {
+      // The scatter of the residuals about the local fit: where a primitive only approximates the
+      // surface, the patch's fit scale includes that approximation error and would hide the bias.
+      double swe = 0;
+      for (std::size_t c = 0; c < idx.size(); ++c) {
+        const std::size_t j = std::size_t(idx[c]);
+        if (seg[j] != s || !std::isfinite(r[j])) continue;
+        const Vec3 d = pts[j] - pts[i];
+        const double dn = d.dot(nrm[i]), d2t = d2[c] - dn * dn;
+        if (d2t > R * R) continue;
+        const double x = d.dot(t1) / R, y = d.dot(t2) / R;
+        u[0] = 1.0;
+        if (nb >= 3) u[1] = x, u[2] = y;
+        if (nb >= 6) u[3] = x * x, u[4] = x * y, u[5] = y * y;
+        const double e = r[j] - u.dot(coef);
+        swe += std::exp(-d2t / h2) * e * e;
+      }
+      sigma = std::sqrt(swe / sw * double(K) / double(K - nb));
+    }
+    const double a = coef[0], se = sigma * se_factor;
     const double shrink = std::max(0.0, std::abs(a) - prm.bias_threshold * se);
     bias[i] = std::copysign(shrink, a);
     // A significant bias means the primitive is not the surface here and the shifted target carries
@@ -369,17 +412,21 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
   double bias_sum = 0;
   for (std::size_t i = 0; i < m; ++i) {
     const int s = seg[i];
-    if (!std::isfinite(r[i]) || t.trust[std::size_t(s)] <= 0) continue;
+    // With a local bias estimate, the corrected primitive is a local fit of the points, trusted
+    // at least `bias_min_trust` whatever the patch's overall fit.
+    const double trust = has_bias[i] ? std::max(t.trust[std::size_t(s)], prm.bias_min_trust) : t.trust[std::size_t(s)];
+    if (!std::isfinite(r[i]) || trust <= 0) continue;
     const double resid = r[i] - bias[i];
     if (std::abs(resid) > prm.primitive_inlier_rms * t.rms[std::size_t(s)] + floor) continue;
     // Signed along n_i: flip when n_i points to the primitive's inside.
     const double flip = normal_at(prims[std::size_t(s)], pts[i]).dot(nrm[i]) < 0 ? -1.0 : 1.0;
-    pull[i] = prm.primitive_weight * t.trust[std::size_t(s)] * confidence[i];
+    pull[i] = prm.primitive_weight * trust * confidence[i];
     target[i] = -resid * flip / delta;
     bias_sum += std::abs(bias[i]);
     ++diag.pulled;
   }
   diag.mean_abs_bias = diag.pulled ? bias_sum / double(diag.pulled) : 0.0;
+  bias_out = std::move(bias);
   return pull;
 }
 
@@ -389,6 +436,8 @@ void validate(const DenoiseParams& prm) {
   if (prm.radius <= 0 || prm.max_iterations < 0 || prm.xi < 0) throw UsageError("denoise: radius must be > 0, xi and max_iterations >= 0");
   if (!(prm.relabel_radius >= 0) || !(prm.bias_radius >= 0))
     throw UsageError("denoise: relabel_radius and bias_radius must be >= 0 (0 = off)");
+  if (prm.bias_degree < 0 || prm.bias_degree > 2) throw UsageError("denoise: bias_degree must be 0, 1 or 2");
+  if (!(prm.bias_min_trust >= 0 && prm.bias_min_trust <= 1)) throw UsageError("denoise: bias_min_trust must be in [0, 1]");
 }
 
 DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& prm) {
@@ -442,8 +491,9 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
     res.diagnostics.relabelled = relabel_to_closest_primitive(ctx, tree, pts, nrm, seg, feature, prims, trust, delta, prm);
     if (res.diagnostics.relabelled > 0) filtered_neighbourhoods(ctx, tree, pts, nrm, prm, delta, obj.offsets, obj.nbr);
     pull = primitive_pull(ctx, tree, seg, feature, obj.offsets, pts, nrm, prims, trust, delta, prm, obj.target,
-                          res.diagnostics);
+                          res.bias, res.diagnostics);
   }
+  if (res.bias.empty()) res.bias.assign(m, 0.0);
   res.diagnostics.mean_neighbours = double(obj.nbr.size()) / double(m);
 
   // Per-patch fitting quality: ξ_i = ξ · (global mean squared error) / (patch mean squared error).

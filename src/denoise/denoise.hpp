@@ -46,6 +46,15 @@ struct DenoiseParams {
   double bias_radius = 0.0;       // × δ, default 0 = off (6 recommended up to 0.5% noise): radius of the weighted linear fit of the residuals of a
                                   // patch's points around each point, the local bias of a primitive that only
                                   // approximates the surface; the pull targets the primitive shifted by it; 0 = off
+  int bias_degree = 1;            // default 1: degree of the polynomial (in the tangent coordinates) fitted to
+                                  // the residuals within bias_radius; its value at the point is the bias
+                                  // (0 = weighted mean, 2 = quadratic, for residuals that curve within the radius)
+  bool bias_local_sigma = false;  // default false: the bias's standard error uses the scatter of the residuals
+                                  // about the local fit instead of the patch's fit scale (which includes the
+                                  // approximation error of a primitive over a free-form face and hides it)
+  double bias_min_trust = 0.0;    // in [0, 1], default 0: where the local bias is estimated (bias_radius), the
+                                  // corrected primitive is pulled towards with at least this trust, even on a
+                                  // patch whose overall fit is too poor for its primitive to be trusted
   double bias_threshold = 2.0;    // standard errors (patch noise / √K_eff), default 2: the bias is shrunk by
                                   // this much, so that true primitives (bias = noise) stay exact
   double bias_pull_exponent = 2.0;  // default 2: a significant bias b weakens the pull by the factor
@@ -73,6 +82,9 @@ struct DenoiseResult {
   std::vector<int> removed;     // input indices of the outliers
   std::vector<double> displacement;  // ε_i of each kept point (length)
   std::vector<double> pull;          // λ_i of each kept point: weight of its pull towards its primitive (0 = none)
+  std::vector<double> bias;          // per kept point: significant local bias of its primitive (length, along the
+                                     // primitive's outward normal; 0 = none, all 0 when bias_radius is 0): the
+                                     // pipeline projects the point onto the primitive shifted by it
 
   struct Diagnostics {
     double delta = 0;

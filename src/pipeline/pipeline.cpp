@@ -10,6 +10,7 @@
 #include "spatial/spatial_order.hpp"
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -20,6 +21,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double cpu_seconds_since(std::clock_t c0) { return double(std::clock() - c0) / CLOCKS_PER_SEC; }
 
 std::vector<Edge> graph_edges(const PointGraph& g) {
   std::vector<Edge> edges;
@@ -101,6 +103,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   validate(params.denoise);
   validate(params.untangle);
   const auto start = Clock::now();
+  const std::clock_t cpu_start = std::clock();
   PipelineResult out;
   // Duplicates share one power cell, so all but one stay out of the mesh: say so up front.
   if (const std::size_t dup = count_duplicate_points(raw.positions); dup > 0)
@@ -124,8 +127,10 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
 
   // T1: oriented normals, Poisson base surface, RVD dual = point graph.
   auto t0 = Clock::now();
+  std::clock_t c0 = std::clock();
   ConnectivityResult stage1 = build_connectivity(ctx, cloud, params.connectivity);
   out.times.t1 = seconds_since(t0);
+  out.cpu_times.t1 = cpu_seconds_since(c0);
   out.peak_memory_mb.t1 = peak_resident_memory_mb();
   out.diagnostics["t1"] = {{"graph", topology_json(stage1.diagnostics.graph_topology)},
                            {"hidden_points", stage1.hidden_points.size()},
@@ -141,9 +146,11 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
 
   // T2: primitives.
   t0 = Clock::now();
+  c0 = std::clock();
   const PointGraph graph = graph_from_mesh(stage1.graph);
   SegmentationResult seg = detect_primitives(ctx, cloud.positions, stage1.normals, graph, params.detection);
   out.times.t2 = seconds_since(t0);
+  out.cpu_times.t2 = cpu_seconds_since(c0);
   out.peak_memory_mb.t2 = peak_resident_memory_mb();
   std::size_t unassigned = 0;
   for (int s : seg.segment) unassigned += s < 0;
@@ -157,6 +164,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
 
   // T3: feature points on the intersections of neighbouring primitives.
   t0 = Clock::now();
+  c0 = std::clock();
   const std::vector<Edge> edges = graph_edges(graph);
   FeatureInput fin{cloud.positions, seg.normals, seg.segment, seg.primitives, seg.segment_rms, edges};
   FeatureParams fparams = params.features;
@@ -175,6 +183,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
     source_index = order;
   PointCloud augmented = augment_with_features(segmented, feats);
   out.times.t3 = seconds_since(t0);
+  out.cpu_times.t3 = cpu_seconds_since(c0);
   out.peak_memory_mb.t3 = peak_resident_memory_mb();
   out.diagnostics["t3"] = {{"feature_points", feats.size()},
                            {"curves", feats.diagnostics.curve_count},
@@ -186,6 +195,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
 
   // T4: denoising and normal optimisation (feature points stay on their curves).
   t0 = Clock::now();
+  c0 = std::clock();
   DenoiseParams dparams = params.denoise;
   if (dparams.delta <= 0) dparams.delta = delta;
   const std::vector<int>& is_feature = augmented.labels.at("is_feature");
@@ -201,13 +211,15 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   for (int s : points.labels.at("segment"))
     type.push_back(s >= 0 ? int(seg.primitives[std::size_t(s)].type) : -1);
   const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, robust_patch_scale(cloud.positions, seg),
-                                                             feats, delta, params.projection);
+                                                             feats, delta, params.projection, den.bias);
   out.times.t4 = seconds_since(t0);
+  out.cpu_times.t4 = cpu_seconds_since(c0);
   out.peak_memory_mb.t4 = peak_resident_memory_mb();
   out.diagnostics["t4"] = {{"outliers_removed", den.removed.size()},
                            {"projected_onto_primitives", projected.moved},
                            {"relabelled_onto_neighbour_primitive", projected.relabelled},
                            {"clipped_onto_sharp_edges", projected.clipped},
+                           {"projected_onto_bias_corrected_primitive", projected.shifted},
                            {"iterations", den.diagnostics.iterations},
                            {"objective_before", den.diagnostics.objective_before},
                            {"objective_after", den.diagnostics.objective_after},
@@ -216,8 +228,10 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
 
   // T5: second Poisson surface, weighted restricted power diagram, dual mesh on the points.
   t0 = Clock::now();
+  c0 = std::clock();
   ReconstructionResult rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
   out.times.t5 = seconds_since(t0);
+  out.cpu_times.t5 = cpu_seconds_since(c0);
   out.peak_memory_mb.t5 = peak_resident_memory_mb();
   out.diagnostics["t5"] = {{"unused_points", rec.unused_points},
                            {"rpd", rpd_json(rec.rpd)},
@@ -284,6 +298,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   out.segment_size = seg.segment_size;
   for (double r : seg.segment_rms) out.segment_rms.push_back(r / frame.scale);
   out.times.total = seconds_since(start);
+  out.cpu_times.total = cpu_seconds_since(cpu_start);
   return out;
 }
 

@@ -52,6 +52,7 @@ struct PipelineResult {
   std::vector<double> segment_rms;   // input length units
   double spacing = 0;                // δ of the input, input length units
   PipelineTimes times;
+  PipelineTimes cpu_times;  // process CPU seconds (user + sys, all threads) per stage: comparable under load
   PipelinePeakMemory peak_memory_mb;
   std::vector<std::string> warnings;
   nlohmann::json diagnostics;        // per stage, for report.json

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "pipeline/projection.hpp"
 
+#include "core/errors.hpp"
 #include "core/parallel.hpp"
 #include "core/statistics.hpp"
 #include "features/intersection.hpp"
@@ -27,7 +28,8 @@ namespace {
 // Points left off their surface put creases into flat faces: on box at 0.5% noise the GA's
 // unassigned points were in 77% of the mesh's false sharp edges.
 ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const SegmentationResult& seg,
-                                    const std::vector<double>& scale, double delta, const ProjectionParams& p) {
+                                    const std::vector<double>& scale, double delta, const ProjectionParams& p,
+                                    std::span<const double> bias) {
   ProjectionCounts counts;
   if (p.max_rms_ratio <= 0 || scale.empty()) return counts;
   const double typical = median(scale);
@@ -54,8 +56,16 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
 
   // 1. The closest eligible primitive (every decision reads the GA's labels: order-independent).
   std::vector<int> target(n, -1);
+  const auto biased = [&](std::size_t i) { return !bias.empty() && bias[i] != 0; };
   parallel_for(ctx, n, [&](std::size_t i) {
     if (is_feature[i]) return;
+    if (biased(i)) {
+      const int s = segment[i];
+      if (trusted(s) && std::abs(signed_distance(seg.primitives[std::size_t(s)], points.positions[i]) - bias[i]) <=
+                            p.max_distance_rms * std::max(scale[std::size_t(s)], 1e-12))
+        target[i] = s;
+      return;
+    }
     int best = eligible(segment[i], i) ? segment[i] : -1;
     double best_d = best >= 0 ? distance(best, i) : 0;
     int snap = -1, on_trusted = 0, others = 0;
@@ -87,7 +97,7 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
   for (int pass = 0; pass < 2 && k > 0; ++pass) {
     std::vector<int> voted = target;
     parallel_for(ctx, n, [&](std::size_t i) {
-      if (target[i] < 0) return;
+      if (target[i] < 0 || biased(i)) return;
       std::vector<std::pair<int, int>> tally;  // (primitive, votes), a handful of entries
       neighbours(i, [&](std::size_t j) {
         if (target[j] < 0) return;
@@ -118,6 +128,10 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
     const Primitive& prim = seg.primitives[std::size_t(target[i])];
     points.positions[i] = project(prim, points.positions[i]);
     Vec3 normal = normal_at(prim, points.positions[i]);
+    if (biased(i)) {
+      points.positions[i] += bias[i] * normal;
+      ++counts.shifted;
+    }
     if (normal.dot(points.normals[i]) < 0) normal = -normal;
     points.normals[i] = normal;
     if (target[i] != segment[i]) {
@@ -194,8 +208,10 @@ std::vector<double> robust_patch_scale(const std::vector<Vec3>& positions, const
 
 ProjectionCounts project_onto_primitives(Context& ctx, PointCloud& points, const SegmentationResult& seg,
                                          const std::vector<double>& patch_scale, const FeatureResult& features,
-                                         double delta, const ProjectionParams& params) {
-  ProjectionCounts counts = project_to_patches(ctx, points, seg, patch_scale, delta, params);
+                                         double delta, const ProjectionParams& params,
+                                         std::span<const double> bias) {
+  if (!bias.empty() && bias.size() != points.size()) throw InputError("projection: need one bias per point");
+  ProjectionCounts counts = project_to_patches(ctx, points, seg, patch_scale, delta, params, bias);
   if (params.max_rms_ratio > 0) counts.clipped = clip_beyond_features(points, seg, features, delta, params);
   return counts;
 }

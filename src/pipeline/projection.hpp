@@ -9,6 +9,8 @@
 #include "features/features.hpp"
 #include "segmentation/segmentation.hpp"
 
+#include <span>
+
 namespace primrecon {
 
 // After equation (3.1), points of well-fitted patches are projected onto their primitive (the
@@ -49,6 +51,7 @@ struct ProjectionCounts {
   std::size_t moved = 0;       // points now on a primitive
   std::size_t relabelled = 0;  // of those, moved onto a neighbouring patch's primitive
   std::size_t clipped = 0;     // moved back onto a sharp edge they had crossed
+  std::size_t shifted = 0;     // of those, onto their primitive shifted by its local bias
 };
 
 // Per patch, the scale the projection judges it by: min(stage-2 RMS, 1.4826 × median |residual|
@@ -58,9 +61,13 @@ std::vector<double> robust_patch_scale(const std::vector<Vec3>& positions, const
 
 // `points` carries labels "segment", "primitive_type" and "is_feature" (updated in place);
 // `patch_scale` is one length per patch (robust_patch_scale); `features` are stage 3's feature
-// points (the same frame); `delta` the average spacing.
+// points (the same frame); `delta` the average spacing. `bias` (one length per point, may be empty)
+// is stage 4's local bias of each point's own primitive (DenoiseResult::bias): where it is nonzero
+// the primitive only approximates the surface, and the point goes onto the primitive shifted by it
+// along its normal (no relabelling, no vote).
 ProjectionCounts project_onto_primitives(Context& ctx, PointCloud& points, const SegmentationResult& seg,
                                          const std::vector<double>& patch_scale, const FeatureResult& features,
-                                         double delta, const ProjectionParams& params);
+                                         double delta, const ProjectionParams& params,
+                                         std::span<const double> bias = {});
 
 }  // namespace primrecon

@@ -34,6 +34,8 @@ nlohmann::json pipeline_report(const PipelineResult& r) {
   return {
       {"times", {{"t1_connectivity", r.times.t1}, {"t2_primitives", r.times.t2}, {"t3_features", r.times.t3},
                  {"t4_denoise", r.times.t4}, {"t5_reconstruction", r.times.t5}, {"total", r.times.total}}},
+      {"cpu_times", {{"t1_connectivity", r.cpu_times.t1}, {"t2_primitives", r.cpu_times.t2}, {"t3_features", r.cpu_times.t3},
+                     {"t4_denoise", r.cpu_times.t4}, {"t5_reconstruction", r.cpu_times.t5}, {"total", r.cpu_times.total}}},
       {"peak_memory_mb_after", {{"t1_connectivity", r.peak_memory_mb.t1}, {"t2_primitives", r.peak_memory_mb.t2},
                                 {"t3_features", r.peak_memory_mb.t3}, {"t4_denoise", r.peak_memory_mb.t4},
                                 {"t5_reconstruction", r.peak_memory_mb.t5}}},
