@@ -105,6 +105,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   validate(params.denoise);
   validate(params.untangle);
   validate(params.reconstruction.flips);
+  validate(params.reconstruction.rpd);
   const auto start = Clock::now();
   const std::clock_t cpu_start = std::clock();
   PipelineResult out;

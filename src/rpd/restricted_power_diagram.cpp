@@ -28,6 +28,25 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+}  // namespace
+
+void validate(const RpdParams& params) {
+  if (params.neighbours < 1)
+    throw UsageError(fmt::format("rpd neighbours must be >= 1 (got {})", params.neighbours));
+  if (!(params.sheet_angle > 0.0 && params.sheet_angle <= 180.0))
+    throw UsageError(fmt::format("rpd sheet_angle must be in (0, 180] degrees (got {})", params.sheet_angle));
+  if (params.max_hole_edges < 0)
+    throw UsageError(fmt::format("rpd max_hole_edges must be >= 0 (got {})", params.max_hole_edges));
+  if (params.min_component_faces < 0)
+    throw UsageError(fmt::format("rpd min_component_faces must be >= 0 (got {})", params.min_component_faces));
+  if (params.max_large_hole_edges < 0)
+    throw UsageError(fmt::format("rpd max_large_hole_edges must be >= 0 (got {})", params.max_large_hole_edges));
+  if (params.regrow_rings < 0)
+    throw UsageError(fmt::format("rpd regrow_rings must be >= 0 (got {})", params.regrow_rings));
+}
+
+namespace {
+
 void validate(const TriangleMesh& surface, const std::vector<Vec3>& seeds, const std::vector<double>& weights,
               const RpdParams& params) {
   if (surface.faces.empty()) throw InputError("restricted power diagram: the surface mesh has no faces");
@@ -51,18 +70,7 @@ void validate(const TriangleMesh& surface, const std::vector<Vec3>& seeds, const
     for (int v : surface.faces[f])
       if (v < 0 || v >= nv)
         throw InputError(fmt::format("restricted power diagram: surface face {} uses vertex {} of {}", f, v, nv));
-  if (params.neighbours < 1)
-    throw UsageError(fmt::format("rpd neighbours must be >= 1 (got {})", params.neighbours));
-  if (!(params.sheet_angle > 0.0 && params.sheet_angle <= 180.0))
-    throw UsageError(fmt::format("rpd sheet_angle must be in (0, 180] degrees (got {})", params.sheet_angle));
-  if (params.max_hole_edges < 0)
-    throw UsageError(fmt::format("rpd max_hole_edges must be >= 0 (got {})", params.max_hole_edges));
-  if (params.min_component_faces < 0)
-    throw UsageError(fmt::format("rpd min_component_faces must be >= 0 (got {})", params.min_component_faces));
-  if (params.max_large_hole_edges < 0)
-    throw UsageError(fmt::format("rpd max_large_hole_edges must be >= 0 (got {})", params.max_large_hole_edges));
-  if (params.regrow_rings < 0)
-    throw UsageError(fmt::format("rpd regrow_rings must be >= 0 (got {})", params.regrow_rings));
+  validate(params);
 }
 
 struct DualTri {

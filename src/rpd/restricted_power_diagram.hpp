@@ -139,6 +139,9 @@ struct RpdResult {
   RpdDiagnostics diagnostics;
 };
 
+// Throws UsageError for an out-of-range parameter (so a pipeline can check before any work).
+void validate(const RpdParams& params);
+
 // Power distance |x - p|^2 - w_p. `weights` is empty (RVD: all weights 0) or one weight per seed,
 // in squared length units. Ties (four cells through one point, cocircular seeds) are broken by a
 // symbolic perturbation of the weights, w_i - eps * i, decided with exact arithmetic, so every
