@@ -68,50 +68,6 @@ std::map<int, int> patch_types(const PointCloud& gt) {
   return result;
 }
 
-OracleScore score(Context& ctx, const TriangleMesh& gt_mesh, const SurfaceDistance& to_gt, const PointCloud& noisy) {
-  if (!noisy.has_normals() || !noisy.labels.count("patch") || !noisy.labels.count("surface_type"))
-    throw InputError("bench_oracle: the cloud needs true normals and the patch and surface_type labels (synth output)");
-  const auto& face_patch = gt_mesh.face_labels.at("patch");
-  const std::map<int, int> types = patch_types(noisy);
-  const std::vector<ClosestPoint> nearest = to_gt.closest_all(ctx, noisy.positions);
-  PointCloud labelled;
-  labelled.positions = noisy.positions;
-  auto& segment = labelled.labels["segment"];
-  auto& type = labelled.labels["primitive_type"];
-  OracleScore s;
-  s.points = noisy.size();
-  for (std::size_t i = 0; i < noisy.size(); ++i) {
-    const Triangle& t = gt_mesh.faces[std::size_t(nearest[i].face)];
-    const Vec3 a = gt_mesh.vertices[std::size_t(t[0])], b = gt_mesh.vertices[std::size_t(t[1])],
-               c = gt_mesh.vertices[std::size_t(t[2])];
-    // The GT tessellation is oriented outward, like the true normals.
-    const int p = face_patch[std::size_t(nearest[i].face)];
-    // Only a face turned more than 120° away counts: across a right-angled edge the nearest
-    // face's normal is perpendicular to the truth and its sign says nothing.
-    if ((b - a).cross(c - a).normalized().dot(noisy.normals[i]) < -0.5) {
-      ++s.wrong;
-      ++s.confusions[{noisy.labels.at("patch")[i], p}];
-    }
-    segment.push_back(p);
-    const auto it = types.find(p);
-    type.push_back(it == types.end() ? -1 : it->second);
-  }
-  SegmentationInput in;
-  in.output = &labelled;
-  in.gt = &noisy;
-  const SegmentationMetrics m = segmentation_metrics(ctx, in);
-  s.miou = m.miou;
-  s.type_accuracy = m.type_accuracy_analytic;
-  return s;
-}
-
-
-struct PosteriorScore {
-  std::size_t wrong = 0;
-  double miou_map = 0.0, type_accuracy_map = 0.0;
-  double best_gamma = 0.0, miou_best = 0.0;
-};
-
 double segmentation_miou(Context& ctx, const PointCloud& noisy, const std::map<int, int>& types, const std::vector<int>& label,
                          double* type_accuracy) {
   PointCloud labelled;
@@ -130,6 +86,40 @@ double segmentation_miou(Context& ctx, const PointCloud& noisy, const std::map<i
   if (type_accuracy) *type_accuracy = m.type_accuracy_analytic;
   return m.miou;
 }
+
+OracleScore score(Context& ctx, const TriangleMesh& gt_mesh, const SurfaceDistance& to_gt, const PointCloud& noisy) {
+  if (!noisy.has_normals() || !noisy.labels.count("patch") || !noisy.labels.count("surface_type"))
+    throw InputError("bench_oracle: the cloud needs true normals and the patch and surface_type labels (synth output)");
+  const auto& face_patch = gt_mesh.face_labels.at("patch");
+  const std::map<int, int> types = patch_types(noisy);
+  const std::vector<ClosestPoint> nearest = to_gt.closest_all(ctx, noisy.positions);
+  std::vector<int> label;
+  OracleScore s;
+  s.points = noisy.size();
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    const Triangle& t = gt_mesh.faces[std::size_t(nearest[i].face)];
+    const Vec3 a = gt_mesh.vertices[std::size_t(t[0])], b = gt_mesh.vertices[std::size_t(t[1])],
+               c = gt_mesh.vertices[std::size_t(t[2])];
+    // The GT tessellation is oriented outward, like the true normals.
+    const int p = face_patch[std::size_t(nearest[i].face)];
+    // Only a face turned more than 120° away counts: across a right-angled edge the nearest
+    // face's normal is perpendicular to the truth and its sign says nothing.
+    if ((b - a).cross(c - a).normalized().dot(noisy.normals[i]) < -0.5) {
+      ++s.wrong;
+      ++s.confusions[{noisy.labels.at("patch")[i], p}];
+    }
+    label.push_back(p);
+  }
+  s.miou = segmentation_miou(ctx, noisy, types, label, &s.type_accuracy);
+  return s;
+}
+
+
+struct PosteriorScore {
+  std::size_t wrong = 0;
+  double miou_map = 0.0, type_accuracy_map = 0.0;
+  double best_gamma = 0.0, miou_best = 0.0;
+};
 
 PosteriorScore posterior_score(Context& ctx, const PointCloud& dense, const KdTree& dense_tree, const PointCloud& noisy,
                                double sigma) {

@@ -8,6 +8,9 @@
 #include "core/types.hpp"
 
 #include <utility>
+#include <Eigen/Geometry>
+
+#include <functional>
 #include <vector>
 
 namespace primrecon {
@@ -24,6 +27,14 @@ struct SelfIntersections {
 // per face), only the pairs with at least one active face are tested and counted.
 SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std::size_t max_examples = 20,
                                      const std::vector<char>& active_faces = {});
+
+// Whether the faces `added` (indices into `vertices`) meet, beyond what they share, each other or a
+// face f of `faces` with candidate(f) whose bounding box meets `box`. Only those faces go to
+// self_intersections, on their own vertices (it welds by position, which costs a map over every
+// vertex it is given), so a repair can test a local change cheaply.
+bool added_faces_meet_others(Context& ctx, const std::vector<Vec3>& vertices, const std::vector<Triangle>& faces,
+                             const std::function<bool(std::size_t)>& candidate, const Eigen::AlignedBox3d& box,
+                             const std::vector<Triangle>& added);
 
 // Faces with three distinct indices whose corners are collinear (exact predicate).
 std::size_t count_zero_area_faces(const TriangleMesh& mesh);

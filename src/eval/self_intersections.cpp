@@ -13,6 +13,8 @@
 #include <iterator>
 #include <map>
 
+#include <unordered_map>
+
 namespace primrecon {
 
 namespace {
@@ -110,6 +112,32 @@ SelfIntersections self_intersections(Context& ctx, const TriangleMesh& mesh, std
   }
   std::sort(out.examples.begin(), out.examples.end());
   return out;
+}
+
+bool added_faces_meet_others(Context& ctx, const std::vector<Vec3>& vertices, const std::vector<Triangle>& faces,
+                             const std::function<bool(std::size_t)>& candidate, const Eigen::AlignedBox3d& box,
+                             const std::vector<Triangle>& added) {
+  TriangleMesh local;
+  std::unordered_map<int, int> index;
+  auto local_face = [&](const Triangle& t) {
+    Triangle u;
+    for (int k = 0; k < 3; ++k) {
+      auto [it, fresh] = index.emplace(t[k], int(local.vertices.size()));
+      if (fresh) local.vertices.push_back(vertices[std::size_t(t[k])]);
+      u[k] = it->second;
+    }
+    local.faces.push_back(u);
+  };
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (!candidate(f)) continue;
+    Eigen::AlignedBox3d fb;
+    for (int x : faces[f]) fb.extend(vertices[std::size_t(x)]);
+    if (fb.intersects(box)) local_face(faces[f]);
+  }
+  std::vector<char> active(local.faces.size(), 0);
+  for (const Triangle& t : added) local_face(t);
+  active.resize(local.faces.size(), 1);
+  return self_intersections(ctx, local, 0, active).pairs > 0;
 }
 
 std::size_t count_zero_area_faces(const TriangleMesh& mesh) {

@@ -185,30 +185,9 @@ bool meets_others(Context& ctx, const Work& w, const std::vector<int>& region, c
   const double pad = 0.25 * box.diagonal().norm();
   box.min().array() -= pad;
   box.max().array() += pad;
-  // Only the faces near the disc, on their own vertices: the check welds vertices by position,
-  // which costs a map over every vertex it is given.
-  TriangleMesh local;
-  std::unordered_map<int, int> index;
-  auto local_face = [&](const Triangle& t) {
-    Triangle u;
-    for (int k = 0; k < 3; ++k) {
-      auto [it, fresh] = index.emplace(t[k], int(local.vertices.size()));
-      if (fresh) local.vertices.push_back(p[std::size_t(t[k])]);
-      u[k] = it->second;
-    }
-    local.faces.push_back(u);
-  };
   const std::unordered_set<int> in(region.begin(), region.end());
-  for (std::size_t f = 0; f < w.mesh.faces.size(); ++f) {
-    if (!w.alive[f] || in.count(int(f))) continue;
-    Eigen::AlignedBox3d fb;
-    for (int x : w.mesh.faces[f]) fb.extend(p[std::size_t(x)]);
-    if (fb.intersects(box)) local_face(w.mesh.faces[f]);
-  }
-  std::vector<char> active(local.faces.size(), 0);
-  for (const Triangle& t : added) local_face(t);
-  active.resize(local.faces.size(), 1);
-  return self_intersections(ctx, local, 0, active).pairs > 0;
+  return added_faces_meet_others(
+      ctx, p, w.mesh.faces, [&](std::size_t f) { return w.alive[f] && !in.count(int(f)); }, box, added);
 }
 
 }  // namespace

@@ -110,27 +110,7 @@ bool fill_meets_others(Context& ctx, const std::vector<Triangle>& faces, const s
   const double pad = 0.25 * box.diagonal().norm();
   box.min().array() -= pad;
   box.max().array() += pad;
-  TriangleMesh local;  // the faces near the fill, on their own vertices
-  std::unordered_map<int, int> index;
-  auto local_face = [&](const Triangle& t) {
-    Triangle u;
-    for (int k = 0; k < 3; ++k) {
-      auto [it, fresh] = index.emplace(t[k], int(local.vertices.size()));
-      if (fresh) local.vertices.push_back(p[std::size_t(t[k])]);
-      u[k] = it->second;
-    }
-    local.faces.push_back(u);
-  };
-  for (std::size_t f = 0; f < faces.size(); ++f) {
-    if (!alive(f)) continue;
-    Eigen::AlignedBox3d fb;
-    for (int x : faces[f]) fb.extend(p[std::size_t(x)]);
-    if (fb.intersects(box)) local_face(faces[f]);
-  }
-  std::vector<char> active(local.faces.size(), 0);
-  for (const Triangle& t : added) local_face(t);
-  active.resize(local.faces.size(), 1);
-  return self_intersections(ctx, local, 0, active).pairs > 0;
+  return added_faces_meet_others(ctx, p, faces, alive, box, added);
 }
 
 }  // namespace primrecon::rpd_detail

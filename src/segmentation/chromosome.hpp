@@ -105,6 +105,9 @@ void split_sweep(const Problem& pb, Chromosome& ch);
 // E_fit says: large fragments of one surface, split where their fits exploit a local bias, cost
 // more residual than a patch's prior when joined, so the energy alone keeps them apart.
 void merge_equivalent(const Problem& pb, Chromosome& ch);
+// Pairs (a, b), a < b, of adjacent patches with the number of graph edges they share, most shared
+// first (ties in (a, b) order, so the order is deterministic).
+std::vector<std::pair<std::pair<int, int>, int>> adjacent_pairs(const Problem& pb, const Chromosome& ch);
 // Merges two non-plane patches that do not touch but share a neighbour patch when one refitted
 // primitive for both lowers E_fit and the gap between them lies on it: the pieces of a narrow band (a chamfer ring) that its wider
 // neighbour cut apart where the band is narrowest, which no merge of adjacent patches can join.

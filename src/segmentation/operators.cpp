@@ -171,20 +171,24 @@ bool equivalent_union(const Problem& pb, const Patch& a, const Patch& b, const s
   return true;
 }
 
+std::vector<std::pair<std::pair<int, int>, int>> adjacent_pairs(const Problem& pb, const Chromosome& ch) {
+  std::map<std::pair<int, int>, int> shared;
+  for (std::size_t i = 0; i < pb.size(); ++i) {
+    const int a = ch.label[i];
+    if (a < 0) continue;
+    for (int j : pb.graph.neighbors(i)) {
+      const int b = ch.label[std::size_t(j)];
+      if (b > a) ++shared[{a, b}];
+    }
+  }
+  std::vector<std::pair<std::pair<int, int>, int>> pairs(shared.begin(), shared.end());
+  std::stable_sort(pairs.begin(), pairs.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
+  return pairs;
+}
+
 void merge_equivalent(const Problem& pb, Chromosome& ch) {
   for (int sweep = 0; sweep < 8; ++sweep) {
-    // Adjacent pairs with the graph edges they share, most shared first (deterministic order).
-    std::map<std::pair<int, int>, int> shared;
-    for (std::size_t i = 0; i < pb.size(); ++i) {
-      const int a = ch.label[i];
-      if (a < 0) continue;
-      for (int j : pb.graph.neighbors(i)) {
-        const int b = ch.label[std::size_t(j)];
-        if (b > a) ++shared[{a, b}];
-      }
-    }
-    std::vector<std::pair<std::pair<int, int>, int>> pairs(shared.begin(), shared.end());
-    std::stable_sort(pairs.begin(), pairs.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
+    const auto pairs = adjacent_pairs(pb, ch);
     std::vector<char> touched(ch.patches.size(), 0);
     bool merged = false;
     for (const auto& [ab, count] : pairs) {

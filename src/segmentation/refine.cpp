@@ -73,18 +73,7 @@ double smoothed_offset(const Problem& pb, const Chromosome& ch, int i) {
 bool insert_bands(const Problem& pb, Chromosome& ch, int rings) {
   if (!(pb.split_offset > 0)) return false;
   const std::size_t m = std::size_t(std::max(pb.min_size, 8));
-  // Adjacent pairs with the graph edges they share, most shared first (deterministic order).
-  std::map<std::pair<int, int>, int> shared;
-  for (std::size_t i = 0; i < pb.size(); ++i) {
-    const int a = ch.label[i];
-    if (a < 0) continue;
-    for (int j : pb.graph.neighbors(i)) {
-      const int b = ch.label[std::size_t(j)];
-      if (b > a) ++shared[{a, b}];
-    }
-  }
-  std::vector<std::pair<std::pair<int, int>, int>> pairs(shared.begin(), shared.end());
-  std::stable_sort(pairs.begin(), pairs.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
+  const auto pairs = adjacent_pairs(pb, ch);
   bool any = false;
   std::vector<int> depth(pb.size(), -1);
   std::vector<char> off(pb.size(), 0);
