@@ -200,25 +200,35 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
     const int nb = prm.bias_degree >= 2 ? 6 : prm.bias_degree == 1 ? 3 : 1;
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nb, nb), B = Eigen::MatrixXd::Zero(nb, nb);
     Eigen::VectorXd b = Eigen::VectorXd::Zero(nb), u(nb);
-    double sw = 0, sw2 = 0, swr = 0;
-    int K = 0;
+    // The patch's neighbours within R in the tangent plane, with weight and tangent coordinates.
+    struct Near {
+      std::size_t j;
+      double w, x, y;
+    };
+    std::vector<Near> near;
     for (std::size_t c = 0; c < idx.size(); ++c) {
       const std::size_t j = std::size_t(idx[c]);
       if (seg[j] != s || !std::isfinite(r[j])) continue;
       const Vec3 d = pts[j] - pts[i];
       const double dn = d.dot(nrm[i]), d2t = d2[c] - dn * dn;
       if (d2t > R * R) continue;
-      const double w = std::exp(-d2t / h2);
-      const double x = d.dot(t1) / R, y = d.dot(t2) / R;
+      near.push_back({j, std::exp(-d2t / h2), d.dot(t1) / R, d.dot(t2) / R});
+    }
+    const auto set_basis = [&](const Near& q) {
       u[0] = 1.0;
-      if (nb >= 3) u[1] = x, u[2] = y;
-      if (nb >= 6) u[3] = x * x, u[4] = x * y, u[5] = y * y;
+      if (nb >= 3) u[1] = q.x, u[2] = q.y;
+      if (nb >= 6) u[3] = q.x * q.x, u[4] = q.x * q.y, u[5] = q.y * q.y;
+    };
+    double sw = 0, sw2 = 0, swr = 0;
+    for (const Near& q : near) {
+      set_basis(q);
+      const double w = q.w;
       A.noalias() += w * u * u.transpose();
       B.noalias() += w * w * u * u.transpose();
-      b += w * r[j] * u;
-      sw += w, sw2 += w * w, swr += w * r[j];
-      ++K;
+      b += w * r[q.j] * u;
+      sw += w, sw2 += w * w, swr += w * r[q.j];
     }
+    const int K = int(near.size());
     if (K < 2 * nb + 4) return;
     has_bias[i] = 1;
     // The plain weighted mean when the polynomial is ill-conditioned. The standard error is the
@@ -239,18 +249,10 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
       // The scatter of the residuals about the local fit: where a primitive only approximates the
       // surface, the patch's fit scale includes that approximation error and would hide the bias.
       double swe = 0;
-      for (std::size_t c = 0; c < idx.size(); ++c) {
-        const std::size_t j = std::size_t(idx[c]);
-        if (seg[j] != s || !std::isfinite(r[j])) continue;
-        const Vec3 d = pts[j] - pts[i];
-        const double dn = d.dot(nrm[i]), d2t = d2[c] - dn * dn;
-        if (d2t > R * R) continue;
-        const double x = d.dot(t1) / R, y = d.dot(t2) / R;
-        u[0] = 1.0;
-        if (nb >= 3) u[1] = x, u[2] = y;
-        if (nb >= 6) u[3] = x * x, u[4] = x * y, u[5] = y * y;
-        const double e = r[j] - u.dot(coef);
-        swe += std::exp(-d2t / h2) * e * e;
+      for (const Near& q : near) {
+        set_basis(q);
+        const double e = r[q.j] - u.dot(coef);
+        swe += q.w * e * e;
       }
       sigma = std::sqrt(swe / sw * double(K) / double(K - nb));
     }
