@@ -266,10 +266,11 @@ std::vector<double> primitive_pull(Context& ctx, const KdTree& tree, const std::
   double bias_sum = 0;
   for (std::size_t i = 0; i < m; ++i) {
     const int s = seg[i];
+    if (!std::isfinite(r[i])) continue;  // unassigned (s = -1), feature, or too few neighbours
     // With a local bias estimate, the corrected primitive is a local fit of the points, trusted
     // at least `bias_min_trust` whatever the patch's overall fit.
     const double trust = has_bias[i] ? std::max(t.trust[std::size_t(s)], prm.bias_min_trust) : t.trust[std::size_t(s)];
-    if (!std::isfinite(r[i]) || trust <= 0) continue;
+    if (trust <= 0) continue;
     const double resid = r[i] - bias[i];
     if (std::abs(resid) > prm.primitive_inlier_rms * t.rms[std::size_t(s)] + floor) continue;
     // Signed along n_i: flip when n_i points to the primitive's inside.
