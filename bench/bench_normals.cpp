@@ -1,10 +1,11 @@
 // Normal orientation against exact ground truth on analytic parts, side by side with CGAL's
 // mst_orient_normals. Prints one row per (part, noise, method): share of normals whose sign
 // agrees with the truth, wrong signs, normals more than 120° from the truth, mean unsigned angle error, time.
-//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=12] [slab_share=0.25] [visibility=1] [thin_tolerance=3] [thin_gain=1.1] [wall_reach=2] [wall_separation=2] [noise_clipped=0]
+//   bench_normals [points=50000] [methods=mst,bfs,hoppe,cgal,cgal_ourpca] [parts=all] [k=48] [orient_k=12] [consistency_passes=3] [offset_tolerance=12] [slab_share=0.25] [visibility=1] [thin_tolerance=3] [thin_gain=1.1] [wall_reach=2] [wall_separation=2] [noise_clipped=0] [wedge_angle=0] [wedge_hedge=0] [noise_sheets=1.5]
 // With parts = gt:DIR1,DIR2,... the parts are `primrecon synth` folders instead: points.ply (noise 0),
 // noisy_0.5.ply and noisy_1.0.ply (env BENCH_NORMALS_FILES=points.ply,noisy_0.2.ply,... picks others), whose
-// normals are the exact ones (points = 0 there).
+// normals are the exact ones (points = 0 there). Env BENCH_THREADS=N pins the thread count;
+// BENCH_NORMALS_DUMP=DIR writes each run's normals to DIR/PART_NOISE1000_METHOD.txt.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "analytic_shapes.hpp"
 #include "bench_normals_cgal.hpp"
@@ -74,11 +75,15 @@ int main(int argc, char** argv) {
   const double wall_reach = argc > 12 ? std::atof(argv[12]) : NormalParams{}.wall_reach;
   const double wall_separation = argc > 13 ? std::atof(argv[13]) : NormalParams{}.wall_separation;
   const bool noise_clipped = argc > 14 ? std::atoi(argv[14]) != 0 : NormalParams{}.noise_clipped;
+  const double wedge_angle = argc > 15 ? std::atof(argv[15]) : NormalParams{}.wedge_angle;
+  const double wedge_hedge = argc > 16 ? std::atof(argv[16]) : NormalParams{}.wedge_hedge;
+  const double noise_sheets = argc > 17 ? std::atof(argv[17]) : NormalParams{}.noise_sheets;
   // Inputs read from each gt: folder (env BENCH_NORMALS_FILES, comma-separated; default the three
   // of the table; noisy_0.2.ply can be added).
   const auto noise_levels = std::getenv("BENCH_NORMALS_FILES") ? split(std::getenv("BENCH_NORMALS_FILES"))
                                                                 : split("points.ply,noisy_0.5.ply,noisy_1.0.ply");
   Context ctx;
+  if (const char* t = std::getenv("BENCH_THREADS"); t && *t) ctx.set_threads(std::atoi(t));  // same output, fewer cores
   std::printf("%zu points per part, PCA k=%d (CGAL: k for PCA and graph), orientation graph k=%d, noise sigma = "
               "fraction of the bbox diagonal\n", n, k, orient_k);
   std::printf("%-13s %6s %-12s %9s %7s %8s %9s %8s\n", "part", "noise", "method", "correct%", "wrong", "wrong120",
@@ -123,14 +128,27 @@ int main(int argc, char** argv) {
         p.wall_reach = wall_reach;
         p.wall_separation = wall_separation;
         p.noise_clipped = noise_clipped;
+        p.wedge_angle = wedge_angle;
+        p.wedge_hedge = wedge_hedge;
+        p.noise_sheets = noise_sheets;
         p.orientation = m;
         auto r = estimate_normals(ctx, s.points, p);
         normals = std::move(r.normals);
-        detail = " k " + std::to_string(r.diagnostics.k) + ", pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
+        detail = " k " + std::to_string(r.diagnostics.k) + " (sheets " + std::to_string(r.diagnostics.noise_sheet_ratio).substr(0, 4) + ")" + ", pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
                  std::to_string(r.diagnostics.orient_seconds) + " s, relaxed " + std::to_string(r.diagnostics.relaxed) +
-                 ", wall " + std::to_string(r.diagnostics.wall_points);
+                 ", wall " + std::to_string(r.diagnostics.wall_points) + ", wedge " + std::to_string(r.diagnostics.wedge_points) +
+                 "/" + std::to_string(r.diagnostics.wedge_blended);
       }
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (const char* dump = std::getenv("BENCH_NORMALS_DUMP"); dump && *dump) {
+        // One "nx ny nz" line per point, for diagnosis outside the bench.
+        const std::string path = std::string(dump) + "/" + name + "_" + std::to_string(int(std::lround(noise * 1000))) +
+                                 "_" + m + ".txt";
+        if (std::FILE* f = std::fopen(path.c_str(), "w")) {
+          for (const Vec3& v : normals) std::fprintf(f, "%.6f %.6f %.6f\n", v.x(), v.y(), v.z());
+          std::fclose(f);
+        }
+      }
       const Score sc = score(normals, s.normals);
       std::printf("%-13s %5.1f%% %-12s %9.3f %7zu %8zu %9.2f %8.3f%s\n", name.c_str(), noise * 100, m.c_str(),
                   sc.correct, sc.wrong, sc.wrong120, sc.angle_deg, t, detail.c_str());

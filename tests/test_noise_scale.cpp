@@ -83,3 +83,26 @@ TEST(NoiseScale, ClippedFitsMeasureTheNoiseOfASingleSheetLikePlainOnes) {
     EXPECT_NEAR(s.sigma, scale_of(ctx, p, 48, 0.28, 96).sigma, 0.05 * sigma);
   }
 }
+
+TEST(NoiseScale, SheetRatioSwitchesToClippedFitsOnAThinWallOnly) {
+  // noise_sheets: the clipped σ replaces the plain one only where a second sheet dominates the
+  // plain fits (this wall: ratio ≈ 3.5); a single sheet with a right-angled crease keeps its plain
+  // σ and k exactly (ratio ≈ 1).
+  Context ctx;
+  const double sigma = 0.004, wall = 6.5 * sigma;
+  std::vector<Vec3> p = noisy_square(10000, sigma, 7);
+  for (const Vec3& q : noisy_square(10000, sigma, 8)) p.push_back(q + Vec3(0, 0, wall));
+  const NoiseScale s = noise_scale(ctx, KdTree(p), p, 48, 0.28, 96, false, 1.5);
+  EXPECT_GT(s.sheet_ratio, 2.5);
+  EXPECT_NEAR(s.sigma, sigma, 0.1 * sigma);
+  EXPECT_EQ(s.k, 48);
+  std::vector<Vec3> l = noisy_square(10000, 0.0125, 10);
+  for (const Vec3& q : noisy_square(10000, 0.0125, 11)) l.push_back(Vec3(1 + q.z(), q.y(), q.x()));
+  const NoiseScale crease = noise_scale(ctx, KdTree(l), l, 48, 0.28, 96, false, 1.5);
+  const NoiseScale plain = scale_of(ctx, l, 48, 0.28, 96);
+  EXPECT_GT(crease.sheet_ratio, 0.9);
+  EXPECT_LT(crease.sheet_ratio, 1.5);
+  EXPECT_EQ(crease.sigma, plain.sigma);
+  EXPECT_EQ(crease.k, plain.k);
+  EXPECT_GT(plain.k, 48);  // the noise makes k grow, so a switch would show
+}

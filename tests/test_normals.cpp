@@ -215,3 +215,73 @@ TEST(Normals, RejectsBadInput) {
   p.k = 2;
   EXPECT_THROW(estimate_normals(ctx, {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)}, p), UsageError);
 }
+
+// Two faces meeting at a 30° edge (the narrowest of freeform's cap wedges are 35°), under noise
+// σ ≈ 0.5δ. A PCA ball near the edge straddles both faces, and its plane is often the other face's;
+// the acute-edge rule (wedge_angle) fits the two faces and gives each point its likelier face's
+// line, or, where both faces stay likely (wedge_hedge), their blend, which lies within 90° of both
+// outward normals. Measured (12k points, within 2δ of the edge): 267 points, of which 102 / 57 / 4
+// carry the other face's line with the rule off / on / on with the hedge, and 0 / 0 / 144 a blend.
+TEST(Normals, PointsNearAnAcuteEdgeGetTheirOwnFacesLine) {
+  Context ctx;
+  const double phi = 30 * M_PI / 180;
+  const Vec3 na(0, 0, -1), nb(-std::sin(phi), 0, std::cos(phi));  // outward: away from the other face
+  const auto s = shapes::sample({shapes::rectangle(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), na),
+                                 shapes::rectangle(Vec3(0, 0, 0), Vec3(std::cos(phi), 0, std::sin(phi)),
+                                                   Vec3(0, 1, 0), nb)},
+                                12000, 0.0032, 21);
+  const double delta = std::sqrt(2.0 / 12000);  // spacing of 12k points on area 2
+  NormalParams p;
+  p.orientation = "none";  // lines only: the faces are open
+  const auto plain = estimate_normals(ctx, s.points, p);
+  p.wedge_angle = 80;
+  const auto own = estimate_normals(ctx, s.points, p);
+  p.wedge_hedge = 0.1;
+  const auto hedged = estimate_normals(ctx, s.points, p);
+  // Near the edge (the clean sample within 2δ of it), which line each normal carries.
+  auto count = [&](const std::vector<Vec3>& n, std::size_t& other, std::size_t& blend) {
+    other = blend = 0;
+    std::size_t near = 0;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const Vec3& q = s.points[i];
+      if (q.y() < 0.1 || q.y() > 0.9 || std::hypot(q.x(), q.z()) > 2 * delta + 0.0) continue;
+      ++near;
+      const Vec3 mine = s.normals[i], theirs = s.normals[i].dot(na) > 0.99 ? nb : na;
+      const double m = std::abs(n[i].dot(mine)), t = std::abs(n[i].dot(theirs));
+      other += t > std::cos(15 * M_PI / 180) && m < t;
+      // Within 90° of both outward normals once turned to agree with the point's own.
+      const Vec3 v = n[i].dot(mine) < 0 ? Vec3(-n[i]) : n[i];
+      blend += v.dot(theirs) > 0.1 && v.dot(mine) > 0.1;
+    }
+    return near;
+  };
+  std::size_t o_plain, b_plain, o_own, b_own, o_hedged, b_hedged;
+  const std::size_t near = count(plain.normals, o_plain, b_plain);
+  count(own.normals, o_own, b_own);
+  count(hedged.normals, o_hedged, b_hedged);
+  const std::string msg = "near " + std::to_string(near) + ": other face's line plain / own / hedged " +
+                          std::to_string(o_plain) + " / " + std::to_string(o_own) + " / " + std::to_string(o_hedged) +
+                          ", blends " + std::to_string(b_plain) + " / " + std::to_string(b_own) + " / " +
+                          std::to_string(b_hedged) + ", wedge points " + std::to_string(own.diagnostics.wedge_points);
+  ASSERT_GT(near, 200u) << msg;
+  EXPECT_GT(own.diagnostics.wedge_points, near) << msg;
+  EXPECT_EQ(plain.diagnostics.wedge_points, 0u) << msg;
+  EXPECT_LT(double(o_own), 0.8 * double(o_plain)) << msg;
+  EXPECT_GT(hedged.diagnostics.wedge_blended, 0u) << msg;
+  EXPECT_LT(double(o_hedged), 0.2 * double(o_plain)) << msg;
+  EXPECT_GT(b_hedged, b_own + near / 10) << msg;
+}
+
+TEST(Normals, RejectsBadWedgeAndSheetParameters) {
+  Context ctx;
+  const std::vector<Vec3> pts{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
+  NormalParams p;
+  p.wedge_angle = 180;
+  EXPECT_THROW(estimate_normals(ctx, pts, p), UsageError);
+  p = {};
+  p.wedge_hedge = 0.6;
+  EXPECT_THROW(estimate_normals(ctx, pts, p), UsageError);
+  p = {};
+  p.noise_sheets = 0.5;
+  EXPECT_THROW(estimate_normals(ctx, pts, p), UsageError);
+}

@@ -69,7 +69,7 @@ double clipped_residual(const std::vector<Vec3>& points, const std::vector<int>&
 }  // namespace
 
 NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>& points, int k, double ratio,
-                       int max_k, bool clipped) {
+                       int max_k, bool clipped, double sheets) {
   NoiseScale s;
   s.k = k;
   constexpr std::size_t kSamples = 2000;
@@ -78,7 +78,8 @@ NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>
   const int fit = std::min<int>(160, int(points.size()));
   if (k >= int(points.size()) || fit < 10) return s;
   const std::size_t m = std::min(points.size(), kSamples);
-  std::vector<double> rms(m), reach(m);
+  const bool both = !clipped && sheets > 0;
+  std::vector<double> rms(m), reach(m), clipped_rms(both ? m : 0);
   parallel_for(ctx, m, [&](std::size_t a) {
     const Vec3& q = points[a * points.size() / m];
     thread_local std::vector<int> idx;
@@ -86,6 +87,7 @@ NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>
     tree.knn(q, std::max(fit, k + 1), idx, d2);  // includes the point itself
     reach[a] = std::sqrt(d2[std::size_t(k)]);
     if (clipped) return void(rms[a] = clipped_residual(points, idx, fit));
+    if (both) clipped_rms[a] = clipped_residual(points, idx, fit);
     Vec3 c = Vec3::Zero();
     for (int j = 0; j < fit; ++j) c += points[std::size_t(idx[std::size_t(j)])];
     c /= fit;
@@ -99,6 +101,11 @@ NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>
   });
   // The fitted plane absorbs 3 of the offsets' degrees of freedom.
   s.sigma = median(rms) * std::sqrt(double(fit) / double(fit - 3));
+  if (both) {
+    const double sc = median(clipped_rms) * std::sqrt(double(fit) / double(fit - 3));
+    s.sheet_ratio = sc > 0 ? s.sigma / sc : 0.0;
+    if (s.sheet_ratio > sheets) s.sigma = sc;
+  }
   s.reach = median(reach);
   const double r = s.reach > 0 ? s.sigma / s.reach : 0.0;
   if (ratio > 0 && r > ratio) s.k = std::max(k, int(std::min(double(k) * (r / ratio) * (r / ratio), double(max_k))));

@@ -20,14 +20,19 @@ struct NoiseScale {
   double sigma = 0;  // noise: median RMS offset of 160-point neighbourhoods from their plane (or clipped fits)
   double reach = 0;  // R: median distance to the k-th nearest neighbour
   int k = 0;         // the PCA neighbourhood to use
+  double sheet_ratio = 0;  // σ of the plain fits over σ of the clipped fits (0 when not both measured)
 };
 
 // σ, R, and the neighbourhood for a requested k: k while σ/R ≤ ratio, else k·(σ/(ratio·R))², at
 // most max_k (never below k). Measured on at most 2000 evenly strided points; deterministic.
 // `tree` is the kd-tree of `points` (the caller's, reused by the PCA). With `clipped`, each fit
 // keeps only the points within 2.5 of its own noise estimate of its plane (started from the
-// nearest eighth), so that a second sheet or face in the ball does not count as noise.
+// nearest eighth), so that a second sheet or face in the ball does not count as noise. With
+// `sheets` > 0 (and not `clipped`) both are measured, and the clipped σ is used only where the
+// plain one exceeds it more than `sheets` times: there a second sheet, not the noise, dominates
+// the plain fits (pipe_tee at 0.5%: 2.4x; the creases of flange, screw and stepped_shaft: ≤ 1.25x,
+// where the plain σ's larger k orients better: flange 4 wrong signs at k 66 against 32 at 53).
 NoiseScale noise_scale(Context& ctx, const KdTree& tree, const std::vector<Vec3>& points, int k, double ratio,
-                       int max_k, bool clipped = false);
+                       int max_k, bool clipped = false, double sheets = 0);
 
 }  // namespace primrecon

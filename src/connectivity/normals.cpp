@@ -4,6 +4,7 @@
 #include "connectivity/noise_scale.hpp"
 #include "connectivity/normals_detail.hpp"
 #include "connectivity/sign_rules.hpp"
+#include "connectivity/wedge.hpp"
 
 #include "connectivity/visibility.hpp"
 
@@ -20,6 +21,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <deque>
+#include <numbers>
 #include <queue>
 #include <tuple>
 
@@ -36,6 +38,9 @@ void NormalParams::visit(ParamVisitor& v) {
   v.field("noise_clipped", noise_clipped,
           "measure sigma for the noise-adaptive k with clipped plane fits (points within 2.5 sigma of the plane), "
           "so that thin walls and creases do not inflate it (default false)");
+  v.field("noise_sheets", noise_sheets,
+          "use the clipped fits' sigma for the noise-adaptive k where the plain fits' sigma exceeds it more than "
+          "this many times (a second sheet in the fits, e.g. a thin wall; default 1.5; 0 = off)");
   v.field("offset_tolerance", offset_tolerance,
           "PCA refit tolerance in multiples of the noise level σ: neighbours farther than this from the plane "
           "stop pulling it (default 12)");
@@ -43,6 +48,12 @@ void NormalParams::visit(ParamVisitor& v) {
           "tight PCA refit width in multiples of σ, used where it keeps thin_gain times the support of the "
           "wide fit at that width (thin walls under noise; default 3; 0 = off)");
   v.field("thin_gain", thin_gain, "support ratio that selects the tight refit (default 1.1)");
+  v.field("wedge_angle", wedge_angle,
+          "acute-edge rule: where a point's neighbourhood splits into two half-planes meeting at less than this "
+          "angle (degrees), the point takes its most likely face's normal (default 0 = off)");
+  v.field("wedge_hedge", wedge_hedge,
+          "acute-edge rule: where the less likely face's posterior exceeds this, the point takes the blend of "
+          "both faces' normals (default 0 = never; at most 0.5)");
   v.field("radius", radius, "PCA neighbourhood radius in multiples of the average spacing δ; 0 = use k (default 0)");
   v.field("orientation", orientation,
           "orientation method: mst (spanning tree over mirrored-normal confidence, default), bfs (paper), "
@@ -86,6 +97,8 @@ void check_params(const NormalParams& p) {
   if (!(p.offset_tolerance > 0))
     throw UsageError(fmt::format("normals: offset_tolerance must be > 0 (got {})", p.offset_tolerance));
   if (p.noise_ratio < 0) throw UsageError(fmt::format("normals: noise_ratio must be >= 0 (got {})", p.noise_ratio));
+  if (!(p.noise_sheets == 0 || p.noise_sheets >= 1))
+    throw UsageError(fmt::format("normals: noise_sheets must be 0 (off) or at least 1 (got {})", p.noise_sheets));
   if (p.max_k < 3) throw UsageError(fmt::format("normals: max_k must be at least 3 (got {})", p.max_k));
   if (p.radius < 0) throw UsageError(fmt::format("normals: radius must be >= 0 (got {})", p.radius));
   if (p.orient_k < 1) throw UsageError(fmt::format("normals: orient_k must be at least 1 (got {})", p.orient_k));
@@ -95,6 +108,10 @@ void check_params(const NormalParams& p) {
     throw UsageError(fmt::format("normals: thin_tolerance must be >= 0 (got {})", p.thin_tolerance));
   if (!(p.thin_gain >= 1))
     throw UsageError(fmt::format("normals: thin_gain must be >= 1 (got {})", p.thin_gain));
+  if (!(p.wedge_angle >= 0 && p.wedge_angle < 180))
+    throw UsageError(fmt::format("normals: wedge_angle must be in [0, 180) degrees (got {})", p.wedge_angle));
+  if (!(p.wedge_hedge >= 0 && p.wedge_hedge <= 0.5))
+    throw UsageError(fmt::format("normals: wedge_hedge must be in [0, 0.5] (got {})", p.wedge_hedge));
   if (p.wall_reach < 0) throw UsageError(fmt::format("normals: wall_reach must be >= 0 (got {})", p.wall_reach));
   if (p.wall_separation < 0)
     throw UsageError(fmt::format("normals: wall_separation must be >= 0 (got {})", p.wall_separation));
@@ -296,9 +313,10 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
   }
 }
 
+// `wedge_sigma`: the noise σ for the acute-edge rule (0 = measure it here when the rule is on).
 std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points, const KdTree& tree,
                                    const NormalParams& params, double spacing, std::vector<double>* planarity,
-                                   KnnTable* table_out) {
+                                   KnnTable* table_out, double wedge_sigma = 0, NormalsDiagnostics* diag = nullptr) {
   check_params(params);
   check_points(points);
   const std::size_t n = points.size();
@@ -338,6 +356,15 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
   parallel_for(ctx, n, [&](std::size_t i) { res[i] = fit_plane(points, t.row(i), std::size_t(k0)).residual; });
   std::nth_element(res.begin(), res.begin() + long(n / 2), res.end());
   const double sigma = res[n / 2] * std::sqrt(double(k0) / double(std::max(k0 - 3, 1)));
+  // The 10-point σ above saturates near 0.43δ under strong noise; the wedge likelihood needs the
+  // real one (the clipped 160-point fits, which a crease does not inflate).
+  WedgeParams wedge;
+  if (params.wedge_angle > 0) {
+    wedge.sigma = wedge_sigma > 0 ? wedge_sigma : noise_scale(ctx, tree, points, params.k, 0.0, params.k, true).sigma;
+    wedge.max_cos = std::cos(params.wedge_angle * std::numbers::pi / 180);
+    wedge.hedge = params.wedge_hedge;
+  }
+  std::vector<std::int8_t> wedge_state(params.wedge_angle > 0 ? n : 0, 0);
   parallel_for(ctx, n, [&](std::size_t i) {
     const int* row = t.row(i);
     const double reach = std::sqrt(t.row_sq_distance(i)[k - 1]);
@@ -399,10 +426,21 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
       }
     }
     normals[i] = best.normal;
+    if (wedge.sigma > 0) {
+      // A ball three times the PCA's: at 0.5% noise the PCA's 48 nearest reach about 3σ, too little
+      // to see two faces apart (with them the rule fired on 1,802 freeform points and fixed none).
+      thread_local std::vector<int> widx;
+      thread_local std::vector<double> wd2;
+      tree.knn(points[i], std::min<int>(3 * k, int(n)), widx, wd2);
+      const WedgeNormal w = wedge_normal(points, widx.data(), widx.size(), std::size_t(k0), wedge);
+      if (w.found) normals[i] = w.normal, wedge_state[i] = w.blended ? 2 : 1;
+    }
     if (planarity) (*planarity)[i] = best.planarity;
     progress.advance();
   });
   progress.done();
+  if (diag)
+    for (const std::int8_t w : wedge_state) diag->wedge_points += w > 0, diag->wedge_blended += w == 2;
   if (table_out) *table_out = std::move(table);
   return normals;
 }
@@ -517,14 +555,18 @@ NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, co
   const KdTree tree(points);  // one tree for the noise scale, the PCA and the wall rule
   NormalParams used = params;
   if (params.radius <= 0 && params.noise_ratio > 0) {
-    const NoiseScale s = noise_scale(ctx, tree, points, params.k, params.noise_ratio, params.max_k, params.noise_clipped);
+    const NoiseScale s = noise_scale(ctx, tree, points, params.k, params.noise_ratio, params.max_k, params.noise_clipped,
+                                     params.noise_sheets);
+    r.diagnostics.noise_sheet_ratio = s.sheet_ratio;
     used.k = s.k;
     r.diagnostics.noise_to_reach = s.reach > 0 ? s.sigma / s.reach : 0.0;
     r.diagnostics.noise_sigma = s.sigma;
   }
   r.diagnostics.k = used.k;
   KnnTable table;  // reused by the orientation graph (empty with radius neighbourhoods)
-  r.normals = pca_normals_impl(ctx, points, tree, used, r.diagnostics.spacing, &r.planarity, &table);
+  const double wedge_sigma = params.noise_clipped ? r.diagnostics.noise_sigma : 0.0;
+  r.normals = pca_normals_impl(ctx, points, tree, used, r.diagnostics.spacing, &r.planarity, &table, wedge_sigma,
+                               &r.diagnostics);
   r.diagnostics.pca_seconds = seconds_since(t0);
   orient_impl(ctx, points, r.normals, used, &r.diagnostics, &table, &tree);
   return r;

@@ -31,6 +31,11 @@ struct NormalParams {
   // of 48, 269 wrong signs instead of 213). Off by default: the 14-part meshes at 0.5% did not
   // improve on the mean (docs/method.md).
   bool noise_clipped = false;
+  // Where the plain fits' σ exceeds the clipped fits' σ more than noise_sheets times (default 1.5,
+  // unitless; 0 = off), a second sheet inside the 160-point balls, not the noise, made it, and the
+  // clipped σ sets k (pipe_tee at 0.5%: ratio 2.4, k 96 → 48, 269 → 213 wrong signs). Below it the
+  // plain σ stays: creases inflate it by ≤ 1.25x, and their larger k measured better (flange).
+  double noise_sheets = 1.5;
   // Offset weighting of the PCA refit: tolerance h = max(offset_tolerance × σ, 0.1 × distance to
   // the k-th neighbour), σ = the cloud's noise level (median 10-point fit residual); unitless
   // multiple of σ (default 12: under noise the refit then keeps the whole neighbourhood, which
@@ -43,6 +48,14 @@ struct NormalParams {
   // a few σ thick puts both sheets inside one neighbourhood, and the wide fit then tilts.
   double thin_tolerance = 3.0;
   double thin_gain = 1.1;
+  // Normals at acute edges (wedge_angle, degrees, default 0 = off): where a point's PCA ball splits
+  // into two half-planes meeting at a crease with an opening angle below wedge_angle, the point
+  // takes the normal of the face it most likely lies on (two-plane fit, Gaussian likelihood with
+  // the clipped-fit σ; connectivity/wedge.hpp). Where the less likely face keeps a posterior above
+  // wedge_hedge (unitless, default 0 = never), it takes the two faces' blend instead, which is
+  // within 90° of the outward normal of either face.
+  double wedge_angle = 0.0;
+  double wedge_hedge = 0.0;
   // PCA neighbourhood by radius instead, in multiples of the average spacing δ (default 0 = use k).
   double radius = 0.0;
   // Orientation method (default "mst"): "mst" = minimum spanning tree over the kNN graph with the
@@ -82,12 +95,15 @@ struct NormalsDiagnostics {
   int k = 0;                      // the PCA neighbourhood used (k, or more under noise: noise_ratio)
   double noise_to_reach = 0;      // σ/R measured for the noise-adaptive k (0 when it is off)
   double noise_sigma = 0;         // that σ, input units (0 when it is off)
+  double noise_sheet_ratio = 0;   // plain over clipped σ (0 unless noise_sheets measured both)
   std::size_t points = 0;
   std::size_t components = 0;     // connected components of the orientation graph (one seed each)
   std::size_t flipped = 0;        // normals whose PCA sign was flipped by the orientation
   std::size_t low_confidence = 0; // tree edges whose sign decision had confidence < 0.5
   std::size_t visibility_seeds = 0;  // points whose sign the occupancy grid decided
   std::size_t relaxed = 0;        // sign flips made by the consistency passes (`flipped` counts the traversal's)
+  std::size_t wedge_points = 0;   // points whose normal the acute-edge rule set (wedge_angle)
+  std::size_t wedge_blended = 0;  // of those, points given the two faces' blend (wedge_hedge)
   std::size_t wall_points = 0;    // points whose neighbourhood along the normal holds two sheets (wall_reach)
   double noise = 0;               // median rms offset of neighbours from the tangent plane, input units
   double pca_seconds = 0;

@@ -143,6 +143,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"normals_k", stage1.diagnostics.normals.k},
                            {"noise_to_reach", stage1.diagnostics.normals.noise_to_reach},
                            {"noise_sigma", stage1.diagnostics.normals.noise_sigma},
+                           {"noise_sheet_ratio", stage1.diagnostics.normals.noise_sheet_ratio},
                            {"seconds_normals", stage1.diagnostics.seconds_normals},
                            {"seconds_poisson", stage1.diagnostics.seconds_poisson},
                            {"seconds_rvd", stage1.diagnostics.seconds_rvd}};
