@@ -37,6 +37,13 @@ WedgeNormal wedge_normal(const std::vector<Vec3>& points, const int* row, std::s
                          const WedgeParams& p) {
   WedgeNormal out;
   if (!(p.sigma > 0) || n < 12 || row[0] < 0) return out;
+  // Only valid indices from here on (kNN rows pad with −1 when the cloud is small).
+  thread_local std::vector<int> valid;
+  valid.clear();
+  for (std::size_t j = 0; j < n; ++j)
+    if (row[j] >= 0) valid.push_back(row[j]);
+  if (valid.size() < 12) return out;
+  row = valid.data(), n = valid.size();
   const Vec3 x = points[std::size_t(row[0])];
   const std::size_t least = std::max<std::size_t>(6, std::size_t(kLeastShare * double(n)));
   // Several starts, the split with the least squared offsets wins: the plane of the `own` nearest
@@ -105,7 +112,6 @@ WedgeNormal wedge_normal(const std::vector<Vec3>& points, const int* row, std::s
   if (ub.dot(b.centre - l0) < 0) ub = -ub;
   std::size_t side[2] = {0, 0}, count[2] = {0, 0};
   for (std::size_t j = 0; j < n; ++j) {
-    if (row[j] < 0) continue;
     const Vec3 d = points[std::size_t(row[j])] - l0;
     const int l = label[j];
     ++count[l];
