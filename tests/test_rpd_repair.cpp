@@ -137,7 +137,7 @@ TEST(RpdRepair, ALargeHoleFillThatWouldCrossAnotherFaceIsRegrownFirst) {
   Context ctx;
   TriangleMesh off = broken();
   RepairCounts c0;
-  repair_dual(ctx, off.faces, off.vertices, {8, 16, 0}, c0);
+  repair_dual(ctx, off.faces, off.vertices, {8, 16, 0, 1024, false}, c0);
   EXPECT_EQ(c0.holes_filled_large, 0u);
   EXPECT_EQ(c0.holes_left, 1u);
   EXPECT_EQ(mesh_topology(off).boundary_edges, 12u);
@@ -153,6 +153,31 @@ TEST(RpdRepair, ALargeHoleFillThatWouldCrossAnotherFaceIsRegrownFirst) {
   EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges;
   EXPECT_EQ(t.components, 2u);
   EXPECT_EQ(self_intersections(ctx, m).pairs, 0u);
+}
+
+// The guarantee's last resort: when no fill of a long hole misses the other faces and regrowing
+// cannot help (off here), the flat fill stays, so the output is closed, and its crossings are
+// counted (the pipeline's untangling then works on them) instead of the hole being left open.
+TEST(RpdRepair, ALargeHoleEveryFillOfWhichCrossesIsClosedAnywayAndCounted) {
+  TriangleMesh m = uv_sphere(8, 12);
+  m.faces.erase(m.faces.begin(), m.faces.begin() + 12);
+  const TriangleMesh small = uv_sphere(4, 6);
+  const int base = int(m.vertices.size());
+  const double z = std::cos(3.14159265358979323846 / 8);
+  for (const Vec3& v : small.vertices) m.vertices.push_back(0.1 * v + Vec3(0, 0, z));
+  for (const Triangle& f : small.faces) m.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  Context ctx;
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, {8, 16, 0}, c);
+  EXPECT_EQ(c.holes_left, 0u);
+  EXPECT_EQ(c.holes_filled_large, 1u);
+  EXPECT_EQ(c.holes_closed_crossing, 1u);
+  EXPECT_EQ(c.holes_regrown, 0u);
+  EXPECT_EQ(c.hole_triangles_added, 10u);  // the 12-gon's flat fill, through the small sphere
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges;
+  EXPECT_EQ(t.components, 2u);
+  EXPECT_GT(self_intersections(ctx, m).pairs, 0u);
 }
 
 // A star-shaped planar loop, where clipping the shortest diagonal first would cut across a spike:
@@ -308,11 +333,19 @@ TEST(RpdRepair, ThinPlate) {
   // area belongs to nobody and leaves holes too large to fill.
   RpdParams no_sheet;
   no_sheet.sheet_angle = 180.0;
+  no_sheet.close_crossing_holes = false;
   const RpdResult comp = restricted_voronoi_diagram(ctx, plate, seeds, no_sheet);
   const MeshTopology ct = mesh_topology(comp.dual);
   EXPECT_GT(comp.diagnostics.split_cells, 50u);
   EXPECT_EQ(ct.non_manifold_edges, 0u);
   EXPECT_GT(ct.boundary_edges, 100u);
+  // The last resort (default) closes those holes anyway, through the other sheet, and counts them.
+  RpdParams forced = no_sheet;
+  forced.close_crossing_holes = true;
+  const RpdResult closed = restricted_voronoi_diagram(ctx, plate, seeds, forced);
+  EXPECT_TRUE(mesh_topology(closed.dual).closed_manifold()) << mesh_topology(closed.dual).boundary_edges;
+  EXPECT_GE(closed.diagnostics.holes_closed_crossing, 1u);
+  EXPECT_EQ(closed.diagnostics.holes_left, 0u);
 
   RpdParams off = no_sheet;
   off.seed_component_only = false;

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
 using namespace primrecon;
@@ -79,6 +80,36 @@ TEST(Untangle, LeavesACleanMeshAndADisabledStepAlone) {
   UntangleParams bad;
   bad.step = 1.5;
   EXPECT_THROW(untangle_self_intersections(ctx, p, {}, bad), UsageError);
+}
+
+// Faces marked to be left alone (a hole fill that spans two sheets) keep their crossings, counted;
+// the other crossings are still smoothed away. Two vertices are pushed through the sphere, 90
+// degrees apart; only the first one's fan is marked.
+TEST(Untangle, LeavesMarkedFacesAloneAndCountsTheirPairs) {
+  Context ctx;
+  TriangleMesh m = pierced_sphere();
+  const TriangleMesh ref = test::icosphere(2);
+  std::size_t w = 1;
+  for (std::size_t v = 1; v < ref.vertices.size(); ++v)
+    if (std::abs(ref.vertices[v].dot(ref.vertices[0])) < std::abs(ref.vertices[w].dot(ref.vertices[0]))) w = v;
+  ASSERT_LT(std::abs(ref.vertices[w].dot(ref.vertices[0])), 0.1);
+  m.vertices[w] = -1.4 * m.vertices[w];
+  std::vector<char> fan(m.faces.size(), 0), other(m.faces.size(), 0);
+  for (std::size_t f = 0; f < m.faces.size(); ++f)
+    for (int v : m.faces[f]) fan[f] |= v == 0;
+  const SelfIntersections all = self_intersections(ctx, m, std::numeric_limits<std::size_t>::max());
+  const std::size_t marked = pairs_with_active_face(all, fan);
+  ASSERT_GT(marked, 4u);
+  ASSERT_GT(all.pairs, marked);  // the second vertex's crossings
+  const UntangleResult r = untangle_self_intersections(ctx, m, {}, {}, fan);
+  EXPECT_EQ(r.pairs_before, all.pairs);
+  EXPECT_EQ(r.pairs_after, r.pairs_left_alone);
+  EXPECT_GE(r.pairs_left_alone, 1u);
+  EXPECT_LE(r.pairs_left_alone, marked);
+  EXPECT_EQ(self_intersections(ctx, m).pairs, r.pairs_after);
+  EXPECT_LT(m.vertices[w].norm(), 0.5);  // the unmarked vertex went back inside
+  EXPECT_EQ(m.vertices[0], pierced_sphere().vertices[0]);  // the marked fan's own vertex stayed
+  EXPECT_THROW(untangle_self_intersections(ctx, m, {}, {}, std::vector<char>(3, 1)), InternalError);
 }
 
 namespace {

@@ -67,6 +67,7 @@ nlohmann::json rpd_json(const RpdDiagnostics& d) {
           {"holes_regrown", d.holes_regrown},
           {"hole_faces_removed", d.hole_faces_removed},
           {"holes_filled_large", d.holes_filled_large},
+          {"holes_closed_crossing", d.holes_closed_crossing},
           {"isolated_inserted", d.isolated_inserted},
           {"small_component_faces_removed", d.small_component_faces_removed},
           {"orientation_flips", d.orientation_flips},
@@ -261,7 +262,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   if (auto it = out.mesh.vertex_labels.find("point"); it != out.mesh.vertex_labels.end())
     for (std::size_t v = 0; v < on_feature.size(); ++v)
       on_feature[v] = char(out.points.labels.at("is_feature")[std::size_t(it->second[v])] != 0);
-  const UntangleResult crossings = untangle_self_intersections(ctx, out.mesh, on_feature, params.untangle);
+  const UntangleResult crossings = untangle_self_intersections(ctx, out.mesh, on_feature, params.untangle, rec.crossing_fill);
   const std::size_t dropped = drop_unused_vertices(out.mesh);
   SelfIntersections left;  // just counted by the untangling
   left.pairs = crossings.pairs_after;
@@ -273,6 +274,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        {"rounds", crossings.rounds},
                                        {"vertices_moved", crossings.vertices_moved},
                                        {"pairs_after_smoothing", crossings.pairs_after_smoothing},
+                                       {"pairs_on_crossing_fills", crossings.pairs_left_alone},
                                        {"regions_retriangulated", crossings.retriangulated.regions},
                                        {"faces_removed", crossings.retriangulated.faces_removed},
                                        {"faces_added", crossings.retriangulated.faces_added},

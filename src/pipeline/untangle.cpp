@@ -17,8 +17,23 @@ using FacePairs = std::vector<std::pair<int, int>>;
 // The intersecting pairs after some faces moved: the first check's pairs between faces that did
 // not move, plus a check of the pairs with a moved face. A round then costs a fraction of a
 // whole-mesh check.
-FacePairs recheck(Context& ctx, const TriangleMesh& mesh, const std::vector<char>& face_moved, const FacePairs& initial) {
-  FacePairs out = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max(), face_moved).examples;
+Triangle sorted(Triangle t) {
+  std::sort(t.begin(), t.end());
+  return t;
+}
+
+// Drops the pairs with a face marked in `left_alone` (empty: none).
+FacePairs without(FacePairs pairs, const std::vector<char>& left_alone) {
+  if (left_alone.empty()) return pairs;
+  const auto marked = [&](int f) { return std::size_t(f) < left_alone.size() && left_alone[std::size_t(f)] != 0; };
+  pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const auto& p) { return marked(p.first) || marked(p.second); }),
+              pairs.end());
+  return pairs;
+}
+
+FacePairs recheck(Context& ctx, const TriangleMesh& mesh, const std::vector<char>& face_moved, const FacePairs& initial,
+                  const std::vector<char>& left_alone) {
+  FacePairs out = without(self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max(), face_moved).examples, left_alone);
   for (const auto& [a, b] : initial)
     if (!face_moved[std::size_t(a)] && !face_moved[std::size_t(b)]) out.emplace_back(a, b);
   std::sort(out.begin(), out.end());
@@ -26,7 +41,7 @@ FacePairs recheck(Context& ctx, const TriangleMesh& mesh, const std::vector<char
 }
 
 void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const UntangleParams& params,
-            const FacePairs& initial, UntangleResult& res);
+            const FacePairs& initial, const std::vector<char>& left_alone, UntangleResult& res);
 
 }  // namespace
 
@@ -39,18 +54,39 @@ void validate(const UntangleParams& params) {
 }
 
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
-                                           const UntangleParams& params) {
+                                           const UntangleParams& params, const std::vector<char>& left_alone) {
   validate(params);
+  if (!left_alone.empty() && left_alone.size() != mesh.faces.size())
+    throw InternalError("untangle: left_alone has " + std::to_string(left_alone.size()) + " entries for " +
+                        std::to_string(mesh.faces.size()) + " faces");
   UntangleResult res;
-  const FacePairs initial = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
-  res.pairs_before = res.pairs_after = res.pairs_after_smoothing = initial.size();
-  if (initial.empty()) return res;
-  if (params.max_rounds > 0) smooth(ctx, mesh, fixed, params, initial, res);
-  res.pairs_after_smoothing = res.pairs_after;
-  if (res.pairs_after == 0 || params.retriangulate_rings <= 0) return res;
-  const FacePairs left = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
-  res.retriangulated = retriangulate_crossings(ctx, mesh, left, params.retriangulate_rings);
-  if (res.retriangulated.regions > 0) res.pairs_after = self_intersections(ctx, mesh, 0).pairs;
+  const std::vector<Triangle> original_faces = left_alone.empty() ? std::vector<Triangle>{} : mesh.faces;
+  const FacePairs all = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
+  const FacePairs initial = without(all, left_alone);
+  res.pairs_before = all.size();
+  res.pairs_after = res.pairs_after_smoothing = initial.size();
+  if (!initial.empty()) {
+    if (params.max_rounds > 0) smooth(ctx, mesh, fixed, params, initial, left_alone, res);
+    res.pairs_after_smoothing = res.pairs_after;
+    if (res.pairs_after > 0 && params.retriangulate_rings > 0) {
+      const FacePairs left = without(self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples, left_alone);
+      res.retriangulated = retriangulate_crossings(ctx, mesh, left, params.retriangulate_rings);
+      if (res.retriangulated.regions > 0 && all.size() == initial.size())
+        res.pairs_after = self_intersections(ctx, mesh, 0).pairs;
+    }
+  }
+  if (all.size() != initial.size()) {
+    // Every pair is counted again as it is now; the retriangulation renumbers faces, so the marked
+    // ones are recognised by their vertices.
+    const FacePairs now = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
+    res.pairs_after = now.size();
+    std::vector<Triangle> marked;
+    for (std::size_t f = 0; f < left_alone.size(); ++f)
+      if (left_alone[f]) marked.push_back(sorted(original_faces[f]));
+    std::sort(marked.begin(), marked.end());
+    const auto is_marked = [&](int f) { return std::binary_search(marked.begin(), marked.end(), sorted(mesh.faces[std::size_t(f)])); };
+    for (const auto& [a, b] : now) res.pairs_left_alone += is_marked(a) || is_marked(b);
+  }
   return res;
 }
 
@@ -58,7 +94,7 @@ namespace {
 
 // Rounds of Jacobi smoothing of the intersecting faces' vertices; keeps the best positions.
 void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const UntangleParams& params,
-            const FacePairs& initial, UntangleResult& res) {
+            const FacePairs& initial, const std::vector<char>& left_alone, UntangleResult& res) {
   const PointGraph ring = graph_from_mesh(mesh);
   const std::size_t nv = mesh.vertices.size();
   const std::vector<Vec3> original = mesh.vertices;
@@ -90,7 +126,7 @@ void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, co
     mesh.vertices = std::move(next);
     for (std::size_t f = 0; f < mesh.faces.size(); ++f)
       for (int v : mesh.faces[f]) face_moved[f] |= pick[std::size_t(v)];
-    pairs = recheck(ctx, mesh, face_moved, initial);
+    pairs = recheck(ctx, mesh, face_moved, initial, left_alone);
     res.rounds = round + 1;
     if (pairs.size() < res.pairs_after) res.pairs_after = pairs.size(), best = mesh.vertices;
     widen = pairs.size() >= last;

@@ -39,6 +39,7 @@ struct UntangleResult {
   std::size_t vertices_moved = 0;
   int rounds = 0;
   std::size_t pairs_after_smoothing = 0;
+  std::size_t pairs_left_alone = 0;    // of pairs_after: pairs with a `left_alone` face, never smoothed
   RetriangulateResult retriangulated;  // the fallback after smoothing
 };
 
@@ -47,7 +48,10 @@ struct UntangleResult {
 // positions with the fewest intersecting pairs, so it never makes the count worse. Then the pairs
 // left are retriangulated (retriangulate_crossings): that changes the connectivity locally and
 // leaves the discs' inner vertices in no face (the caller drops them: drop_unused_vertices).
+// Pairs with a face marked in `left_alone` (per face, or empty) are neither smoothed nor cut out,
+// only counted: a hole fill that spans two sheets crosses the other sheet however its vertices
+// move, and smoothing it drags the sheets along (thin_plate at 1%: F1 0.62 → 0.54).
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
-                                           const UntangleParams& params);
+                                           const UntangleParams& params, const std::vector<char>& left_alone = {});
 
 }  // namespace primrecon

@@ -53,6 +53,23 @@ std::vector<char> feature_zone(const TriangleMesh& mesh, const PointCloud& cloud
   }
   return zone;
 }
+// The faces of `mesh` (vertex label "point" = dual vertex) whose three vertices are all vertices
+// of `dual_faces`: those faces themselves, and the faces the edge flips made out of them (a fill's
+// long diagonals lie in the feature zone and are often flipped).
+std::vector<char> faces_among(const TriangleMesh& mesh, const std::vector<Triangle>& dual_faces) {
+  std::vector<char> among(mesh.faces.size(), 0);
+  if (dual_faces.empty()) return among;
+  std::vector<int> on_fill;
+  for (const Triangle& t : dual_faces) on_fill.insert(on_fill.end(), t.begin(), t.end());
+  std::sort(on_fill.begin(), on_fill.end());
+  const std::vector<int>& point = mesh.vertex_labels.at("point");
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    bool all = true;
+    for (int v : mesh.faces[f]) all &= std::binary_search(on_fill.begin(), on_fill.end(), point[std::size_t(v)]);
+    among[f] = char(all);
+  }
+  return among;
+}
 }  // namespace
 
 ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, double spacing,
@@ -102,6 +119,7 @@ ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, 
   for (int i : r.mesh.vertex_labels.at("point")) vertex_normals.push_back(cloud.normals[std::size_t(i)]);
   r.flips = flip_edges_to_features(r.mesh, feature_zone(r.mesh, cloud), params.flips, vertex_normals);
   r.topology = mesh_topology(r.mesh);
+  r.crossing_fill = faces_among(r.mesh, rpd.crossing_fill);
   r.seconds_flips = seconds_since(t0);
   return r;
 }

@@ -38,6 +38,10 @@ struct ReconstructionResult {
   int poisson_depth = 0;         // the depth used
   int surface_retries = 0;       // Poisson reruns with a 1.25x larger cube because the surface was open
   RpdDiagnostics rpd;
+  // Per face of `mesh`: 1 for a face on the vertices of a hole fill that crosses other faces, kept
+  // so that the mesh is closed (RpdParams::close_crossing_holes). Smoothing cannot undo such a crossing (it
+  // spans the hole), so the untangling leaves these faces alone and only counts them.
+  std::vector<char> crossing_fill;
   EdgeFlipResult flips;
   double seconds_poisson = 0, seconds_weights = 0, seconds_rpd = 0, seconds_flips = 0;
 };

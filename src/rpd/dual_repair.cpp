@@ -12,6 +12,7 @@
 #include <queue>
 #include <unordered_map>
 #include <unordered_set>
+#include <utility>
 
 #include <tbb/parallel_sort.h>
 
@@ -391,7 +392,7 @@ std::size_t regrow_and_fill(Context& ctx, HoleMesh& m, const std::vector<int>& h
 // one another, or failing that by the same ear clipping, provided the new faces meet no other face
 // (a long loop round a thin wall's rim would otherwise be closed through the other sheet).
 void fill_holes(Context& ctx, const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, std::vector<char>& alive,
-                const std::vector<Vec3>& p, int max_edges, int max_large_edges, int regrow_rings,
+                const std::vector<Vec3>& p, int max_edges, int max_large_edges, int regrow_rings, bool close_crossing,
                 RepairCounts& counts) {
   // Hole edges run opposite to the boundary edges; traced edge by edge so that a vertex where
   // two holes touch (two outgoing hole edges) still decomposes into closed loops.
@@ -447,9 +448,13 @@ void fill_holes(Context& ctx, const std::vector<EdgeRec>& recs, std::vector<Tria
         };
         const auto is_alive = [&](std::size_t f) { return alive[f] != 0; };
         std::vector<Triangle> added = fill_planar_loop(loop, p, exists);
-        if (!added.empty() && fill_meets_others(ctx, faces, is_alive, p, added)) added.clear();
+        std::vector<Triangle> crossing;  // the first fill found, kept for the last resort below
+        if (!added.empty() && fill_meets_others(ctx, faces, is_alive, p, added)) crossing = std::exchange(added, {});
         if (added.empty()) added = clip_ears(loop, p, exists);
-        if (!added.empty() && fill_meets_others(ctx, faces, is_alive, p, added)) added.clear();
+        if (!added.empty() && fill_meets_others(ctx, faces, is_alive, p, added)) {
+          if (crossing.empty()) crossing = std::move(added);
+          added.clear();
+        }
         if (!added.empty()) {
           for (const Triangle& t : added) m.add(t);
           ++counts.holes_filled;
@@ -471,6 +476,18 @@ void fill_holes(Context& ctx, const std::vector<EdgeRec>& recs, std::vector<Tria
           ++counts.holes_regrown;
           counts.hole_faces_removed += removed;
           counts.hole_triangles_added += faces.size() - before;
+          continue;
+        }
+        // Last resort: a closed part's output must be closed, so the fill stays even though it
+        // crosses other faces (thin_plate at 1%: a hole between two sheets 1.7σ apart, which any
+        // fill crosses). The crossings are left to the untangling and counted there.
+        if (close_crossing && !crossing.empty()) {
+          for (const Triangle& t : crossing) m.add(t);
+          counts.crossing_fill.insert(counts.crossing_fill.end(), crossing.begin(), crossing.end());
+          ++counts.holes_filled;
+          ++counts.holes_filled_large;
+          ++counts.holes_closed_crossing;
+          counts.hole_triangles_added += crossing.size();
           continue;
         }
       }
@@ -547,7 +564,7 @@ void repair_dual(Context& ctx, std::vector<Triangle>& faces, const std::vector<V
     counts.orientation_flips += orient(recs, faces, alive);
     const std::size_t left_before = counts.holes_left, large_before = counts.holes_too_large;
     fill_holes(ctx, recs, faces, alive, positions, limits.max_hole_edges, limits.max_large_hole_edges, limits.regrow_rings,
-               counts);
+               limits.close_crossing, counts);
     if (e == 0 && v == 0 && c == 0 && faces.size() == before_faces) break;
     if (round < 3) counts.holes_left = left_before, counts.holes_too_large = large_before;  // recounted next round
   }

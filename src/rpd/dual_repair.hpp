@@ -17,6 +17,7 @@ struct RepairLimits {
   int min_component_faces = 16;  // 0 or 1 keeps every piece
   int regrow_rings = 3;          // 0: a hole ear clipping cannot close stays open
   int max_large_hole_edges = 1024;  // 0: holes longer than max_hole_edges stay open
+  bool close_crossing = true;       // keep a long hole's fill that crosses other faces, rather than leave it open
 };
 
 struct RepairCounts {
@@ -29,6 +30,8 @@ struct RepairCounts {
   std::size_t holes_regrown = 0;       // of holes_filled: closed only after removing faces round them
   std::size_t holes_filled_large = 0;  // of holes_filled: longer than max_hole_edges (fill_planar_loop)
   std::size_t hole_faces_removed = 0;  // faces removed by that regrowing
+  std::size_t holes_closed_crossing = 0;  // of holes_filled_large: fills kept although they cross other faces
+  std::vector<Triangle> crossing_fill;    // those fills' triangles, as added
   std::size_t orientation_flips = 0;
   std::size_t small_component_faces_removed = 0;  // faces of components below min_component_faces
 };

@@ -618,7 +618,7 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
     RepairCounts rc;
     rpd_detail::repair_dual(ctx, result.dual.faces, positions,
                             {params.max_hole_edges, params.min_component_faces, params.regrow_rings,
-                             params.max_large_hole_edges},
+                             params.max_large_hole_edges, params.close_crossing_holes},
                             rc);
     diag.nonmanifold_removed = rc.nonmanifold_removed;
     diag.nonmanifold_vertex_removed = rc.nonmanifold_vertex_removed;
@@ -630,6 +630,8 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
     diag.holes_regrown = rc.holes_regrown;
     diag.hole_faces_removed = rc.hole_faces_removed;
     diag.holes_filled_large = rc.holes_filled_large;
+    diag.holes_closed_crossing = rc.holes_closed_crossing;
+    result.crossing_fill = std::move(rc.crossing_fill);
     diag.orientation_flips = rc.orientation_flips;
   }
   std::vector<char> used(seeds.size(), 0);

@@ -58,6 +58,11 @@ struct RpdParams {
   // else by the same ear clipping. A closed part's output must be closed; thin_plate and freeform
   // at 1% noise each had one such hole (84 and 33 edges). Counted in holes_filled_large.
   int max_large_hole_edges = 1024;
+  // When every fill of such a long hole crosses other faces, and regrowing cannot close it either,
+  // keep the first fill anyway (default true; false leaves the hole open). The output is then
+  // closed but self-intersecting there; the pipeline's untangling smooths or cuts the crossings
+  // out and counts what it cannot. Counted in holes_closed_crossing.
+  bool close_crossing_holes = true;
 
   void visit(ParamVisitor& v) {
     v.field("neighbours", neighbours, "candidate neighbour seeds per seed (count; more fetched when needed)");
@@ -69,6 +74,7 @@ struct RpdParams {
     v.field("max_hole_edges", max_hole_edges, "largest hole filled by the repair (boundary edges)");
     v.field("regrow_rings", regrow_rings, "rings of faces removed round a hole ear clipping cannot close, before retrying (0 = off)");
     v.field("max_large_hole_edges", max_large_hole_edges, "holes longer than max_hole_edges, up to this many edges, are filled in their best plane (0 = left open)");
+    v.field("close_crossing_holes", close_crossing_holes, "keep a long hole's fill that crosses other faces rather than leave the hole open");
     v.field("min_component_faces", min_component_faces, "smaller pieces of the dual are removed, their seeds inserted into the rest (faces)");
   }
 };
@@ -109,6 +115,7 @@ struct RpdDiagnostics {
   std::size_t holes_regrown = 0;            // of holes_filled: closed after removing up to 3 rings of faces round them
   std::size_t hole_faces_removed = 0;       // faces those regrown holes took out
   std::size_t holes_filled_large = 0;       // of holes_filled: longer than max_hole_edges (last resort)
+  std::size_t holes_closed_crossing = 0;    // of holes_filled_large: fills kept although they cross other faces
   std::size_t orientation_flips = 0;        // triangles re-oriented to agree with their component
   std::size_t small_component_faces_removed = 0;  // faces of pieces below RpdParams::min_component_faces
   std::size_t isolated_inserted = 0;         // seeds with a cell but in no repaired triangle, split into the nearest one
@@ -136,6 +143,9 @@ struct RpdResult {
   // Seeds whose power cell misses the surface (hidden by heavier neighbours, or duplicates of a
   // lower-indexed seed), in increasing order.
   std::vector<int> hidden_seeds;
+  // The triangles of RpdParams::close_crossing_holes' fills (seed indices, as added by the repair;
+  // the isolated-seed insertion may have split some since), so that later steps can leave them be.
+  std::vector<Triangle> crossing_fill;
   RpdDiagnostics diagnostics;
 };
 
