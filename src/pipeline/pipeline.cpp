@@ -295,6 +295,11 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        valid.topology.boundary_edges, valid.topology.non_manifold_edges,
                                        valid.topology.non_manifold_vertices, valid.topology.inconsistent_edges,
                                        valid.topology.duplicate_faces));
+  if (rec.rpd.holes_closed_crossing > 0)
+    out.warnings.push_back(fmt::format("stage 5: {} holes were closed by fills that cross other faces, so that the mesh is "
+                                       "closed; {} crossing pairs are on them (t5.rpd.holes_closed_crossing, "
+                                       "t5.untangle.pairs_on_crossing_fills)",
+                                       rec.rpd.holes_closed_crossing, crossings.pairs_left_alone));
   if (crossings.pairs_after > 0)
     out.warnings.push_back("stage 5: " + std::to_string(crossings.pairs_after) + " pairs of mesh faces intersect");
   if (valid.zero_area_faces > 0)
