@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 using namespace primrecon;
 using namespace primrecon::testparts;
@@ -328,6 +329,66 @@ TEST(Segmentation, ABandTwoFacesSharedBecomesAPatch) {
   EXPECT_EQ(c2.patches.size(), 2u);
 }
 
+// A bolt hole a few δ in radius through a plate, on clean input, where σ is floored at 0.05 δ: no
+// plane explains a seed's two rings on the hole (their sagitta is ~15 σ), so with plane seeds only
+// the hole gets no patch and stays noise (flange's six bolt holes, l_bracket's hole). The curved
+// seeds of the second pass give it its cylinder.
+TEST(Segmentation, ABoltHoleOnCleanInputGetsItsCylinder) {
+  Context ctx;
+  const double r = 0.04;
+  const LabeledCloud part = sample("plate_with_hole",
+                                   {rect(Vec3(-0.5, -0.5, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1),
+                                         [=](const Vec3& x) { return x.head<2>().norm() > r; }),
+                                    cylinder_z(r, -0.1, 0.0)},
+                                   8000, 21);
+  auto hole_share = [&](const SegmentationResult& res, PrimitiveType& type, double& radius) {
+    std::map<int, int> votes;
+    int hole = 0;
+    for (std::size_t i = 0; i < part.points.size(); ++i)
+      if (part.patch[i] == 1) ++hole, ++votes[res.segment[i]];
+    int best = -1, count = 0;
+    for (const auto& [l, c] : votes)
+      if (l >= 0 && c > count) best = l, count = c;
+    type = best >= 0 ? res.primitives[std::size_t(best)].type : PrimitiveType::plane;
+    radius = best >= 0 ? res.primitives[std::size_t(best)].radius : 0.0;
+    return double(count) / double(hole);
+  };
+  PrimitiveType type;
+  double radius;
+  DetectionParams params;
+  params.curved_seeds = false;
+  const Outcome planes_only = run(part, ctx, params);
+  EXPECT_LT(hole_share(planes_only.result, type, radius), 0.5) << "the mechanism: no plane seeds the hole";
+  const Outcome curved = run(part, ctx);
+  EXPECT_GT(hole_share(curved.result, type, radius), 0.9);
+  EXPECT_EQ(type, PrimitiveType::cylinder);
+  EXPECT_NEAR(radius, r, 0.02 * r);
+  // The plate keeps its single plane.
+  EXPECT_GT(curved.scores.miou, 0.9);
+  EXPECT_EQ(curved.result.primitives.size(), 2u);
+}
+
+// normal_cap bounds what a wrong normal alone costs a point that lies on the primitive: a point on a
+// plane with its normal at 90° costs normal_cap · T, whatever σ_a.
+TEST(Segmentation, TheNormalTermIsCappedAtItsFractionOfTheTruncation) {
+  Context ctx;
+  const std::vector<Vec3> pts{Vec3(0, 0, 0), Vec3(0.1, 0, 0)};
+  const std::vector<Vec3> nrm{Vec3(1, 0, 0), Vec3(0, 0.2, 1).normalized()};
+  const PointGraph g = knn_graph(ctx, pts, 1);
+  seg::Problem pb{pts, nrm, g};
+  pb.sigma = 0.01;
+  pb.sigma_a = 3 * kPi / 180;
+  const PreparedPrimitive plane(Primitive{});  // z = 0, normal +z
+  for (double cap : {0.5, 0.25}) {
+    pb.normal_cap = cap;
+    EXPECT_NEAR(pb.rho(0, plane), cap * pb.truncation, 1e-12);
+    // 11.3° at σ_a 3° is (θ/σ_a)² ≈ 14, above either cap.
+    EXPECT_NEAR(pb.rho(1, plane), cap * pb.truncation, 1e-12);
+  }
+  pb.sigma_a = 30 * kPi / 180;  // now 11.3° costs ≈ 0.14, below the cap
+  EXPECT_LT(pb.rho(1, plane), 0.2);
+}
+
 TEST(Segmentation, RejectsBadInput) {
   Context ctx;
   const LabeledCloud part = box_part(500, 1);
@@ -342,6 +403,9 @@ TEST(Segmentation, RejectsBadInput) {
   EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
   p = DetectionParams{};
   p.split_offset = -1;
+  EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
+  p = DetectionParams{};
+  p.normal_cap = 1.5;
   EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
   EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, knn_graph(ctx, few, 3)), InputError);
 }

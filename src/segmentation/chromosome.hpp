@@ -22,6 +22,7 @@ struct Problem {
   double sigma = 1;        // distance noise (length)
   double sigma_a = 0.1;    // normal noise (radians)
   double truncation = 9;   // T
+  double normal_cap = 0.5;  // the normal term of ρ is capped at normal_cap · T
   double patch_cost = 12, edge_cost = 0.15, w_error = 1, w_prior = 1;
   int min_size = 12;
   // Final merge of equivalent patches: on each part, the union's primitive may raise the mean ρ
@@ -30,6 +31,8 @@ struct Problem {
   // split_misfit: neighbourhood-averaged signed distance (σ units) beyond which points are off
   // their patch's primitive; 0 = no splits.
   double split_offset = 1.0;
+  // greedy_expansion: a seed neighbourhood no plane explains is tried with its best-typed fit.
+  bool curved_seeds = true;
   FitParams fit;
   std::vector<double> flatness;  // per point: local PCA residual (length), for seed order
 
@@ -44,7 +47,7 @@ struct Problem {
     const double c = std::abs(normals[std::size_t(i)].dot(m));
     // The normal term is capped at T/2: stage-1 normals are least reliable exactly where patches
     // meet, so a bad normal alone must not turn a point on the surface into noise.
-    const double a = std::min(2.0 * (1.0 - c) / (sigma_a * sigma_a), 0.5 * truncation);
+    const double a = std::min(2.0 * (1.0 - c) / (sigma_a * sigma_a), normal_cap * truncation);
     return std::min(d * d + a, truncation);
   }
   // E_size contribution of a patch of n points (noise-point units).

@@ -21,6 +21,7 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("noise", noise, "distance noise sigma (length; 0 = estimated from the data)");
   v.field("normal_noise", normal_noise, "normal noise sigma_a (degrees; 0 = estimated from the data)");
   v.field("truncation", truncation, "residual (d/sigma)^2 + (theta/sigma_a)^2 above which a point is noise");
+  v.field("normal_cap", normal_cap, "cap of the normal term of a point's residual, as a fraction of the truncation");
   v.field("patch_cost", patch_cost, "cost of one patch (E_number), in noise points");
   v.field("min_size", min_size, "smallest patch in points (E_size); 0 = max(12, N/5000)");
   v.field("edge_cost", edge_cost, "cost of one graph edge between patches (E_edge), in noise points");
@@ -34,6 +35,8 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("average_individuals", average_individuals, "individuals from the average initialisation");
   v.field("split_offset", split_offset,
           "split off pieces of a patch whose neighbourhood-mean signed distance exceeds this (sigma; 0 = off)");
+  v.field("curved_seeds", curved_seeds,
+          "greedy seeds that no plane explains are tried with their best-typed fit (sphere, cylinder, cone)");
   v.field("ring_band", ring_band,
           "sphere fits of ring bands narrower than this become their tangent cone or cylinder (degrees; 0 = off)");
   v.field("merge_separated", merge_separated,
@@ -53,6 +56,8 @@ void validate(const DetectionParams& p) {
   };
   positive(p.truncation, "truncation");
   positive(p.w_error, "w_error");
+  if (!(p.normal_cap >= 0 && p.normal_cap <= 1))
+    throw UsageError("segmentation: normal_cap must be in [0, 1] (a fraction of the truncation)");
   if (!(p.ring_band >= 0 && p.ring_band < 180))
     throw UsageError("segmentation: ring_band must be in [0, 180) degrees (0 turns it off)");
   if (p.split_offset < 0) throw UsageError("segmentation: split_offset must be >= 0 (0 turns the split off)");
@@ -181,11 +186,13 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   pb.sigma = params.noise > 0 ? params.noise : std::max(sigma_hat, 0.05 * diag.spacing);
   pb.sigma_a = params.normal_noise > 0 ? params.normal_noise * std::numbers::pi / 180 : 15 * std::numbers::pi / 180;
   pb.truncation = params.truncation;
+  pb.normal_cap = params.normal_cap;
   pb.patch_cost = params.patch_cost;
   pb.edge_cost = params.edge_cost;
   pb.w_error = params.w_error;
   pb.w_prior = params.w_prior;
   pb.split_offset = params.split_offset;
+  pb.curved_seeds = params.curved_seeds;
   pb.min_size = params.min_size > 0 ? params.min_size : std::max(12, int(points.size() / 5000));
   pb.fit.noise = pb.sigma;
   pb.fit.normal_noise = pb.sigma_a;

@@ -84,55 +84,103 @@ Chromosome greedy_expansion(const Problem& pb, const std::vector<int>& order) {
   std::vector<int> members;
   int next_id = 0;
   const int released = -2;  // points of a patch that stayed too small: not seeds, still absorbable
-  for (int s : order) {
-    if (ch.label[std::size_t(s)] != -1 || tried[std::size_t(s)]) continue;
-    tried[std::size_t(s)] = 1;
-    // Seed neighbourhood: two rings of unassigned points.
-    members.assign(1, s);
-    ch.label[std::size_t(s)] = next_id;
-    for (int ring = 0, begin = 0; ring < 2; ++ring) {
-      const int end = int(members.size());
-      for (int k = begin; k < end; ++k)
-        for (int j : pb.graph.neighbors(std::size_t(members[std::size_t(k)])))
-          if (ch.label[std::size_t(j)] < 0) {
-            ch.label[std::size_t(j)] = next_id;
-            members.push_back(j);
+  // Pass 0 seeds planes only. Pass 1 (curved_seeds) revisits the points still unassigned and
+  // seeds, where no plane explains a seed's two rings, their best-typed fit: a curved face whose
+  // sagitta over two rings exceeds the noise (a bolt hole a few δ in radius on clean input, where
+  // σ is 0.05 δ) gets no plane seed at all and would stay noise. Only seeds whose two rings touch
+  // no patch qualify: leftovers along edges (between two grown faces) then seed nothing.
+  for (int pass = 0; pass < (pb.curved_seeds ? 2 : 1); ++pass) {
+    if (pass == 1) {
+      // Points of patches that stayed too small in pass 0 (plane strips along a hole's axis) may
+      // seed again.
+      std::fill(tried.begin(), tried.end(), char(0));
+      for (int& l : ch.label)
+        if (l == released) l = -1;
+    }
+    for (int s : order) {
+      if (ch.label[std::size_t(s)] != -1 || tried[std::size_t(s)]) continue;
+      tried[std::size_t(s)] = 1;
+      // Seed neighbourhood: two rings of unassigned points.
+      members.assign(1, s);
+      ch.label[std::size_t(s)] = next_id;
+      bool touches_patch = false;
+      for (int ring = 0, begin = 0; ring < 2; ++ring) {
+        const int end = int(members.size());
+        for (int k = begin; k < end; ++k)
+          for (int j : pb.graph.neighbors(std::size_t(members[std::size_t(k)]))) {
+            const int l = ch.label[std::size_t(j)];
+            if (l < 0) {
+              ch.label[std::size_t(j)] = next_id;
+              members.push_back(j);
+            } else if (l != next_id) {
+              touches_patch = true;
+            }
           }
-      begin = end;
-    }
-    Fit f;
-    if (members.size() >= 6) f = fit_plane(FitData{pb.points, pb.normals, &members}, pb.fit);
-    double mean_rho = pb.truncation;
-    PreparedPrimitive prim(f.primitive);
-    if (f.valid) {
-      mean_rho = 0;
-      for (int i : members) mean_rho += pb.rho(i, prim);
-      mean_rho /= double(members.size());
-    }
-    if (!f.valid || mean_rho > pb.truncation / 3) {  // the seed sits on an edge or in noise
-      for (int i : members) ch.label[std::size_t(i)] = -1;
-      continue;
-    }
-    // Keep only the neighbourhood points the seed plane explains.
-    std::vector<int> kept;
-    for (int i : members) {
-      if (pb.rho(i, prim) < pb.truncation) kept.push_back(i);
-      else ch.label[std::size_t(i)] = -1;
-    }
-    members.swap(kept);
-    grow(pb, ch.label, members, prim, next_id);
-    if (members.size() < std::size_t(pb.min_size)) {
-      for (int i : members) {
-        ch.label[std::size_t(i)] = released;
-        tried[std::size_t(i)] = 1;
+        begin = end;
       }
-      continue;
+      if (pass == 1 && (touches_patch || members.size() < 10)) {
+        for (int i : members) ch.label[std::size_t(i)] = -1;
+        continue;
+      }
+      Fit f;
+      if (members.size() >= 6) f = fit_plane(FitData{pb.points, pb.normals, &members}, pb.fit);
+      double mean_rho = pb.truncation;
+      PreparedPrimitive prim(f.primitive);
+      if (f.valid) {
+        mean_rho = 0;
+        for (int i : members) mean_rho += pb.rho(i, prim);
+        mean_rho /= double(members.size());
+      }
+      if (pass == 1 && f.valid && mean_rho > pb.truncation / 3) {
+        const Fit c = fit_best(FitData{pb.points, pb.normals, &members}, pb.fit);
+        if (c.valid && c.primitive.type != PrimitiveType::plane) {
+          // Judged on the positions: where the curvature is high for the PCA neighbourhood, stage-1
+          // normals tilt by more than the σ_a measured on the flat faces, and the normal term alone
+          // would reach T/3 on a true cylinder. The growth still uses the full ρ.
+          const PreparedPrimitive cp(c.primitive);
+          double m = 0;
+          for (int i : members) {
+            const double d = cp.distance(pb.points[std::size_t(i)]) / pb.sigma;
+            m += std::min(d * d, pb.truncation);
+          }
+          m /= double(members.size());
+          // Only a plane failure the curvature explains: the members projected onto the curved
+          // fit (their noise removed) must lie off their own best plane by at least σ RMS. On
+          // surfaces the primitives only approximate (screw's thread at 0.5 %), plane seeds fail for
+          // other reasons and a sphere of a large radius would seed a spurious patch.
+          std::vector<Vec3> on_surface;
+          on_surface.reserve(members.size());
+          for (int i : members) on_surface.push_back(project(c.primitive, pb.points[std::size_t(i)]));
+          const std::vector<Vec3> no_normals;
+          const Fit flat = fit_plane(FitData{on_surface, no_normals}, pb.fit);
+          if (m <= pb.truncation / 3 && flat.valid && flat.rms >= pb.sigma) f = c, prim = cp, mean_rho = m;
+        }
+      }
+      if (!f.valid || mean_rho > pb.truncation / 3) {  // the seed sits on an edge or in noise
+        for (int i : members) ch.label[std::size_t(i)] = -1;
+        continue;
+      }
+      // Keep only the neighbourhood points the seed plane explains.
+      std::vector<int> kept;
+      for (int i : members) {
+        if (pb.rho(i, prim) < pb.truncation) kept.push_back(i);
+        else ch.label[std::size_t(i)] = -1;
+      }
+      members.swap(kept);
+      grow(pb, ch.label, members, prim, next_id);
+      if (members.size() < std::size_t(pb.min_size)) {
+        for (int i : members) {
+          ch.label[std::size_t(i)] = released;
+          tried[std::size_t(i)] = 1;
+        }
+        continue;
+      }
+      Patch p;
+      p.prim = prim;
+      p.members = members;
+      ch.patches.push_back(std::move(p));
+      ++next_id;
     }
-    Patch p;
-    p.prim = prim;
-    p.members = members;
-    ch.patches.push_back(std::move(p));
-    ++next_id;
   }
   for (int& l : ch.label)
     if (l == released) l = -1;

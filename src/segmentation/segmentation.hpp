@@ -23,6 +23,9 @@ struct DetectionParams {
   // A point's residual ρ = (d/σ)² + (θ/σ_a)² is truncated here; points beyond it do not belong to
   // the patch and cost as much as noise (dimensionless, default 9, i.e. "3 sigma").
   double truncation = 9.0;
+  // The normal term (θ/σ_a)² of ρ is capped at this fraction of the truncation: stage-1 normals
+  // are least reliable where patches meet (dimensionless, default 0.5).
+  double normal_cap = 0.5;
   // Cost of one patch, in noise points (E_number) (default 12).
   double patch_cost = 12.0;
   // Patches smaller than this pay the missing points as noise (E_size) and are dissolved at the
@@ -45,6 +48,11 @@ struct DetectionParams {
   // patches of their own, in the initialisation (kept when E_fit drops) and as a sixth mutation;
   // it recovers narrow bands a neighbour swallowed (σ units, default 1; 0 = off).
   double split_offset = 1.0;
+  // Initialisation (departure, docs/method.md): a greedy seed whose two rings no plane explains
+  // (mean ρ > T/3) is tried with the best-typed fit of those rings; without it, on clean input
+  // (σ floored at 0.05 δ) the bolt holes of flange and the hole of l_bracket get no seed and stay
+  // noise (default true).
+  bool curved_seeds = true;
   // Type selection (departure, docs/method.md): a patch fitted best by a sphere whose points form
   // a ring band narrower than this, seen from the sphere's centre, takes the cone or cylinder
   // tangent to that sphere along the band when it fits at least as well before the complexity
