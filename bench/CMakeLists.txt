@@ -40,8 +40,13 @@ if(CGAL_FOUND)
   add_executable(bench_features bench_features.cpp)
   target_link_libraries(bench_features PRIVATE primrecon::denoise primrecon::features primrecon::pipeline primrecon::io
                         primrecon::eval bench_denoise_cgal)
+  # Issue 6 diagnosis: per true sharp curve, its recall and the GA patches along it.
+  add_executable(bench_features_diag bench_features_diag.cpp)
+  target_link_libraries(bench_features_diag PRIVATE primrecon::denoise primrecon::features primrecon::pipeline
+                        primrecon::io primrecon::eval bench_denoise_cgal)
   primrecon_warnings(bench_denoise)
   primrecon_warnings(bench_features)
+  primrecon_warnings(bench_features_diag)
 endif()
 # bench/run's CGAL baselines on files: jet smoothing / edge-aware upsampling (then `primrecon
 # poisson`), Efficient RANSAC / region growing (then `primrecon eval --primitives`).

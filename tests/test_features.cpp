@@ -288,3 +288,61 @@ TEST(Features, BadInputIsAnInputError) {
   FeatureInput in2{pts, normals3, seg_bad, prims, {}, {}};
   EXPECT_THROW(detect_features(ctx, in2), InputError);
 }
+
+TEST(Features, PrimitivesCrossingAtASmallAngleAtATangentJunctionGiveNoFeature) {
+  // A plane z = 0 running tangentially into a fillet (cylinder of radius r along y), with the GA's
+  // border 35° round the arc: the point normals across the border differ by 35°, so the border's
+  // edges are candidates. The fillet's fitted cylinder (same axis) is 14% too large, so it crosses
+  // the plane near the border, at 29°: below the sharp-edge angle, not a sharp edge.
+  Context ctx;
+  Rng g = make_rng(6, 0);
+  const double r = 0.2, border = 35.0 * ts::kPi / 180.0;
+  std::vector<Vec3> pts, normals;
+  std::vector<int> segment;
+  for (int i = 0; i < 12000; ++i) {
+    const double y = uniform01(g) - 0.5, u = uniform01(g) * (0.5 + 0.5 * ts::kPi * r);
+    if (u < 0.5) {
+      pts.push_back(Vec3(u - 0.5, y, 0.0)), normals.push_back(Vec3::UnitZ()), segment.push_back(0);
+      continue;
+    }
+    const double t = (u - 0.5) / r;  // 0 at the tangent line, π/2 at the bottom of the arc
+    pts.push_back(Vec3(r * std::sin(t), y, -r + r * std::cos(t)));
+    normals.push_back(t < border ? Vec3::UnitZ() : Vec3(std::sin(t), 0.0, std::cos(t)));
+    segment.push_back(t < border ? 0 : 1);
+  }
+  Primitive fillet{PrimitiveType::cylinder, Vec3(0, 0, -r), Vec3::UnitY(), 1.14 * r, 0};
+  const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()), fillet};
+  const std::vector<double> rms{0.01, 0.01};
+  const auto edges = ts::knn_graph(ctx, pts);
+  FeatureInput in{pts, normals, segment, prims, rms, edges};
+  // Clean, the arc bends by only ~10° within the dihedral test's 5δ, which rejects the pair; noise
+  // lets such pairs through on real parts (l_bracket's fillets at 0.5%), so the test is relaxed here.
+  FeatureParams params;
+  params.min_data_angle_deg = 5;
+  params.support_rms = 0;  // the data support test would drop this curve too; this tests the angle alone
+  params.min_crossing_angle_deg = 30;
+  const FeatureResult res = detect_features(ctx, in, params);
+  EXPECT_GT(res.diagnostics.candidate_edges, 100u);
+  EXPECT_EQ(res.diagnostics.pairs_rejected, 0u);  // the data test lets the pair through ...
+  EXPECT_EQ(res.size(), 0u);                       // ... the primitives' angle where they cross does not
+  // The same junction as a real edge: the plane meets a 45° plane through the border line.
+  const Vec3 at(r * std::sin(border), 0, -r + r * std::cos(border));
+  std::vector<Vec3> pts2;
+  std::vector<Vec3> normals2;
+  const Vec3 n45 = Vec3(1, 0, 1).normalized();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (segment[i] == 0 && pts[i].x() < at.x()) {
+      pts2.push_back(Vec3(std::min(pts[i].x(), at.x()), pts[i].y(), 0.0)), normals2.push_back(Vec3::UnitZ());
+      continue;
+    }
+    const double s = (pts[i].x() - at.x()) + 0.001;  // along the 45° plane, from its edge at x = at.x()
+    pts2.push_back(Vec3(at.x() + s / std::sqrt(2.0), pts[i].y(), -s / std::sqrt(2.0)));
+    normals2.push_back(n45);
+  }
+  std::vector<int> segment2(pts2.size());
+  for (std::size_t i = 0; i < pts2.size(); ++i) segment2[i] = normals2[i].x() > 0 ? 1 : 0;
+  const std::vector<Primitive> prims2{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()), ts::make_plane(Vec3(at.x(), 0, 0), n45)};
+  const auto edges2 = ts::knn_graph(ctx, pts2);
+  FeatureInput in2{pts2, normals2, segment2, prims2, rms, edges2};
+  EXPECT_GT(detect_features(ctx, in2, params).size(), 100u);
+}

@@ -36,6 +36,8 @@ void FeatureParams::visit(ParamVisitor& v) {
   v.field("support_min_run", support_min_run, "fewest consecutive unsupported curve samples that are dropped");
   v.field("support_window", support_window, "data support scores are averaged over this many curve samples on "
                                             "either side");
+  v.field("min_crossing_angle_deg", min_crossing_angle_deg, "drop curve samples where the two primitives cross at "
+                                                            "a smaller angle (degrees; 0 = keep all)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
 }
 
@@ -90,6 +92,14 @@ struct Curve {
   bool closed = false;
 };
 
+// The primitives cross at y at least at the smallest sharp-edge angle: two primitives fitted to
+// faces that meet tangentially (a fillet and its plane) still intersect near their junction, but
+// at a small angle, and the candidate edges' point normals cannot tell (the wide end of the range is
+// the candidates' test; |cos| cannot tell 30° from 150°).
+bool sharp_at(const Primitive& pa, const Primitive& pb, const Vec3& y, double cos_min) {
+  return std::abs(normal_at(pa, y).dot(normal_at(pb, y))) <= cos_min;
+}
+
 double segment_distance(const Vec3& c, const Vec3& a, const Vec3& b) {
   const Vec3 ab = b - a;
   const double t = std::clamp((c - a).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
@@ -103,6 +113,7 @@ struct Marcher {
   std::vector<char>& visited;
   const std::vector<std::pair<int, Vec3>>& corners;  // (corner id, position) on this pair's curve
   double h, max_gap, end_support;
+  double cos_min;  // cos of the smallest primitive-normal angle of a sharp edge
   std::size_t max_steps;
   std::vector<int> scratch;
   std::size_t newly_visited = 0;
@@ -128,6 +139,7 @@ struct Marcher {
       if (!yn) break;
       const double moved = (*yn - y).norm();
       if (moved > 2 * h || moved < 0.1 * h) break;  // jumped to another branch or stalled
+      if (!sharp_at(pa, pb, *yn, cos_min)) break;
       for (const auto& [id, c] : corners)
         if (segment_distance(c, y, *yn) <= 0.25 * h || (c - *yn).norm() <= 0.5 * h) {
           out.push_back({c, true, id});
@@ -256,6 +268,8 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
   if (params.min_angle_deg <= 0 || params.max_angle_deg >= 180 || params.min_angle_deg >= params.max_angle_deg)
     throw UsageError("features: need 0 < min_angle_deg < max_angle_deg < 180");
   if (params.spacing <= 0 || params.max_gap <= 0) throw UsageError("features: spacing and max_gap must be > 0");
+  if (!(params.min_crossing_angle_deg >= 0 && params.min_crossing_angle_deg < 90))
+    throw UsageError("features: min_crossing_angle_deg must be in [0, 90)");
 
   FeatureResult res;
   std::vector<Vec3> pts(in.points.begin(), in.points.end());
@@ -266,6 +280,7 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
   const KdTree tree(pts);
   const double diag = bounding_box(pts).diagonal();
   const double deg = std::numbers::pi / 180.0;
+  const double cos_min = params.min_crossing_angle_deg > 0 ? std::cos(params.min_crossing_angle_deg * deg) : 1.0;
 
   // Orientation of each primitive's normal_at relative to the input normals of its patch.
   std::vector<double> sign(in.primitives.size(), 0.0);
@@ -329,7 +344,8 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     for (int e : pw.cand)
       for (int v : in.edges[e]) {
         const auto y = project_to_intersection(pa, pb, in.points[v]);
-        if (y && (*y - in.points[v]).norm() <= reach) pw.projected.push_back(*y);
+        if (y && (*y - in.points[v]).norm() <= reach && sharp_at(pa, pb, *y, cos_min))
+          pw.projected.push_back(*y);
       }
   });
   ctx.report("features", 0.3);
@@ -416,7 +432,7 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     std::vector<char> visited(pw.projected.size(), 0);
     const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
     Marcher m{in.primitives[a], in.primitives[b], support, visited, my_corners, h, params.max_gap * delta + 3 * noise,
-              params.end_support * delta, std::size_t(8 * diag / h) + 16, {}, 0};
+              params.end_support * delta, cos_min, std::size_t(8 * diag / h) + 16, {}, 0};
     for (std::size_t s = 0; s < pw.projected.size(); ++s) {
       if (visited[s]) continue;
       m.newly_visited = 0;

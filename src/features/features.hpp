@@ -39,6 +39,10 @@ struct FeatureParams {
                                  // along a real edge and stay
   int support_window = 3;        // samples, default 3: the score is averaged over this many samples on
                                  // either side along the curve
+  double min_crossing_angle_deg = 0.0;  // degrees, default 0 = off (30 = min_angle_deg recommended): curve samples
+                                        // where the two primitives themselves cross at a smaller angle are dropped
+                                        // (primitives of a tangent junction, a fillet and its plane, still cross
+                                        // near it); off by default: l_bracket's mesh EF1 0.684 -> 0.672
   double delta = 0.0;            // length, default 0 = computed: average spacing δ (spatial/kdtree.hpp)
 
   void visit(ParamVisitor& v);
