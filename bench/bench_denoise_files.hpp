@@ -177,9 +177,10 @@ inline void print_far_points(Context& ctx, const GtInput& g, const Ours& o, cons
                  double(far[c][e]) / n, double(farb[c][e]) / n);
 }
 
-// What the pipeline's T4 hands to stage 5: our stage 4, then its projection of the points of
-// well-fitted patches onto their primitives (src/pipeline/projection.*, as in run_pipeline).
-// Returns the input points only (feature points left out).
+// What the pipeline's T4 hands to stage 5 and `primrecon denoise` writes: our stage 4, then its
+// projection of the points of well-fitted patches onto their primitives (src/pipeline/projection.*,
+// as in run_pipeline). Returns every point, feature points included, as `primrecon eval` scores the
+// file.
 inline std::vector<Vec3> with_pipeline_projection(Context& ctx, const Prepared& p, const Ours& o) {
   SegmentationResult seg;
   seg.segment = p.data.segment;
@@ -205,10 +206,7 @@ inline std::vector<Vec3> with_pipeline_projection(Context& ctx, const Prepared& 
   }
   project_onto_primitives(ctx, pts, seg, robust_patch_scale(p.data.points, seg), o.features,
                           average_spacing(ctx, p.data.points), ProjectionParams{}, o.denoised.bias);
-  std::vector<Vec3> out;
-  for (std::size_t k = 0; k < o.denoised.index.size(); ++k)
-    if (std::size_t(o.denoised.index[k]) < n) out.push_back(pts.positions[k]);
-  return out;
+  return pts.positions;
 }
 
 struct FileRow {

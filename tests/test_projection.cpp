@@ -90,3 +90,40 @@ TEST(Projection, PutsAFreeFormBumpOnItsBiasCorrectedPlane) {
   // Far from the bump the plane is the surface: those points are still projected onto it.
   EXPECT_GT(rim_on_plane, 0.9);
 }
+
+TEST(Projection, PointsOffAnApproximatingPlaneGoOntoTheirLocalFit) {
+  // The bump of the test above, with stage 4's free-form fallback instead of the bias: where the
+  // local quadric fit lies significantly off the plane, the point ends on the fit and the projection
+  // leaves it there; away from the bump the plane is the surface and its points stay on it.
+  Rng g = make_rng(21, 0);
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 20000; ++i) {
+    const double x = uniform01(g) - 0.5, y = uniform01(g) - 0.5;
+    pts.push_back(Vec3(x, y, bump(x, y) + 0.008 * standard_normal(g)));
+  }
+  DenoiseParams on, off;
+  on.freeform_radius = 10;
+  on.freeform_min_fraction = 0.05;  // the bump is ~15% of the plane's patch
+  off.freeform_radius = 0;
+  const Projected fit = denoise_and_project(pts, on, true), flat = denoise_and_project(pts, off, true);
+  const auto error = [](const std::vector<Vec3>& p, double r_lo, double r_hi) {
+    double err = 0;
+    std::size_t n = 0;
+    for (const Vec3& q : p) {
+      const double r = std::hypot(q.x(), q.y());
+      if (r < r_lo || r >= r_hi) continue;
+      err += std::abs(q.z() - bump(q.x(), q.y()));
+      ++n;
+    }
+    return err / double(n);
+  };
+  EXPECT_GT(fit.shifted, 500u);
+  EXPECT_EQ(flat.shifted, 0u);
+  const double top = error(fit.points, 0.0, 0.08), top_flat = error(flat.points, 0.0, 0.08);
+  EXPECT_LT(top, 0.5 * top_flat) << top_flat;
+  std::size_t rim = 0, rim_exact = 0;
+  for (const Vec3& q : fit.points)
+    if (std::hypot(q.x(), q.y()) > 0.35 && std::abs(q.x()) < 0.45 && std::abs(q.y()) < 0.45)
+      ++rim, rim_exact += std::abs(q.z()) < 1e-12;
+  EXPECT_GT(double(rim_exact), 0.9 * double(rim));
+}

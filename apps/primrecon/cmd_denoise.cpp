@@ -1,6 +1,8 @@
 // `primrecon denoise IN -o OUT`: stage 4 on a segmented point set; runs stage 3 first unless IN
 // already carries an "is_feature" property. Writes the denoised points (outliers removed) with
-// optimised normals and their labels, and the feature curves when stage 3 ran.
+// optimised normals and their labels, and the feature curves when stage 3 ran. The points are what
+// `reconstruct` hands to stage 5 (and what bench_denoise scores): equation (3.1), then the
+// pipeline's projection onto the primitives (--projection-max-rms-ratio 0 leaves it out).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "cli.hpp"
 #include "cmd_features.hpp"
@@ -10,6 +12,8 @@
 #include "denoise/denoise.hpp"
 #include "features/features.hpp"
 #include "io/io.hpp"
+#include "pipeline/projection.hpp"
+#include "spatial/kdtree.hpp"
 
 #include <cstdio>
 #include <optional>
@@ -27,14 +31,17 @@ struct DenoiseOptions {
   bool no_features = false;
   FeatureParams features;
   DenoiseParams params;
+  ProjectionParams projection;
   EarlierStages earlier;
 };
 
-void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dgroup,
+void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dgroup, const ParamGroup& pgroup,
          const std::vector<std::shared_ptr<ParamGroup>>& earlier) {
-  const nlohmann::json config = load_config({"features", "denoise", "normals", "poisson", "rvd", "segment"});
+  const nlohmann::json config =
+      load_config({"features", "denoise", "projection", "normals", "poisson", "rvd", "segment"});
   fgroup.apply(config);
   dgroup.apply(config);
+  pgroup.apply(config);
   for (const auto& g : earlier) g->apply(config);
   Context ctx;
   configure_context(ctx);
@@ -47,6 +54,14 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
   }
   if (o.graph_k < 3) throw UsageError("--graph-k must be at least 3");
   SegmentedInput s = load_segmented(ctx, o.in, o.primitives, o.graph_k, o.label, o.earlier);
+  // The projection judges each patch by its points before stage 3 appends the feature points.
+  SegmentationResult seg;
+  seg.segment = s.cloud.labels.at("segment");
+  seg.primitives = s.primitives;
+  seg.segment_rms = s.rms;
+  seg.segment_size = s.counts;
+  const std::vector<double> patch_scale = robust_patch_scale(s.cloud.positions, seg);
+  const double delta = average_spacing(ctx, s.cloud.positions);  // as the pipeline and bench_denoise
   std::optional<FeatureResult> f;
   if (!s.cloud.labels.count("is_feature") && !o.no_features) {
     f = run_features(ctx, s, o.features);
@@ -68,6 +83,19 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
   out.positions = r.points;
   out.normals = r.normals;
   out.scalars["displacement"] = r.displacement;
+  if (o.projection.max_rms_ratio > 0) {
+    auto& flag = out.labels["is_feature"];
+    flag.resize(out.size(), 0);
+    auto& type = out.labels["primitive_type"];
+    type.clear();
+    for (int v : out.labels.at("segment"))
+      type.push_back(v >= 0 && std::size_t(v) < s.primitives.size() ? int(s.primitives[std::size_t(v)].type) : -1);
+    const ProjectionCounts pc = project_onto_primitives(ctx, out, seg, patch_scale, f ? *f : FeatureResult{},
+                                                        delta, o.projection, r.bias);
+    ctx.info("projection: {} points onto their primitives ({} onto a neighbour's, {} onto a bias-corrected one), {} "
+             "clipped onto sharp edges",
+             pc.moved, pc.relabelled, pc.shifted, pc.clipped);
+  }
   io::WriteOptions wo;
   wo.ascii = o.ascii;
   io::write_point_cloud(o.out, out, wo);
@@ -90,7 +118,8 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
 void register_denoise(CLI::App& app) {
   auto o = std::make_shared<DenoiseOptions>();
   CLI::App* cmd = app.add_subcommand("denoise", "Stage 4: outlier removal, denoising along the normals (equation "
-                                                "3.1) and normal optimisation; runs stage 3 first when IN has no "
+                                                "3.1), normal optimisation and the projection onto the primitives "
+                                                "that reconstruct applies; runs stage 3 first when IN has no "
                                                 "is_feature property, and stages 1-2 when IN is raw points");
   cmd->add_option("IN", o->in, "Segmented points (PLY with int vertex property 'segment', with --primitives), or raw "
                                "points: then stages 1, 2 and 3 run first")
@@ -107,9 +136,10 @@ void register_denoise(CLI::App& app) {
   cmd->add_flag("--ascii", o->ascii, "PLY output: ascii instead of binary");
   auto fgroup = std::make_shared<ParamGroup>(cmd, "features", o->features, "features");
   auto dgroup = std::make_shared<ParamGroup>(cmd, "denoise", o->params);
+  auto pgroup = std::make_shared<ParamGroup>(cmd, "projection", o->projection, "projection");
   const auto earlier = add_earlier_stage_flags(cmd, o->earlier);
-  cmd->callback([o, fgroup, dgroup, earlier] {
-    exit_status() = run_guarded([&] { run(*o, *fgroup, *dgroup, earlier); });
+  cmd->callback([o, fgroup, dgroup, pgroup, earlier] {
+    exit_status() = run_guarded([&] { run(*o, *fgroup, *dgroup, *pgroup, earlier); });
   });
 }
 

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "denoise/denoise.hpp"
+#include "denoise/local_fit.hpp"
 #include "denoise/pull.hpp"
 
 #include "core/errors.hpp"
@@ -43,6 +44,12 @@ void DenoiseParams::visit(ParamVisitor& v) {
   v.field("bias_min_trust", bias_min_trust, "pull weight of the bias-corrected primitive of a patch the fit test does not trust (0 = none)");
   v.field("bias_threshold", bias_threshold, "bias below this many standard errors is taken as noise");
   v.field("bias_pull_exponent", bias_pull_exponent, "a significant bias weakens the pull by (threshold x se / |bias|)^this");
+  v.field("freeform_radius", freeform_radius, "radius of the local quadric fit that replaces a primitive the points "
+                                              "lie significantly off (x delta; 0 = off)");
+  v.field("freeform_threshold", freeform_threshold, "the local fit is significantly off the primitive beyond this "
+                                                    "many standard errors");
+  v.field("freeform_min_fraction", freeform_min_fraction, "... in patches with at least this fraction of their "
+                                                          "points off their primitive");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
 }
 
@@ -166,6 +173,10 @@ void validate(const DenoiseParams& prm) {
     throw UsageError("denoise: relabel_radius and bias_radius must be >= 0 (0 = off)");
   if (prm.bias_degree < 0 || prm.bias_degree > 2) throw UsageError("denoise: bias_degree must be 0, 1 or 2");
   if (!(prm.bias_min_trust >= 0 && prm.bias_min_trust <= 1)) throw UsageError("denoise: bias_min_trust must be in [0, 1]");
+  if (!(prm.freeform_radius >= 0) || !(prm.freeform_threshold > 0))
+    throw UsageError("denoise: freeform_radius must be >= 0 (0 = off) and freeform_threshold > 0");
+  if (!(prm.freeform_min_fraction >= 0 && prm.freeform_min_fraction <= 1))
+    throw UsageError("denoise: freeform_min_fraction must be in [0, 1]");
 }
 
 DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& prm) {
@@ -222,6 +233,16 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
                           res.bias, res.diagnostics);
   }
   if (res.bias.empty()) res.bias.assign(m, 0.0);
+  // Points whose local fit lies off their primitive are not pulled onto it; they end on the fit,
+  // and their bias (the fit's offset) tells the pipeline's projection to leave them there.
+  detail::LocalFit local;
+  if (prm.freeform_radius > 0 && !in.primitives.empty() && !in.segment.empty()) {
+    const auto prims = in.primitives.first(std::min(std::size_t(nseg), in.primitives.size()));
+    local = detail::local_quadric_fit(ctx, tree, pts, nrm, seg, feature, prims, delta, prm);
+    res.diagnostics.freeform_patches = local.patches;
+    for (std::size_t i = 0; i < m; ++i)
+      if (local.off_primitive[i]) pull[i] = 0, res.bias[i] = local.offset[i], ++res.diagnostics.freeform_points;
+  }
   res.diagnostics.mean_neighbours = double(obj.nbr.size()) / double(m);
 
   // Per-patch fitting quality: ξ_i = ξ · (global mean squared error) / (patch mean squared error).
@@ -311,6 +332,10 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
   for (std::size_t i = 0; i < m; ++i) {
     res.displacement[i] = best_x[Eigen::Index(i)] * delta;
     res.points[i] = pts[i] + res.displacement[i] * nrm[i];
+    if (!local.off_primitive.empty() && local.off_primitive[i]) {
+      res.points[i] = local.position[i];
+      res.displacement[i] = (local.position[i] - pts[i]).dot(nrm[i]);
+    }
     sum_abs += std::abs(res.displacement[i]);
   }
   res.diagnostics.mean_abs_displacement = m ? sum_abs / double(m) : 0.0;

@@ -59,6 +59,13 @@ struct DenoiseParams {
                                   // this much, so that true primitives (bias = noise) stay exact
   double bias_pull_exponent = 2.0;  // default 2: a significant bias b weakens the pull by the factor
                                     // (bias_threshold × se / |b|)^this (0 = full pull on the shifted primitive)
+  double freeform_radius = 0.0;   // × δ, default 0 = off (10 recommended for free-form parts): radius of a local quadric fit of the input points
+                                  // (neighbours with normals within max_normal_angle_deg); where it lies
+                                  // significantly off the point's primitive, the primitive only approximates a
+                                  // free-form face there: the point is not pulled and ends on the fit
+  double freeform_threshold = 2.0;  // standard errors of the fit at the point, default 2: "significantly off"
+  double freeform_min_fraction = 0.25;  // in [0, 1], default 0.25: only in patches with at least this fraction of
+                                        // their points off (a true primitive has the test's ~5% false positives)
   double delta = 0.0;             // length, default 0 = computed: average spacing δ
 
   void visit(ParamVisitor& v);
@@ -98,6 +105,8 @@ struct DenoiseResult {
     std::size_t relabelled = 0;        // points moved to a neighbouring patch's primitive (relabel_radius)
     double mean_abs_bias = 0;          // length: mean |local bias| of the pulled points' primitives
     double mean_fit_ratio = 0;         // patch RMS / local noise, averaged over the points of patches
+    std::size_t freeform_points = 0;   // points put on their local fit instead of their primitive (freeform_radius)
+    std::size_t freeform_patches = 0;  // patches whose primitive is off the points (freeform_min_fraction)
   } diagnostics;
 };
 

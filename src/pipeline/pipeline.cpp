@@ -229,7 +229,9 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"objective_before", den.diagnostics.objective_before},
                            {"objective_after", den.diagnostics.objective_after},
                            {"mean_abs_displacement", den.diagnostics.mean_abs_displacement},
-                           {"normals_updated", den.diagnostics.normals_updated}};
+                           {"normals_updated", den.diagnostics.normals_updated},
+                           {"freeform_points", den.diagnostics.freeform_points},
+                           {"freeform_patches", den.diagnostics.freeform_patches}};
 
   // T5: second Poisson surface, weighted restricted power diagram, dual mesh on the points.
   t0 = Clock::now();
