@@ -280,7 +280,8 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
   const KdTree tree(pts);
   const double diag = bounding_box(pts).diagonal();
   const double deg = std::numbers::pi / 180.0;
-  const double cos_min = params.min_crossing_angle_deg > 0 ? std::cos(params.min_crossing_angle_deg * deg) : 1.0;
+  // Off: above any |cos|, rounding included, so that main's curves are unchanged.
+  const double cos_min = params.min_crossing_angle_deg > 0 ? std::cos(params.min_crossing_angle_deg * deg) : 2.0;
 
   // Orientation of each primitive's normal_at relative to the input normals of its patch.
   std::vector<double> sign(in.primitives.size(), 0.0);
