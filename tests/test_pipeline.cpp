@@ -76,7 +76,8 @@ TEST(Pipeline, NoisyBox) {
   const PointCloud cloud = noisy_box(6000, 0.003, 7);
   Context ctx;
   ctx.set_threads(2);
-  const PipelineResult r = run_pipeline(ctx, cloud, PipelineParams{});
+  const PipelineParams defaults;
+  const PipelineResult r = run_pipeline(ctx, cloud, defaults);
   SCOPED_TRACE("noisy box, 6000 points");
 
   // A closed mesh on the points ...
@@ -128,7 +129,7 @@ TEST(Pipeline, NoisyBox) {
   // The same seed gives the same mesh on one thread.
   Context one;
   one.set_threads(1);
-  const PipelineResult again = run_pipeline(one, cloud, PipelineParams{});
+  const PipelineResult again = run_pipeline(one, cloud, defaults);
   EXPECT_EQ(again.mesh.faces, r.mesh.faces);
   EXPECT_EQ(again.mesh.vertices, r.mesh.vertices);
 }
@@ -140,4 +141,19 @@ TEST(Pipeline, RejectsUnusableInput) {
   PointCloud nan = noisy_box(100, 0.0, 1);
   nan.positions[3].x() = std::nan("");
   EXPECT_THROW(run_pipeline(ctx, nan, {}), InputError);
+}
+
+// A bad stage-3 parameter is reported before stages 1-2 run, not after them: the cancel callback
+// would see stage 1's progress otherwise.
+TEST(Pipeline, RejectsABadFeatureParameterBeforeAnyWork) {
+  Context ctx;
+  bool progressed = false;
+  ctx.on_progress = [&](std::string_view, double) {
+    progressed = true;
+    return true;
+  };
+  PipelineParams params;
+  params.features.min_crossing_angle_deg = 100;
+  EXPECT_THROW(run_pipeline(ctx, noisy_box(2000, 0.005, 1), params), UsageError);
+  EXPECT_FALSE(progressed);
 }

@@ -255,6 +255,14 @@ std::vector<Curve> split_unsupported(const Curve& cv, const std::vector<char>& k
 
 }  // namespace
 
+void validate(const FeatureParams& params) {
+  if (params.min_angle_deg <= 0 || params.max_angle_deg >= 180 || params.min_angle_deg >= params.max_angle_deg)
+    throw UsageError("features: need 0 < min_angle_deg < max_angle_deg < 180");
+  if (params.spacing <= 0 || params.max_gap <= 0) throw UsageError("features: spacing and max_gap must be > 0");
+  if (!(params.min_crossing_angle_deg >= 0 && params.min_crossing_angle_deg < 90))
+    throw UsageError("features: min_crossing_angle_deg must be in [0, 90)");
+}
+
 FeatureResult detect_features(Context& ctx, const FeatureInput& in, const FeatureParams& params) {
   const std::size_t n = in.points.size();
   if (in.normals.size() != n || in.segment.size() != n)
@@ -265,11 +273,7 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     if (s >= int(in.primitives.size()))
       throw InputError("features: segment id " + std::to_string(s) + " has no primitive (" +
                        std::to_string(in.primitives.size()) + " given)");
-  if (params.min_angle_deg <= 0 || params.max_angle_deg >= 180 || params.min_angle_deg >= params.max_angle_deg)
-    throw UsageError("features: need 0 < min_angle_deg < max_angle_deg < 180");
-  if (params.spacing <= 0 || params.max_gap <= 0) throw UsageError("features: spacing and max_gap must be > 0");
-  if (!(params.min_crossing_angle_deg >= 0 && params.min_crossing_angle_deg < 90))
-    throw UsageError("features: min_crossing_angle_deg must be in [0, 90)");
+  validate(params);
 
   FeatureResult res;
   std::vector<Vec3> pts(in.points.begin(), in.points.end());

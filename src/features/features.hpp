@@ -86,6 +86,9 @@ struct FeatureResult {
 };
 
 // Throws InputError on inconsistent array lengths or segment ids without a primitive.
+/// Throws UsageError for a parameter out of range; detect_features calls it, run_pipeline calls it up front.
+void validate(const FeatureParams& params);
+
 FeatureResult detect_features(Context& ctx, const FeatureInput& in, const FeatureParams& params = {});
 
 // The input cloud with the feature points appended: is_feature = 1 for them (0 for the rest),

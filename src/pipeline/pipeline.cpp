@@ -103,6 +103,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
     if (!p.allFinite()) throw InputError("the point cloud has NaN or infinite coordinates (use --drop-invalid)");
   raw.check_consistent();
   validate(params.detection);
+  validate(params.features);
   validate(params.denoise);
   validate(params.untangle);
   validate(params.reconstruction.flips);
