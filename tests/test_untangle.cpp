@@ -2,6 +2,7 @@
 #include "core/errors.hpp"
 #include "eval/mesh_validity.hpp"
 #include "eval_test_meshes.hpp"
+#include "pipeline/retriangulate.hpp"
 #include "pipeline/untangle.hpp"
 #include "core/mesh_topology.hpp"
 
@@ -156,4 +157,30 @@ TEST(Untangle, RetriangulatesAFoldSmoothingIsNotAllowedToTouch) {
   EXPECT_EQ(m.faces.size(), faces_before - 2 * dropped);
   EXPECT_EQ(count_zero_area_faces(m), 0u);
   EXPECT_GT(signed_volume(m), 0.9 * signed_volume(test::icosphere(3)));
+}
+
+// A closed sphere plus a two-face pillow on three spare vertices: the pillow goes, the sphere
+// stays, and the result is a closed 2-manifold. A duplicated face of the sphere itself (its edges
+// used by other faces too) is not a pillow and stays.
+TEST(Untangle, RemovesAnIsolatedPillowAndNothingElse) {
+  Context ctx;
+  TriangleMesh m = test::icosphere(2);
+  const std::size_t faces = m.faces.size();
+  const int n = int(m.vertices.size());
+  m.vertices.push_back({3, 0, 0});
+  m.vertices.push_back({3, 1, 0});
+  m.vertices.push_back({3, 0, 1});
+  m.faces.push_back({n, n + 1, n + 2});
+  m.faces.push_back({n, n + 2, n + 1});
+  EXPECT_FALSE(mesh_validity(ctx, m).closed_manifold);
+  EXPECT_EQ(remove_pillows(m), 1u);
+  EXPECT_EQ(m.faces.size(), faces);
+  EXPECT_EQ(drop_unused_vertices(m), 3u);
+  EXPECT_TRUE(mesh_validity(ctx, m).closed_manifold);
+
+  TriangleMesh dup = test::icosphere(2);
+  const Triangle t = dup.faces[0];
+  dup.faces.push_back({t[0], t[2], t[1]});
+  EXPECT_EQ(remove_pillows(dup), 0u);
+  EXPECT_EQ(dup.faces.size(), faces + 1);
 }

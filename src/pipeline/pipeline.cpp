@@ -267,6 +267,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
     for (std::size_t v = 0; v < on_feature.size(); ++v)
       on_feature[v] = char(out.points.labels.at("is_feature")[std::size_t(it->second[v])] != 0);
   const UntangleResult crossings = untangle_self_intersections(ctx, out.mesh, on_feature, params.untangle, rec.crossing_fill);
+  const std::size_t pillows = remove_pillows(out.mesh);
   const std::size_t dropped = drop_unused_vertices(out.mesh);
   SelfIntersections left;  // just counted by the untangling
   left.pairs = crossings.pairs_after;
@@ -282,6 +283,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        {"regions_retriangulated", crossings.retriangulated.regions},
                                        {"faces_removed", crossings.retriangulated.faces_removed},
                                        {"faces_added", crossings.retriangulated.faces_added},
+                                       {"pillows_removed", pillows},
                                        {"vertices_dropped", dropped},
                                        {"pairs_not_retriangulated", crossings.retriangulated.pairs_failed}};
   out.diagnostics["t5"]["zero_area_faces"] = valid.zero_area_faces;

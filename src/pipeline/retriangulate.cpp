@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -277,6 +278,45 @@ std::size_t drop_unused_vertices(TriangleMesh& mesh) {
   for (Triangle& t : mesh.faces)
     for (int& v : t) v = index[std::size_t(v)];
   return dropped;
+}
+
+std::size_t remove_pillows(TriangleMesh& mesh) {
+  std::unordered_map<std::uint64_t, int> edge_uses;
+  std::map<std::array<int, 3>, std::vector<std::size_t>> by_vertices;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Triangle& t = mesh.faces[f];
+    for (int k = 0; k < 3; ++k) ++edge_uses[undirected_edge_key(t[k], t[(k + 1) % 3])];
+    std::array<int, 3> key{t[0], t[1], t[2]};
+    std::sort(key.begin(), key.end());
+    by_vertices[key].push_back(f);
+  }
+  std::vector<char> drop(mesh.faces.size(), 0);
+  std::size_t pairs = 0;
+  for (const auto& [key, faces] : by_vertices) {
+    if (faces.size() != 2) continue;
+    const Triangle& a = mesh.faces[faces[0]];
+    const Triangle& b = mesh.faces[faces[1]];
+    // Opposite orientation: b traverses a's edge (a0, a1) as (a1, a0).
+    bool opposite = false;
+    for (int k = 0; k < 3; ++k)
+      if (b[k] == a[1] && b[(k + 1) % 3] == a[0]) opposite = true;
+    bool isolated = true;
+    for (int k = 0; k < 3; ++k) isolated = isolated && edge_uses[undirected_edge_key(a[k], a[(k + 1) % 3])] == 2;
+    if (!opposite || !isolated) continue;
+    drop[faces[0]] = drop[faces[1]] = 1;
+    ++pairs;
+  }
+  if (pairs == 0) return 0;
+  auto keep = [&](auto& values) {
+    if (values.size() != drop.size()) return;
+    std::size_t w = 0;
+    for (std::size_t f = 0; f < drop.size(); ++f)
+      if (!drop[f]) values[w++] = values[f];
+    values.resize(w);
+  };
+  for (auto& [name, values] : mesh.face_labels) keep(values);
+  keep(mesh.faces);
+  return pairs;
 }
 
 }  // namespace primrecon

@@ -32,4 +32,11 @@ RetriangulateResult retriangulate_crossings(Context& ctx, TriangleMesh& mesh,
 // Returns how many.
 std::size_t drop_unused_vertices(TriangleMesh& mesh);
 
+// Removes each pair of faces on the same three vertices, oppositely oriented, whose three edges
+// belong to these two faces only: a closed component of zero volume (a "pillow") that the flips
+// and the untangling can leave where a fill met itself (anchor_dense at 1%), and that makes an
+// otherwise closed 2-manifold fail the duplicate-face test. Its vertices lose their faces (see
+// drop_unused_vertices). Returns how many pairs.
+std::size_t remove_pillows(TriangleMesh& mesh);
+
 }  // namespace primrecon
