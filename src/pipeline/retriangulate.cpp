@@ -254,6 +254,19 @@ RetriangulateResult retriangulate_crossings(Context& ctx, TriangleMesh& mesh,
   return res;
 }
 
+namespace {
+// Compacts a per-element array (vertex or face attributes) to the elements `kept(i)` accepts;
+// arrays of another length (an attribute the mesh does not carry) are left alone.
+template <class Values, class Kept>
+void keep_where(Values& values, std::size_t n, const Kept& kept) {
+  if (values.size() != n) return;
+  std::size_t w = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (kept(i)) values[w++] = values[i];
+  values.resize(w);
+}
+}  // namespace
+
 std::size_t drop_unused_vertices(TriangleMesh& mesh) {
   std::vector<int> index(mesh.vertices.size(), -1);
   for (const Triangle& t : mesh.faces)
@@ -263,13 +276,7 @@ std::size_t drop_unused_vertices(TriangleMesh& mesh) {
     if (i == 0) i = next++;
   const std::size_t dropped = mesh.vertices.size() - std::size_t(next);
   if (dropped == 0) return 0;
-  auto keep = [&](auto& values) {
-    if (values.size() != index.size()) return;
-    std::size_t w = 0;
-    for (std::size_t v = 0; v < index.size(); ++v)
-      if (index[v] >= 0) values[w++] = values[v];
-    values.resize(w);
-  };
+  auto keep = [&](auto& values) { keep_where(values, index.size(), [&](std::size_t v) { return index[v] >= 0; }); };
   keep(mesh.vertices);
   keep(mesh.vertex_normals);
   keep(mesh.vertex_colors);
@@ -307,13 +314,7 @@ std::size_t remove_pillows(TriangleMesh& mesh) {
     ++pairs;
   }
   if (pairs == 0) return 0;
-  auto keep = [&](auto& values) {
-    if (values.size() != drop.size()) return;
-    std::size_t w = 0;
-    for (std::size_t f = 0; f < drop.size(); ++f)
-      if (!drop[f]) values[w++] = values[f];
-    values.resize(w);
-  };
+  auto keep = [&](auto& values) { keep_where(values, drop.size(), [&](std::size_t f) { return !drop[f]; }); };
   for (auto& [name, values] : mesh.face_labels) keep(values);
   keep(mesh.faces);
   return pairs;
