@@ -81,11 +81,18 @@ void CellClipper::clip(const ClipInput& in, const Vec3& face_normal, int i, cons
     if (cut == Cut::some) bound = security(radius(in, i));
   }
   // The nearest neighbours did not suffice: cut by every seed inside the security ball. Seeds
-  // outside it cannot cut the polygon, which only shrinks, so one pass completes the cell.
+  // outside it cannot cut the polygon, which only shrinks, so one pass completes the cell. The
+  // polygon is an intersection of half-planes, so the order of the cuts does not change it: the
+  // ball is not sorted, and the k nearest, already cut by, are skipped (thin_plate at 1%: balls of
+  // hundreds of seeds, most on the other sheet; sorting them was 8% of the run's CPU).
   ++stats.refetches;
-  seeds.tree->radius(pi, bound * (1.0 + 1e-9), extra_, &extra_sq_);
-  for (const int j : extra_) {
-    if (j != i && seeds.competes(j, face_normal) && clip_by(in, i, j, stats.predicates) == Cut::all) return;
+  const double last_sq = knn.k > 0 ? row_sq[knn.k - 1] : -1.0;  // no row (a single seed): skip none
+  seeds.tree->radius_unsorted(pi, bound * (1.0 + 1e-9), extra_, &extra_sq_);
+  for (std::size_t r = 0; r < extra_.size(); ++r) {
+    const int j = extra_[r];
+    if (j == i || !seeds.competes(j, face_normal)) continue;
+    if (extra_sq_[r] < last_sq || (knn.k > 0 && extra_sq_[r] == last_sq && std::find(row, row + knn.k, j) != row + knn.k)) continue;
+    if (clip_by(in, i, j, stats.predicates) == Cut::all) return;
   }
 }
 

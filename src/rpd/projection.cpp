@@ -5,6 +5,8 @@
 #include "spatial/kdtree.hpp"
 
 #include <algorithm>
+#include <array>
+#include <memory>
 #include <cmath>
 #include <limits>
 
@@ -36,18 +38,42 @@ std::vector<Vec3> closest_points(Context& ctx, const TriangleMesh& surface, cons
                                  std::vector<double>& distance, std::vector<int>& face) {
   // Centroids in a kd-tree; a triangle closer than the best one found so far has its centroid
   // within (best distance + its circumscribing radius about the centroid), which bounds the search.
+  // One long sliver would make that bound large for every query (thin_plate at 1%: balls of
+  // hundreds of faces, 9% of the run's CPU), so the faces whose radius is more than 4x the median
+  // get a tree and a bound of their own.
   const std::size_t nf = surface.faces.size();
   std::vector<Vec3> centroid(nf);
-  double reach = 0.0;
+  std::vector<double> radius(nf);
   for (std::size_t f = 0; f < nf; ++f) {
     const Vec3& a = surface.vertices[std::size_t(surface.faces[f][0])];
     const Vec3& b = surface.vertices[std::size_t(surface.faces[f][1])];
     const Vec3& c = surface.vertices[std::size_t(surface.faces[f][2])];
     centroid[f] = (a + b + c) / 3.0;
-    reach = std::max({reach, (a - centroid[f]).norm(), (b - centroid[f]).norm(), (c - centroid[f]).norm()});
+    radius[f] = std::max({(a - centroid[f]).norm(), (b - centroid[f]).norm(), (c - centroid[f]).norm()});
   }
-  reach *= 1.0 + 1e-9;
-  const KdTree tree(std::move(centroid));
+  double cap = std::numeric_limits<double>::infinity();
+  if (nf > 0) {
+    std::vector<double> sorted = radius;
+    std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(nf / 2), sorted.end());
+    cap = 4.0 * sorted[nf / 2];
+  }
+  struct Tier {
+    std::vector<int> face;  // tree point -> surface face
+    double reach = 0.0;
+    std::unique_ptr<KdTree> tree;
+  };
+  std::array<Tier, 2> tiers;
+  std::array<std::vector<Vec3>, 2> tier_points;
+  for (std::size_t f = 0; f < nf; ++f) {
+    const int t = radius[f] > cap ? 1 : 0;
+    tiers[std::size_t(t)].face.push_back(int(f));
+    tier_points[std::size_t(t)].push_back(centroid[f]);
+    tiers[std::size_t(t)].reach = std::max(tiers[std::size_t(t)].reach, radius[f]);
+  }
+  for (std::size_t t = 0; t < 2; ++t) {
+    tiers[t].reach *= 1.0 + 1e-9;
+    if (!tiers[t].face.empty()) tiers[t].tree = std::make_unique<KdTree>(std::move(tier_points[t]));
+  }
 
   std::vector<Vec3> out(queries.size());
   distance.assign(queries.size(), 0.0);
@@ -75,13 +101,21 @@ std::vector<Vec3> closest_points(Context& ctx, const TriangleMesh& surface, cons
           best_face = f;
         }
       };
-      const int k = int(std::min<std::size_t>(6, nf));
-      tree.knn(p, k, idx, sq);
-      for (int f : idx) consider(f);
-      const double limit = std::sqrt(best) + reach;
-      if (std::size_t(k) < nf && sq.back() <= limit * limit) {
-        tree.radius(p, limit, idx, &sq);
-        for (int f : idx) consider(f);
+      std::array<double, 2> kth_sq{};  // the k-th nearest centroid; inf when k is the whole tier
+      for (std::size_t t = 0; t < 2; ++t) {
+        if (!tiers[t].tree) continue;
+        const int k = int(std::min<std::size_t>(6, tiers[t].face.size()));
+        tiers[t].tree->knn(p, k, idx, sq);
+        for (int r : idx) consider(tiers[t].face[std::size_t(r)]);
+        kth_sq[t] = std::size_t(k) < tiers[t].face.size() ? sq.back() : std::numeric_limits<double>::infinity();
+      }
+      for (std::size_t t = 0; t < 2; ++t) {
+        const Tier& tier = tiers[t];
+        if (!tier.tree) continue;
+        const double limit = std::sqrt(best) + tier.reach;
+        if (kth_sq[t] > limit * limit) continue;  // every centroid within the bound was among the k
+        tier.tree->radius_unsorted(p, limit, idx, &sq);
+        for (int r : idx) consider(tier.face[std::size_t(r)]);
       }
       out[q] = best_point;
       face[q] = best_face;

@@ -66,15 +66,28 @@ int KdTree::nearest(const Vec3& q, double* sq_distance) const {
   return int(i);
 }
 
-void KdTree::radius(const Vec3& q, double r, std::vector<int>& index, std::vector<double>* sq_distance) const {
-  std::vector<std::pair<unsigned, double>> matches;
-  impl_->index.radiusSearch(q.data(), r * r, matches, nanoflann::SearchParams(32, 0.f, true));
+namespace {
+template <class Index>
+void radius_search(const Index& tree, const Vec3& q, double r, bool sorted, std::vector<int>& index,
+                   std::vector<double>* sq_distance) {
+  thread_local std::vector<std::pair<unsigned, double>> matches;
+  matches.clear();
+  tree.radiusSearch(q.data(), r * r, matches, nanoflann::SearchParams(32, 0.f, sorted));
   index.resize(matches.size());
   if (sq_distance) sq_distance->resize(matches.size());
   for (std::size_t i = 0; i < matches.size(); ++i) {
     index[i] = int(matches[i].first);
     if (sq_distance) (*sq_distance)[i] = matches[i].second;
   }
+}
+}  // namespace
+
+void KdTree::radius(const Vec3& q, double r, std::vector<int>& index, std::vector<double>* sq_distance) const {
+  radius_search(impl_->index, q, r, true, index, sq_distance);
+}
+
+void KdTree::radius_unsorted(const Vec3& q, double r, std::vector<int>& index, std::vector<double>* sq_distance) const {
+  radius_search(impl_->index, q, r, false, index, sq_distance);
 }
 
 namespace {

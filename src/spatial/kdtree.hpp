@@ -38,6 +38,10 @@ class KdTree {
   // Every point with |p - q| <= radius, closest first.
   void radius(const Vec3& q, double radius, std::vector<int>& index,
               std::vector<double>* sq_distance = nullptr) const;
+  // The same points in the tree's traversal order (deterministic, not by distance), for callers
+  // whose result does not depend on the order: sorting a large ball was 12% of thin_plate's CPU.
+  void radius_unsorted(const Vec3& q, double radius, std::vector<int>& index,
+                       std::vector<double>* sq_distance = nullptr) const;
 
   // k nearest of every query, in parallel. With `exclude_self`, query i is tree point i
   // and is left out of its own row.
