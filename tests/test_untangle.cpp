@@ -184,3 +184,37 @@ TEST(Untangle, RemovesAnIsolatedPillowAndNothingElse) {
   EXPECT_EQ(remove_pillows(dup), 0u);
   EXPECT_EQ(dup.faces.size(), faces + 1);
 }
+
+// Where smoothing is off (or fails), the vertices of the faces still crossing go to their base-
+// surface positions: the pierced vertex lands back on the sphere, exactly, and nothing else moves.
+// A fixed (feature) vertex moves only after a round without progress.
+TEST(Untangle, SnapsTheVerticesOfCrossingFacesOntoTheBaseSurface) {
+  Context ctx;
+  const TriangleMesh ref = test::icosphere(2);
+  UntangleParams snap_only;
+  snap_only.max_rounds = 0;
+  snap_only.retriangulate_rings = 0;
+  snap_only.snap_rounds = 4;
+  for (const bool fix_it : {false, true}) {
+    TriangleMesh m = pierced_sphere();
+    std::vector<char> fixed(m.vertices.size(), 0);
+    fixed[0] = fix_it;
+    const UntangleResult r = untangle_self_intersections(ctx, m, fixed, snap_only, {}, ref.vertices);
+    EXPECT_GT(r.pairs_before, 4u) << fix_it;
+    EXPECT_EQ(r.pairs_after_smoothing, r.pairs_before) << fix_it;
+    EXPECT_EQ(r.pairs_after_snapping, 0u) << fix_it;
+    EXPECT_EQ(r.pairs_after, 0u) << fix_it;
+    EXPECT_EQ(self_intersections(ctx, m).pairs, 0u) << fix_it;
+    EXPECT_EQ(r.vertices_snapped, 1u) << fix_it;
+    EXPECT_EQ(m.vertices, ref.vertices) << fix_it;
+    EXPECT_EQ(m.faces, ref.faces);
+  }
+  TriangleMesh m = pierced_sphere();
+  UntangleParams none = snap_only;
+  none.snap_rounds = 0;
+  EXPECT_GT(untangle_self_intersections(ctx, m, {}, none, {}, ref.vertices).pairs_after, 4u);
+  EXPECT_EQ(m.vertices, pierced_sphere().vertices);
+  EXPECT_THROW(untangle_self_intersections(ctx, m, {}, snap_only, {}, std::vector<Vec3>(3)), InternalError);
+  none.snap_rounds = -1;
+  EXPECT_THROW(untangle_self_intersections(ctx, m, {}, none), UsageError);
+}

@@ -266,7 +266,10 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   if (auto it = out.mesh.vertex_labels.find("point"); it != out.mesh.vertex_labels.end())
     for (std::size_t v = 0; v < on_feature.size(); ++v)
       on_feature[v] = char(out.points.labels.at("is_feature")[std::size_t(it->second[v])] != 0);
-  const UntangleResult crossings = untangle_self_intersections(ctx, out.mesh, on_feature, params.untangle, rec.crossing_fill);
+  std::vector<Vec3> on_surface = std::move(rec.on_surface);
+  for (Vec3& x : on_surface) x = frame.invert(x);
+  const UntangleResult crossings =
+      untangle_self_intersections(ctx, out.mesh, on_feature, params.untangle, rec.crossing_fill, on_surface);
   const std::size_t pillows = remove_pillows(out.mesh);
   const std::size_t dropped = drop_unused_vertices(out.mesh);
   SelfIntersections left;  // just counted by the untangling
@@ -279,6 +282,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        {"rounds", crossings.rounds},
                                        {"vertices_moved", crossings.vertices_moved},
                                        {"pairs_after_smoothing", crossings.pairs_after_smoothing},
+                                       {"pairs_after_snapping", crossings.pairs_after_snapping},
+                                       {"vertices_snapped", crossings.vertices_snapped},
                                        {"pairs_on_crossing_fills", crossings.pairs_left_alone},
                                        {"regions_retriangulated", crossings.retriangulated.regions},
                                        {"faces_removed", crossings.retriangulated.faces_removed},

@@ -42,6 +42,8 @@ FacePairs recheck(Context& ctx, const TriangleMesh& mesh, const std::vector<char
 
 void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const UntangleParams& params,
             const FacePairs& initial, const std::vector<char>& left_alone, UntangleResult& res);
+void snap(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const std::vector<Vec3>& on_surface,
+          const UntangleParams& params, const std::vector<char>& left_alone, UntangleResult& res);
 
 }  // namespace
 
@@ -49,13 +51,18 @@ void validate(const UntangleParams& params) {
   if (!(params.step > 0 && params.step <= 1))
     throw UsageError("untangle: step must be in (0, 1], got " + std::to_string(params.step));
   if (params.max_rounds < 0) throw UsageError("untangle: max_rounds must be >= 0, got " + std::to_string(params.max_rounds));
+  if (params.snap_rounds < 0) throw UsageError("untangle: snap_rounds must be >= 0, got " + std::to_string(params.snap_rounds));
   if (params.retriangulate_rings < 0)
     throw UsageError("untangle: retriangulate_rings must be >= 0, got " + std::to_string(params.retriangulate_rings));
 }
 
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
-                                           const UntangleParams& params, const std::vector<char>& left_alone) {
+                                           const UntangleParams& params, const std::vector<char>& left_alone,
+                                           const std::vector<Vec3>& on_surface) {
   validate(params);
+  if (!on_surface.empty() && on_surface.size() != mesh.vertices.size())
+    throw InternalError("untangle: on_surface has " + std::to_string(on_surface.size()) + " entries for " +
+                        std::to_string(mesh.vertices.size()) + " vertices");
   if (!left_alone.empty() && left_alone.size() != mesh.faces.size())
     throw InternalError("untangle: left_alone has " + std::to_string(left_alone.size()) + " entries for " +
                         std::to_string(mesh.faces.size()) + " faces");
@@ -68,6 +75,9 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
   if (!initial.empty()) {
     if (params.max_rounds > 0) smooth(ctx, mesh, fixed, params, initial, left_alone, res);
     res.pairs_after_smoothing = res.pairs_after;
+    if (res.pairs_after > 0 && params.snap_rounds > 0 && !on_surface.empty())
+      snap(ctx, mesh, fixed, on_surface, params, left_alone, res);
+    res.pairs_after_snapping = res.pairs_after;
     if (res.pairs_after > 0 && params.retriangulate_rings > 0) {
       const FacePairs left = without(self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples, left_alone);
       res.retriangulated = retriangulate_crossings(ctx, mesh, left, params.retriangulate_rings);
@@ -134,6 +144,54 @@ void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, co
   }
   mesh.vertices = std::move(best);
   for (std::size_t v = 0; v < nv; ++v) res.vertices_moved += mesh.vertices[v] != original[v];
+}
+
+// Rounds that put the vertices of the faces still intersecting at their base-surface positions;
+// as smooth(), fixed vertices and the 1-ring join after a round without progress. The positions
+// with the fewest pairs, those on left-alone faces included, are kept: a snapped vertex can come
+// to cross a fill that spans two sheets (thin_plate at 1%: 13,179 -> 16,775 pairs on it when only
+// the others counted).
+void snap(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const std::vector<Vec3>& on_surface,
+          const UntangleParams& params, const std::vector<char>& left_alone, UntangleResult& res) {
+  const PointGraph ring = graph_from_mesh(mesh);
+  const std::size_t nv = mesh.vertices.size();
+  const std::vector<Vec3> start = mesh.vertices;
+  std::vector<Vec3> best = start;
+  const FacePairs initial = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
+  FacePairs pairs = initial;
+  std::size_t best_total = initial.size(), best_count = without(initial, left_alone).size(), last = initial.size();
+  bool widen = false;
+  std::vector<char> face_moved(mesh.faces.size(), 0);
+  for (int round = 0; round < params.snap_rounds; ++round) {
+    const FacePairs own = without(pairs, left_alone);
+    if (own.empty()) break;
+    std::vector<char> pick(nv, 0);
+    for (const auto& [a, b] : own)
+      for (int f : {a, b})
+        for (int v : mesh.faces[std::size_t(f)])
+          if (widen || fixed.empty() || !fixed[std::size_t(v)]) pick[std::size_t(v)] = 1;
+    if (widen) {
+      const std::vector<char> core = pick;
+      for (std::size_t v = 0; v < nv; ++v)
+        if (core[v])
+          for (int u : ring.neighbors(v)) pick[std::size_t(u)] = 1;
+    }
+    for (std::size_t v = 0; v < nv; ++v)
+      if (pick[v]) mesh.vertices[v] = on_surface[v];
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f)
+      for (int v : mesh.faces[f]) face_moved[f] |= pick[std::size_t(v)];
+    pairs = recheck(ctx, mesh, face_moved, initial, {});
+    if (pairs.size() < best_total) {
+      best_total = pairs.size();
+      best_count = without(pairs, left_alone).size();
+      best = mesh.vertices;
+    }
+    widen = pairs.size() >= last;
+    last = pairs.size();
+  }
+  mesh.vertices = std::move(best);
+  for (std::size_t v = 0; v < nv; ++v) res.vertices_snapped += mesh.vertices[v] != start[v];
+  res.pairs_after = best_count;  // as the smoothing counts: without the left-alone pairs
 }
 
 }  // namespace

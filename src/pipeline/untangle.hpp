@@ -23,9 +23,16 @@ struct UntangleParams {
   // Then the pairs still intersecting are cut out with up to this many rings of faces round them
   // and triangulated again, flat (retriangulate.hpp; default 3 rings; 0 = off).
   int retriangulate_rings = 3;
+  // Between the two, rounds that move the vertices of the faces still intersecting onto their
+  // points' positions on the base surface (the restricted power diagram's projected seeds), the
+  // 1-ring too after a round without progress (default 0 = off; 4 tried). At 50k, 1%, 4 rounds
+  // clear freeform's 19 pairs and stepped_shaft's 8, but thin_plate's 20,530 only fall to 18,220
+  // while its F1 drops 0.547 -> 0.496 (the base surface is far from its two sheets): docs/method.md.
+  int snap_rounds = 0;
 
   void visit(ParamVisitor& v) {
     v.field("max_rounds", max_rounds, "rounds of smoothing the vertices of self-intersecting faces (0 = off)");
+    v.field("snap_rounds", snap_rounds, "rounds moving the vertices of faces still intersecting onto the base surface (0 = off)");
     v.field("step", step, "fraction of the way to the 1-ring mean a vertex moves per round");
     v.field("retriangulate_rings", retriangulate_rings, "rings of faces cut out round a pair smoothing leaves, triangulated again (0 = off)");
   }
@@ -39,6 +46,8 @@ struct UntangleResult {
   std::size_t vertices_moved = 0;
   int rounds = 0;
   std::size_t pairs_after_smoothing = 0;
+  std::size_t pairs_after_snapping = 0;
+  std::size_t vertices_snapped = 0;   // put on the base surface (after the smoothing moved vertices_moved)
   std::size_t pairs_left_alone = 0;    // of pairs_after: pairs with a `left_alone` face, never smoothed
   RetriangulateResult retriangulated;  // the fallback after smoothing
 };
@@ -51,7 +60,9 @@ struct UntangleResult {
 // Pairs with a face marked in `left_alone` (per face, or empty) are neither smoothed nor cut out,
 // only counted: a hole fill that spans two sheets crosses the other sheet however its vertices
 // move, and smoothing it drags the sheets along (thin_plate at 1%: F1 0.62 → 0.54).
+// `on_surface` (per vertex, or empty: no snapping) is each vertex's position on the base surface.
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
-                                           const UntangleParams& params, const std::vector<char>& left_alone = {});
+                                           const UntangleParams& params, const std::vector<char>& left_alone = {},
+                                           const std::vector<Vec3>& on_surface = {});
 
 }  // namespace primrecon

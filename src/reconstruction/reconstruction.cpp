@@ -120,6 +120,8 @@ ReconstructionResult reconstruct_surface(Context& ctx, const PointCloud& cloud, 
   r.flips = flip_edges_to_features(r.mesh, feature_zone(r.mesh, cloud), params.flips, vertex_normals);
   r.topology = mesh_topology(r.mesh);
   r.crossing_fill = faces_among(r.mesh, rpd.crossing_fill);
+  if (rpd.seed_on_surface.size() == cloud.size())  // else left empty: the untangling then has no such positions
+    for (int i : r.mesh.vertex_labels.at("point")) r.on_surface.push_back(rpd.seed_on_surface[std::size_t(i)]);
   r.seconds_flips = seconds_since(t0);
   return r;
 }

@@ -42,6 +42,8 @@ struct ReconstructionResult {
   // so that the mesh is closed (RpdParams::close_crossing_holes). Smoothing cannot undo such a crossing (it
   // spans the hole), so the untangling leaves these faces alone and only counts them.
   std::vector<char> crossing_fill;
+  // Per vertex of `mesh`: its point's position on the base surface (RpdResult::seed_on_surface).
+  std::vector<Vec3> on_surface;
   EdgeFlipResult flips;
   double seconds_poisson = 0, seconds_weights = 0, seconds_rpd = 0, seconds_flips = 0;
 };

@@ -652,6 +652,7 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
   }
   diag.isolated_seeds = std::size_t(std::count(used.begin(), used.end(), 0));
   diag.seconds_repair = seconds_since(t0);
+  result.seed_on_surface = std::move(positions);
   ctx.report("rpd: done", 1.0);
   return result;
 }

@@ -146,6 +146,9 @@ struct RpdResult {
   // The triangles of RpdParams::close_crossing_holes' fills (seed indices, as added by the repair;
   // the isolated-seed insertion may have split some since), so that later steps can leave them be.
   std::vector<Triangle> crossing_fill;
+  // Where each seed sits on the surface, as the cells saw it (the seeds themselves without
+  // RpdParams::project_seeds): a position for a vertex that must leave a crossing (the untangling).
+  std::vector<Vec3> seed_on_surface;
   RpdDiagnostics diagnostics;
 };
 
