@@ -209,6 +209,46 @@ inline std::vector<Vec3> with_pipeline_projection(Context& ctx, const Prepared& 
   return pts.positions;
 }
 
+// BENCH_DENOISE_FAR=1: of what `primrecon denoise` writes (ours + projection), the points farther
+// than tau from the GT mesh (the precision's misses), split into feature points and surface points,
+// and the surface points' three patches with most misses.
+inline void print_far_projected(Context& ctx, const GtInput& g, const Ours& o, const std::vector<Vec3>& written,
+                                const TriangleMesh& gt, double tau = 0.005) {
+  const SurfaceDistance surf(gt);
+  const double unit = bounding_box(gt.vertices).longest_side();
+  const auto c = surf.closest_all(ctx, written);
+  const std::size_t n = g.p.data.points.size();
+  std::size_t feat = 0, feat_far = 0, surf_far = 0, unassigned_far = 0;
+  std::map<int, std::size_t> by_seg, seg_size;
+  for (std::size_t k = 0; k < written.size() && k < o.denoised.index.size(); ++k) {
+    const auto i = std::size_t(o.denoised.index[k]);
+    const bool far = c[k].distance > tau * unit;
+    if (i >= n) {
+      ++feat, feat_far += far;
+      continue;
+    }
+    const int s = g.p.data.segment[i];
+    ++seg_size[s];
+    if (!far) continue;
+    ++surf_far;
+    if (s < 0) ++unassigned_far;
+    ++by_seg[s];
+  }
+  std::vector<std::pair<std::size_t, int>> worst;
+  for (auto [s, k] : by_seg) worst.push_back({k, s});
+  std::sort(worst.rbegin(), worst.rend());
+  const double w = double(written.size());
+  std::string top;
+  for (std::size_t t = 0; t < std::min<std::size_t>(3, worst.size()); ++t) {
+    const int s = worst[t].second;
+    top += fmt::format(" seg {} ({}, {} pts): {:.4f};", s, s >= 0 ? to_string(g.p.prims[std::size_t(s)].type) : "none",
+                       seg_size[s], double(worst[t].first) / w);
+  }
+  fmt::print("|   far {} {:.1f}% | written {} | feature points {} far {:.4f} | surface far {:.4f} (unassigned {:.4f}) |{}\n",
+             g.name, 100 * g.noise, written.size(), feat, double(feat_far) / w, double(surf_far) / w,
+             double(unassigned_far) / w, top);
+}
+
 struct FileRow {
   double ocd_sq = 0, hd = 0, precision = 0;
 };
@@ -234,6 +274,8 @@ inline std::map<std::string, std::map<double, FileRow>> bench_gt_folder(Context&
     const Ours o = run_ours(ctx, g.p, dp);
     outs[methods[3]] = o.points;
     if (methods.size() > 4) outs[methods[4]] = with_pipeline_projection(ctx, g.p, o);
+    if (const char* d = std::getenv("BENCH_DENOISE_FAR"); d && *d == '1' && methods.size() > 4)
+      print_far_projected(ctx, g, o, outs[methods[4]], gt);
     if (const char* d = std::getenv("BENCH_DENOISE_DIAG"); d && *d == '1') print_far_points(ctx, g, o, surf, dir);
     PointMetricsParams mp;
     mp.samples = 20000;

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -369,4 +370,97 @@ TEST(Denoise, BadInputIsAnInputError) {
   std::vector<Vec3> nrm5(5, Vec3::UnitZ());
   pts[2].x() = std::nan("");
   EXPECT_THROW(denoise(ctx, {pts, nrm5, {}, {}, {}, {}, {}}), InputError);
+}
+
+namespace {
+
+// A noisy square sheet z = height(x, y) + noise, labelled with the plane z = 0 (segment 0).
+struct Sheet {
+  std::vector<Vec3> points, normals;
+  std::vector<int> segment;
+  std::vector<Primitive> plane{Primitive{PrimitiveType::plane, Vec3::Zero(), Vec3::UnitZ(), 0, 0}};
+  std::vector<double> rms{0.008};
+};
+
+template <class Height>
+Sheet noisy_sheet(std::size_t n, double sigma, Height height) {
+  Rng g = make_rng(33, 1);
+  Sheet s;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = uniform01(g) - 0.5, y = uniform01(g) - 0.5;
+    s.points.push_back(Vec3(x, y, height(x, y) + sigma * standard_normal(g)));
+    s.normals.push_back(Vec3::UnitZ());
+    s.segment.push_back(0);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(Denoise, FreeFormFallbackLeavesAnExactPlaneAlone) {
+  // An exact noisy plane: its local fits lie more than 2 standard errors off at well over the
+  // nominal rate (neighbouring fits share points), but never by half the noise. Without the
+  // offset gate a low patch fraction moves those points onto their fits.
+  Context ctx;
+  const Sheet s = noisy_sheet(4000, 0.008, [](double, double) { return 0.0; });
+  DenoiseParams on;
+  on.freeform_radius = 10;
+  on.freeform_min_fraction = 0.05;
+  DenoiseParams ungated = on;
+  ungated.freeform_min_offset = 0;
+  const DenoiseInput in{s.points, s.normals, s.segment, s.rms, {}, {}, s.plane};
+  const DenoiseResult gated = denoise(ctx, in, on), old = denoise(ctx, in, ungated);
+  EXPECT_EQ(gated.diagnostics.freeform_points, 0u);
+  EXPECT_EQ(gated.diagnostics.freeform_patches, 0u);
+  EXPECT_EQ(old.diagnostics.freeform_patches, 1u);
+  EXPECT_GT(old.diagnostics.freeform_points, 100u);
+}
+
+TEST(Denoise, FreeFormFallbackMovesNoPointNextToAFeature) {
+  // A bump 3σ high under a plane (the plane approximates it), with a line of feature points across
+  // its top on the border with another patch: points of the bump are put on their local fits,
+  // except those within the margin of the feature points (zero bias there). When the feature
+  // points belong to the approximating patch itself (a false feature between primitives over one
+  // free-form face) the margin does not apply.
+  Context ctx;
+  Sheet s = noisy_sheet(4000, 0.008, [](double x, double y) { return 0.024 * std::exp(-(x * x + y * y) / 0.05); });
+  std::vector<int> feature(s.points.size(), 0);
+  for (int k = -10; k <= 10; ++k) {
+    s.points.push_back(Vec3(0.01 * k, 0.0, 0.024 * std::exp(-1e-4 * k * k / 0.05)));
+    s.normals.push_back(Vec3::UnitZ());
+    s.segment.push_back(1);
+    feature.push_back(1);
+  }
+  s.plane.push_back(Primitive{PrimitiveType::plane, Vec3::Zero(), Vec3::UnitY(), 0, 0});
+  s.rms.push_back(0.008);
+  DenoiseParams dp;
+  dp.freeform_radius = 10;
+  dp.freeform_min_fraction = 0.05;
+  for (int own : {0, 1}) {
+    std::vector<int> segment = s.segment;
+    if (own == 0) std::replace(segment.begin(), segment.end(), 1, 0);
+    const DenoiseResult r = denoise(ctx, {s.points, s.normals, segment, s.rms, {}, feature, s.plane}, dp);
+    const double margin = dp.freeform_feature_margin * r.diagnostics.delta;
+    std::size_t near_moved = 0, near = 0, bump_moved = 0, bump = 0;
+    double slope = 0, normal_error = 0;  // radians, over the moved bump points
+    for (std::size_t k = 0; k < r.points.size(); ++k) {
+      const Vec3& p = s.points[std::size_t(r.index[k])];
+      if (feature[std::size_t(r.index[k])]) continue;
+      const bool is_near = std::abs(p.y()) < 0.8 * margin && std::abs(p.x()) < 0.1;
+      const bool in_bump = std::hypot(p.x(), p.y()) < 0.15 && std::abs(p.y()) > 1.5 * margin;
+      if (is_near) ++near, near_moved += r.bias[k] != 0;
+      else if (in_bump) ++bump, bump_moved += r.bias[k] != 0;
+      if (!in_bump || r.bias[k] == 0) continue;
+      // The moved point takes its fit's normal, closer to the bump's than the plane's is.
+      const double h = 0.024 * std::exp(-(p.x() * p.x() + p.y() * p.y()) / 0.05);
+      const Vec3 truth = Vec3(2 * p.x() / 0.05 * h, 2 * p.y() / 0.05 * h, 1.0).normalized();
+      slope += std::acos(std::min(1.0, truth.z()));
+      normal_error += std::acos(std::min(1.0, std::abs(truth.dot(r.normals[k]))));
+    }
+    if (bump_moved > 0) EXPECT_LT(normal_error, 0.7 * slope) << normal_error / double(bump_moved);
+    ASSERT_GT(near, 20u);
+    if (own == 1) EXPECT_EQ(near_moved, 0u);
+    else EXPECT_GT(double(near_moved), 0.5 * double(near)) << near;
+    EXPECT_GT(double(bump_moved), 0.5 * double(bump)) << bump;
+  }
 }

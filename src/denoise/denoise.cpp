@@ -45,11 +45,14 @@ void DenoiseParams::visit(ParamVisitor& v) {
   v.field("bias_threshold", bias_threshold, "bias below this many standard errors is taken as noise");
   v.field("bias_pull_exponent", bias_pull_exponent, "a significant bias weakens the pull by (threshold x se / |bias|)^this");
   v.field("freeform_radius", freeform_radius, "radius of the local quadric fit that replaces a primitive the points "
-                                              "lie significantly off (x delta; 0 = off)");
-  v.field("freeform_threshold", freeform_threshold, "the local fit is significantly off the primitive beyond this "
-                                                    "many standard errors");
+                                              "lie off (x delta; 0 = off)");
+  v.field("freeform_threshold", freeform_threshold, "a point whose local fit lies more than this many standard "
+                                                    "errors off its primitive goes onto the fit ...");
   v.field("freeform_min_fraction", freeform_min_fraction, "... in patches with at least this fraction of their "
-                                                          "points off their primitive");
+                                                          "points off ...");
+  v.field("freeform_min_offset", freeform_min_offset, "... by at least this multiple of the local noise");
+  v.field("freeform_feature_margin", freeform_feature_margin, "points this close to a feature point of a patch "
+                                                              "on its primitive are not moved (x delta)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
 }
 
@@ -177,6 +180,8 @@ void validate(const DenoiseParams& prm) {
     throw UsageError("denoise: freeform_radius must be >= 0 (0 = off) and freeform_threshold > 0");
   if (!(prm.freeform_min_fraction >= 0 && prm.freeform_min_fraction <= 1))
     throw UsageError("denoise: freeform_min_fraction must be in [0, 1]");
+  if (!(prm.freeform_min_offset >= 0) || !(prm.freeform_feature_margin >= 0))
+    throw UsageError("denoise: freeform_min_offset and freeform_feature_margin must be >= 0");
 }
 
 DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& prm) {
@@ -355,6 +360,11 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
     });
     res.diagnostics.normals_updated = std::size_t(std::count(updated.begin(), updated.end(), 1));
   }
+  // A point put on its local fit takes the fit's normal: the primitive's is off by the slope of
+  // what it does not fit, and the denoised neighbourhood's is noisier.
+  if (!local.off_primitive.empty())
+    for (std::size_t i = 0; i < m; ++i)
+      if (local.off_primitive[i] && local.normal[i].allFinite()) res.normals[i] = local.normal[i];
   progress.done();
   return res;
 }

@@ -59,13 +59,19 @@ struct DenoiseParams {
                                   // this much, so that true primitives (bias = noise) stay exact
   double bias_pull_exponent = 2.0;  // default 2: a significant bias b weakens the pull by the factor
                                     // (bias_threshold × se / |b|)^this (0 = full pull on the shifted primitive)
-  double freeform_radius = 0.0;   // × δ, default 0 = off (10 recommended for free-form parts): radius of a local quadric fit of the input points
-                                  // (neighbours with normals within max_normal_angle_deg); where it lies
-                                  // significantly off the point's primitive, the primitive only approximates a
-                                  // free-form face there: the point is not pulled and ends on the fit
+  double freeform_radius = 0.0;   // × δ, default 0 = off (10 recommended; on, fandisk's EF1 fell 0.41 -> 0.34 at
+                                  // 0.5%, docs/method.md): radius of a local quadric fit of the input points
+                                  // (neighbours with normals within max_normal_angle_deg); in a patch whose
+                                  // primitive it finds off the points (below), a point whose fit lies
+                                  // significantly off the primitive is not pulled and ends on the fit
   double freeform_threshold = 2.0;  // standard errors of the fit at the point, default 2: "significantly off"
-  double freeform_min_fraction = 0.25;  // in [0, 1], default 0.25: only in patches with at least this fraction of
-                                        // their points off (a true primitive has the test's ~5% false positives)
+  double freeform_min_fraction = 0.1;  // in [0, 1], default 0.1: a patch's primitive is off the points when at least
+                                       // this fraction of its points are off by freeform_min_offset (true
+                                       // primitives: under 1.5%, thin_plate's sheets 6%)
+  double freeform_min_offset = 0.5;  // × the fit's local noise σ, default 0.5: how far off a point must be to count
+                                     // for freeform_min_fraction (true primitives: 0.10-0.20 σ RMS)
+  double freeform_feature_margin = 3.0;  // × δ, default 3: points this close to a feature point do not count and
+                                         // are not moved, unless that feature's patch is itself off its primitive
   double delta = 0.0;             // length, default 0 = computed: average spacing δ
 
   void visit(ParamVisitor& v);

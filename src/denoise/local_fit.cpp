@@ -20,8 +20,18 @@ using Mat6 = Eigen::Matrix<double, nb, nb>;
 struct PointFit {
   bool ok = false;
   Vec3 position = Vec3::Zero();
+  Vec3 normal = Vec3::UnitZ();     // the fit's normal there, on the side of the input normal
   double offset = 0, se = 0;
+  double sigma = 0;                // scatter of the neighbours about the fit (the local noise)
+  Vec3 n = Vec3::UnitZ(), t1 = Vec3::UnitX(), t2 = Vec3::UnitY();  // the fit's frame at the point
+  Vec6 c = Vec6::Zero();           // height field coefficients, tangent coordinates / R
 };
+
+// Unit normal of the height field c (frame n, t1, t2, coordinates / R) at (x, y).
+Vec3 fit_normal(const Vec6& c, const Vec3& n, const Vec3& t1, const Vec3& t2, double x, double y, double R) {
+  const double hx = c[1] + 2 * c[3] * x + c[4] * y, hy = c[2] + c[4] * x + 2 * c[5] * y;
+  return (n - (hx / R) * t1 - (hy / R) * t2).normalized();
+}
 
 // The fit at point i. Two passes: the second leaves out the neighbours beyond 2.5 σ of the first
 // fit (points of the other sheet of a thin wall whose normal was flipped, the other face at an edge).
@@ -48,6 +58,7 @@ PointFit fit_point(const KdTree& tree, const std::vector<Vec3>& pts, const std::
   }
   Vec6 c = Vec6::Zero();
   double cut = std::numeric_limits<double>::infinity();
+  out.n = n, out.t1 = t1, out.t2 = t2;
   for (int pass = 0; pass < 2; ++pass) {
     const bool last = pass == 1;
     Mat6 A = Mat6::Zero(), B = Mat6::Zero();
@@ -78,11 +89,29 @@ PointFit fit_point(const KdTree& tree, const std::vector<Vec3>& pts, const std::
       B = B.selfadjointView<Eigen::Lower>();
       const Mat6 Ainv = ldlt.solve(Mat6::Identity());
       out.se = sigma * std::sqrt(std::max(0.0, (Ainv * B * Ainv)(0, 0)));
+      out.sigma = sigma;
     }
   }
+  out.c = c;
   out.position = pts[i] + c[0] * n;
+  out.normal = fit_normal(c, n, t1, t2, 0, 0, R);
   out.offset = signed_distance(prim, out.position);
   out.ok = out.position.allFinite() && std::isfinite(out.offset) && std::isfinite(out.se);
+  return out;
+}
+
+// Point j on the fit made at point i (within a few δ of j): along i's fit normal onto i's height
+// field at j's tangent coordinates. The offset and the noise scales are i's.
+PointFit borrow_fit(const PointFit& f, const Vec3& pi, const Vec3& pj, const Primitive& prim, double R) {
+  PointFit out = f;
+  const Vec3 d = pj - pi;
+  const double x = d.dot(f.t1) / R, y = d.dot(f.t2) / R;
+  Vec6 u;
+  u << 1.0, x, y, x * x, x * y, y * y;
+  out.position = pj + (u.dot(f.c) - d.dot(f.n)) * f.n;
+  out.normal = fit_normal(f.c, f.n, f.t1, f.t2, x, y, R);
+  out.offset = signed_distance(prim, out.position);
+  out.ok = f.ok && out.position.allFinite() && std::isfinite(out.offset);
   return out;
 }
 
@@ -94,11 +123,25 @@ PointFit fit_point(const KdTree& tree, const std::vector<Vec3>& pts, const std::
 // bilateral smoothing's 0.982. Across tangent borders the normal filter keeps the neighbourhood
 // on one face, and at a sharp edge on one side of it.
 //
-// A true primitive has off points at the test's false-positive rate (about 5% at 2 standard
-// errors), and moving them onto their noisier fit roughens its face: on box at 0.5% noise that
-// took the mesh's sharp-edge F1 from 0.98 to 0.74. A primitive over a free-form face is off along
-// whole regions, so only patches with enough of their points off keep the flags. Which patches
-// those are is decided on every 4th point first, so that a part of true primitives pays a quarter.
+// A true primitive has off points at more than the test's nominal rate (9-17% at 2 standard
+// errors on box's planes at 0.5% noise: neighbouring fits share most of their points), and moving
+// them onto their noisier fit roughens its face: on box that took the mesh's sharp-edge F1 from
+// 0.98 to 0.74, and a 25% patch fraction still let whole true patches through (capsule, flange's
+// bolt holes, cone_cylinder's cylinder at 34%). So which patches approximate is decided on
+// offsets that matter: a point counts only if also `freeform_min_offset` × the local noise (the
+// fit's own scatter) off. On the 16 parts at 0.5% the true primitives' offsets are 0.10-0.20 σ RMS
+// with under 1.5% of their points beyond 0.5 σ (thin_plate's two sheets 3-6%), while freeform's
+// primitives are off by 0.4-1.1 σ RMS with 13-80% beyond. Inside an approximating patch every point
+// whose fit lies 2 standard errors off goes onto it.
+//
+// Points within `freeform_feature_margin` of stage 3's curves do not count for the decision (a
+// one-sided fit, misoriented points of the other face: flange's bolt holes, a few δ tall, read
+// 0.3-0.7 σ RMS) and are not moved, except next to the curves of approximating patches, which
+// are likely §3.8's false features between primitives over one free-form face.
+//
+// Fitted on every 4th point only: each other point of an approximating patch takes the nearest
+// fit of its patch and side (a few δ away, well inside R) evaluated at its own position: 4x fewer
+// fits (freeform's stage 4 took 5.1 s CPU with a fit per point).
 LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<Vec3>& pts,
                            const std::vector<Vec3>& nrm, const std::vector<int>& seg,
                            const std::vector<char>& feature, std::span<const Primitive> prims, double delta,
@@ -107,39 +150,91 @@ LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<V
   LocalFit out;
   out.off_primitive.assign(m, 0);
   out.position = pts;
+  out.normal = nrm;
   out.offset.assign(m, 0.0);
   const double R = prm.freeform_radius * delta;
-  if (R <= 0) return out;
+  if (R <= 0 || m == 0) return out;
   const double cos_max = std::cos(prm.max_normal_angle_deg * std::numbers::pi / 180.0);
-  auto eligible = [&](std::size_t i) { return !feature[i] && seg[i] >= 0 && std::size_t(seg[i]) < np; };
-  std::vector<PointFit> fit(m);
-  std::vector<char> done(m, 0);
-  constexpr std::size_t stride = 4;
-  auto fit_all = [&](auto&& wanted) {
+  // Points within the margin of a feature point, of those features whose `keep(s)` holds for
+  // their segment s.
+  auto near_features = [&](auto&& keep) {
+    std::vector<char> near(m, 0);
+    if (!(prm.freeform_feature_margin > 0)) return near;
+    std::vector<Vec3> fp;
+    for (std::size_t i = 0; i < m; ++i)
+      if (feature[i] && keep(seg[i])) fp.push_back(pts[i]);
+    if (fp.empty()) return near;
+    const KdTree ft(fp);
+    const double margin2 = std::pow(prm.freeform_feature_margin * delta, 2);
     parallel_for(ctx, m, [&](std::size_t i) {
-      if (done[i] || !eligible(i) || !wanted(i)) return;
-      fit[i] = fit_point(tree, pts, nrm, feature, prims[std::size_t(seg[i])], i, R, cos_max);
-      done[i] = 1;
+      double d2 = 0;
+      near[i] = ft.nearest(pts[i], &d2) >= 0 && d2 < margin2;
     });
+    return near;
   };
-  auto is_off = [&](std::size_t i) { return fit[i].ok && std::abs(fit[i].offset) > prm.freeform_threshold * fit[i].se; };
-  fit_all([&](std::size_t i) { return i % stride == 0; });
-  std::vector<double> n_fit(np, 0.0), n_off(np, 0.0);
+  std::vector<char> near_feature = near_features([](int) { return true; });
+  auto eligible = [&](std::size_t i) {
+    return !feature[i] && !near_feature[i] && seg[i] >= 0 && std::size_t(seg[i]) < np;
+  };
+  constexpr std::size_t stride = 4;
+  std::vector<std::size_t> fitted_at;
   for (std::size_t i = 0; i < m; i += stride)
-    if (done[i] && fit[i].ok) n_fit[std::size_t(seg[i])] += 1, n_off[std::size_t(seg[i])] += is_off(i);
+    if (eligible(i)) fitted_at.push_back(i);
+  std::vector<PointFit> fit(fitted_at.size());
+  parallel_for(ctx, fitted_at.size(), [&](std::size_t k) {
+    const std::size_t i = fitted_at[k];
+    fit[k] = fit_point(tree, pts, nrm, feature, prims[std::size_t(seg[i])], i, R, cos_max);
+  });
+  auto is_off = [&](const PointFit& f) { return f.ok && std::abs(f.offset) > prm.freeform_threshold * f.se; };
+  auto is_far_off = [&](const PointFit& f) { return is_off(f) && std::abs(f.offset) > prm.freeform_min_offset * f.sigma; };
+  std::vector<double> n_fit(np, 0.0), n_off(np, 0.0);
+  for (std::size_t k = 0; k < fitted_at.size(); ++k)
+    if (fit[k].ok) {
+      const auto s = std::size_t(seg[fitted_at[k]]);
+      n_fit[s] += 1, n_off[s] += is_far_off(fit[k]);
+    }
   std::vector<char> approximating(np, 0);
   for (std::size_t s = 0; s < np; ++s) {
     approximating[s] = n_fit[s] > 0 && n_off[s] >= prm.freeform_min_fraction * n_fit[s];
     out.patches += approximating[s];
   }
-  fit_all([&](std::size_t i) { return approximating[std::size_t(seg[i])] != 0; });
+  // Where both sides of a feature curve are approximating patches the curve is likely one of §3.8's
+  // false features between primitives over one free-form face (freeform: a third of the points off
+  // were within 4δ of one): the margin keeps only the curves of patches that are not approximating.
+  near_feature = near_features([&](int s) { return s < 0 || std::size_t(s) >= np || !approximating[std::size_t(s)]; });
+  // The fits usable by the other points: those of approximating patches.
+  std::vector<Vec3> at;
+  std::vector<std::size_t> at_fit;
+  for (std::size_t k = 0; k < fitted_at.size(); ++k)
+    if (fit[k].ok && approximating[std::size_t(seg[fitted_at[k]])]) at.push_back(pts[fitted_at[k]]), at_fit.push_back(k);
+  out.fitted = at.size();
+  if (at.empty()) return out;
+  const KdTree at_tree(at);
+  constexpr int candidates = 6;
+  std::vector<PointFit> mine(m);
+  parallel_for(ctx, m, [&](std::size_t i) {
+    if (!eligible(i) || !approximating[std::size_t(seg[i])]) return;
+    std::vector<int> idx;
+    std::vector<double> d2;
+    at_tree.knn(pts[i], candidates, idx, d2);
+    for (int c : idx) {
+      if (c < 0 || std::size_t(c) >= at_fit.size()) continue;
+      const std::size_t k = at_fit[std::size_t(c)], j = fitted_at[k];
+      if (seg[j] != seg[i] || nrm[j].dot(nrm[i]) < cos_max) continue;
+      if (j == i) {
+        mine[i] = fit[k];
+      } else {
+        mine[i] = borrow_fit(fit[k], pts[j], pts[i], prims[std::size_t(seg[i])], R);
+      }
+      break;
+    }
+  });
   for (std::size_t i = 0; i < m; ++i) {
-    if (!done[i] || !fit[i].ok) continue;
-    ++out.fitted;
-    if (!approximating[std::size_t(seg[i])] || !is_off(i)) continue;
+    if (!is_off(mine[i])) continue;
     out.off_primitive[i] = 1;
-    out.position[i] = fit[i].position;
-    out.offset[i] = fit[i].offset;
+    out.position[i] = mine[i].position;
+    out.normal[i] = mine[i].normal;
+    out.offset[i] = mine[i].offset;
   }
   return out;
 }

@@ -16,8 +16,9 @@ namespace primrecon::detail {
 struct LocalFit {
   std::vector<char> off_primitive;  // per point: the local fit lies significantly off its primitive
   std::vector<Vec3> position;       // per point: the local fit's surface point along the normal (valid if off)
+  std::vector<Vec3> normal;         // per point: the local fit's unit normal there, like the input's (valid if off)
   std::vector<double> offset;       // per point: signed distance of that point from its primitive (valid if off)
-  std::size_t fitted = 0;           // points with a usable fit (every 4th, and all in approximating patches)
+  std::size_t fitted = 0;           // usable fits in approximating patches (made on every 4th point)
   std::size_t patches = 0;          // patches with at least freeform_min_fraction of their fitted points off
 };
 

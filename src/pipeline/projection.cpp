@@ -129,11 +129,14 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
     points.positions[i] = project(prim, points.positions[i]);
     Vec3 normal = normal_at(prim, points.positions[i]);
     if (biased(i)) {
+      // Stage 4's normal stays: where the primitive is off the points, its normal is off by the
+      // slope of the difference (freeform, fandisk's planes over curved faces).
       points.positions[i] += bias[i] * normal;
       ++counts.shifted;
+    } else {
+      if (normal.dot(points.normals[i]) < 0) normal = -normal;
+      points.normals[i] = normal;
     }
-    if (normal.dot(points.normals[i]) < 0) normal = -normal;
-    points.normals[i] = normal;
     if (target[i] != segment[i]) {
       segment[i] = target[i];
       type[i] = int(prim.type);
