@@ -457,7 +457,9 @@ TEST(Denoise, FreeFormFallbackMovesNoPointNextToAFeature) {
       slope += std::acos(std::min(1.0, truth.z()));
       normal_error += std::acos(std::min(1.0, std::abs(truth.dot(r.normals[k]))));
     }
-    if (bump_moved > 0) EXPECT_LT(normal_error, 0.7 * slope) << normal_error / double(bump_moved);
+    if (bump_moved > 0) {
+      EXPECT_LT(normal_error, 0.7 * slope) << normal_error / double(bump_moved);
+    }
     ASSERT_GT(near, 20u);
     if (own == 1) EXPECT_EQ(near_moved, 0u);
     else EXPECT_GT(double(near_moved), 0.5 * double(near)) << near;
