@@ -246,6 +246,127 @@ TEST(Segmentation, PiecesOfACutChamferMergeAcrossTheGaps) {
   }
 }
 
+// A cylinder chamfered at both ends, each chamfer cut into six corner pieces (the gaps go to the
+// disk), every piece with its own free sphere fit, as the GA leaves hex_nut's chamfers: merge_rings
+// joins each ring's six pieces into one cone on the true axis, keeps the two rings apart, and
+// leaves the cylinder and the disks alone.
+TEST(Segmentation, TheCornerPiecesOfAChamferRingMergeIntoOneCone) {
+  Context ctx;
+  // The lower chamfer: the upper one's frustum mirrored in z = -0.25.
+  Surface lower = frustum_z(0.5, 0.0, 0.4, 0.1);
+  lower.primitive.origin.z() = -0.5 - lower.primitive.origin.z();
+  lower.primitive.axis = -lower.primitive.axis;
+  lower.draw = [up = lower.draw](double u, double v, Vec3& x, Vec3& n) {
+    if (!up(u, v, x, n)) return false;
+    x.z() = -0.5 - x.z();
+    n.z() = -n.z();
+    return true;
+  };
+  LabeledCloud part = sample("chamfered_both_ends",
+                             {lower, cylinder_z(0.5, -0.5, 0.0), frustum_z(0.5, 0.0, 0.4, 0.1),
+                              disk(0.4, 0.1, 1.0), disk(0.4, -0.6, -1.0)},
+                             5000, 21);
+  add_noise(part, 0.002, 22);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  const seg::Problem pb = noisy_problem(part, graph, 0.002 * bounding_box(part.points).diagonal());
+  // Six 45° pieces per ring, 15° gaps given to the ring's disk.
+  auto sector = [&](std::size_t i) {
+    const double t = std::atan2(part.points[i].y(), part.points[i].x()) * 180 / kPi + 180;  // [0, 360]
+    return std::fmod(t, 60.0) < 45 ? int(t / 60) : -1;
+  };
+  seg::Chromosome ch;
+  ch.label = part.patch;  // 0 lower cone, 1 cylinder, 2 upper cone, 3 upper disk, 4 lower disk
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    const int p = part.patch[i];
+    if (p != 0 && p != 2) continue;
+    const int s = sector(i);
+    ch.label[i] = s < 0 ? (p == 2 ? 3 : 4) : 5 + (p == 2 ? 6 : 0) + s;
+  }
+  ch.patches.resize(17);
+  seg::refresh(pb, ch);  // labels 0 and 2 are left empty: 15 patches, the pieces from 3 on
+  ASSERT_EQ(ch.patches.size(), 15u);
+  for (std::size_t k = 3; k < 15; ++k) {
+    seg::Patch& piece = ch.patches[k];
+    const Fit sphere = fit_sphere(FitData{pb.points, pb.normals, &piece.members}, pb.fit);
+    ASSERT_TRUE(sphere.valid);
+    piece.prim = PreparedPrimitive(sphere.primitive);
+    piece.cost = 0;
+    for (int i : piece.members) piece.cost += pb.rho(i, piece.prim);
+  }
+  ch.energy = seg::energy(pb, ch);
+  ASSERT_TRUE(seg::merge_rings(pb, ch));
+  ASSERT_EQ(ch.patches.size(), 5u);
+  for (int ring : {0, 2}) {
+    int label = -1;
+    for (std::size_t i = 0; i < part.points.size(); ++i) {
+      if (part.patch[i] != ring || sector(i) < 0) continue;
+      if (label < 0) label = ch.label[i];
+      ASSERT_EQ(ch.label[i], label) << "ring " << ring << ": all six pieces in one patch";
+    }
+    const Primitive& cone = ch.patches[std::size_t(label)].prim.primitive();
+    EXPECT_EQ(cone.type, PrimitiveType::cone) << ring;
+    EXPECT_NEAR(cone.angle, kPi / 4, 2 * kPi / 180) << ring;
+    EXPECT_GT(std::abs(cone.axis.z()), std::cos(kPi / 180)) << ring;
+    for (std::size_t i = 0; i < part.points.size(); ++i)
+      if (part.patch[i] != ring && part.patch[i] != 0 && part.patch[i] != 2) {
+        EXPECT_NE(ch.label[i], label) << i;
+      }
+  }
+  EXPECT_FALSE(seg::merge_rings(pb, ch)) << "nothing is left to merge";
+}
+
+// The top face of a hexagonal prism split into two halves that touch only along a short neck
+// (the rest of the cut is noise), as the GA leaves l_bracket's L-shaped side faces: each half has
+// four side faces sharing more graph edges with it than the other half does, so the mutation's
+// merge (four candidates) never tries the pair; merge_all_neighbours joins them and nothing else.
+TEST(Segmentation, TwoPiecesOfAFaceMeetingAlongANeckMerge) {
+  Context ctx;
+  const double R = 0.5, h = 0.5, s3 = std::sqrt(3.0);
+  auto inside = [=](double x, double y) { return std::abs(y) <= R * s3 / 2 && s3 * std::abs(x) + std::abs(y) <= R * s3; };
+  auto hexagon = [=](double z, double facing) {
+    Primitive p;
+    p.origin = Vec3(0, 0, z);
+    p.axis = Vec3(0, 0, facing);
+    return Surface{1.5 * s3 * R * R, p, [=](double u, double v, Vec3& x, Vec3& n) {
+                     x = Vec3((2 * u - 1) * R, (2 * v - 1) * R, z);
+                     n = Vec3(0, 0, facing);
+                     return inside(x.x(), x.y());
+                   }};
+  };
+  std::vector<Surface> faces = {hexagon(h, 1.0), hexagon(0.0, -1.0)};
+  for (int k = 0; k < 6; ++k) {
+    const Vec3 a(R * std::cos(k * kPi / 3), R * std::sin(k * kPi / 3), 0);
+    const Vec3 b(R * std::cos((k + 1) * kPi / 3), R * std::sin((k + 1) * kPi / 3), 0);
+    faces.push_back(rect(a, b - a, Vec3(0, 0, h), (a + b).normalized()));
+  }
+  LabeledCloud part = sample("hex_prism", faces, 4000, 31);
+  add_noise(part, 0.002, 32);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  const seg::Problem pb = noisy_problem(part, graph, 0.002 * bounding_box(part.points).diagonal());
+  seg::Chromosome ch;
+  ch.label = part.patch;  // 0 top, 1 bottom, 2..7 sides
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    if (part.patch[i] != 0) continue;
+    const Vec3& x = part.points[i];
+    if (x.x() > 0.04) ch.label[i] = 8;
+    else if (x.x() > -0.04 && std::abs(x.y()) > 0.04) ch.label[i] = -1;
+  }
+  ch.patches.resize(9);
+  seg::refresh(pb, ch);
+  ASSERT_EQ(ch.patches.size(), 9u);
+  seg::Chromosome four = ch;
+  for (int k : {0, 8}) seg::merge_adjacent(pb, four, k);
+  seg::refresh(pb, four);
+  EXPECT_EQ(four.patches.size(), 9u) << "the mutation's four candidates do not include the other half";
+  ASSERT_TRUE(seg::merge_all_neighbours(pb, ch));
+  ASSERT_EQ(ch.patches.size(), 8u);
+  for (std::size_t i = 0; i < part.points.size(); ++i)
+    for (std::size_t j = i + 1; j < part.points.size(); j += 53)
+      if (ch.label[i] >= 0 && ch.label[j] >= 0) {
+        EXPECT_EQ(part.patch[i] == part.patch[j], ch.label[i] == ch.label[j]) << i << " " << j;
+      }
+}
+
 // A short cylinder whose patch took a sliver of its end disk and was typed a sphere (as flange's
 // hub, where growth chose the type while the patch was small and later changes only refined it):
 // retype chooses the cylinder on the patch's core and keeps it, and leaves the disk a plane.

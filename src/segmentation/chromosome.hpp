@@ -95,8 +95,14 @@ std::vector<int> seed_order(const Problem& pb, Rng* perturb);
 
 // Mutation operators. Those on one patch (merge_adjacent, expand_patch, contract_patch) leave the
 // refresh() to the caller, so patch indices stay valid; the others end with refresh().
-bool merge_adjacent(const Problem& pb, Chromosome& ch, int patch);  // greedy: only if E drops
+// Greedy: only if E drops. The mutation tries the `max_candidates` neighbours sharing the most
+// graph edges; a face split into two pieces that meet along a short neck (l_bracket's L-shaped
+// side faces) is not among them for either piece, so the final sweep tries every neighbour.
+bool merge_adjacent(const Problem& pb, Chromosome& ch, int patch, std::size_t max_candidates = 4);
 void merge_sweep(const Problem& pb, Chromosome& ch);
+// merge_adjacent over every neighbour of every patch, largest first; each merge is kept only when
+// E_fit after the refit is lower.
+bool merge_all_neighbours(const Problem& pb, Chromosome& ch);
 // Splits off, as new patches, the connected pieces of a patch whose neighbourhood-averaged signed
 // distance to its primitive exceeds pb.split_offset σ on one side: a surface the patch swallowed
 // (a narrow band next to it, the other sheet of a thin plate). Leaves the refresh() to the caller.
@@ -115,6 +121,17 @@ std::vector<std::pair<std::pair<int, int>, int>> adjacent_pairs(const Problem& p
 // primitive for both lowers E_fit and the gap between them lies on it: the pieces of a narrow band (a chamfer ring) that its wider
 // neighbour cut apart where the band is narrowest, which no merge of adjacent patches can join.
 bool merge_separated(const Problem& pb, Chromosome& ch);
+// Whether patch c can be reached from patch a over the graph within `max_rings` rings through
+// points `prim` explains (ρ < T): the gap between two pieces of one band lies on that band.
+bool bridged(const Problem& pb, const Chromosome& ch, int a, int c, const PreparedPrimitive& prim, int max_rings = 24);
+// Merges each group of non-plane patches that pairwise do not touch but share a neighbour and are
+// bridged on one quick union fit (the pieces of a ring a wider face cut apart, merge_separated's
+// candidates), all at once, when one refitted primitive explains their positions: E_fit with ρ's
+// distance term alone drops. Pairs fail where the group passes: each piece's free fit bends to
+// the stage-1 normals, which rotate across a narrow band, and two pieces do not fix the ring's axis.
+bool merge_rings(const Problem& pb, Chromosome& ch);
+// Per patch: the other patches it shares a graph edge with (sorted).
+std::vector<std::vector<int>> patch_neighbours(const Problem& pb, const Chromosome& ch);
 void dissolve_small(const Problem& pb, Chromosome& ch);
 // Chooses each patch's type again on its current members (fit_patch without a previous
 // primitive) and keeps the new primitive when it lowers the patch's Σρ: during the generations

@@ -41,6 +41,10 @@ void DetectionParams::visit(ParamVisitor& v) {
           "sphere fits of ring bands narrower than this become their tangent cone or cylinder (degrees; 0 = off)");
   v.field("merge_separated", merge_separated,
           "after the generations: merge non-touching curved patches sharing a neighbour when E_fit drops");
+  v.field("merge_rings", merge_rings,
+          "after the generations: merge each ring of non-touching curved pieces one primitive explains (positions)");
+  v.field("merge_all_neighbours", merge_all_neighbours,
+          "after the generations: a merge sweep trying every adjacent patch, kept where E_fit drops");
   v.field("retype", retype, "after the generations: choose each patch's type again when its residual drops");
   v.field("band_rings", band_rings,
           "after the generations: rings each side of a patch boundary searched for a shared band (0 = off)");
@@ -275,6 +279,8 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   if (params.retype) seg::retype(pb, best);
   if (params.band_rings > 0) seg::insert_bands(pb, best, params.band_rings);
   if (params.merge_separated && seg::merge_separated(pb, best)) seg::fine_tune_boundaries(pb, best, 2);
+  if (params.merge_rings && seg::merge_rings(pb, best)) seg::fine_tune_boundaries(pb, best, 2);
+  if (params.merge_all_neighbours) seg::merge_all_neighbours(pb, best);
   if (params.merge_equivalent) seg::merge_equivalent(pb, best);
   seg::fine_tune_boundaries(pb, best, 2);
   diag.final_energy = best.energy;

@@ -76,7 +76,7 @@ void absorb(Chromosome& ch, int into, int from, const Primitive& prim, std::vect
 
 }  // namespace
 
-bool merge_adjacent(const Problem& pb, Chromosome& ch, int a) {
+bool merge_adjacent(const Problem& pb, Chromosome& ch, int a, std::size_t max_candidates) {
   const std::vector<int> ma = current_members(ch, a);
   if (ma.empty()) return false;
   const double T = pb.truncation;
@@ -92,7 +92,7 @@ bool merge_adjacent(const Problem& pb, Chromosome& ch, int a) {
   double best_cost = 0;
   std::vector<int> best_union;
   const auto adj = adjacent_patches(pb, ch, ma, a);
-  for (std::size_t c = 0; c < adj.size() && c < 4; ++c) {
+  for (std::size_t c = 0; c < adj.size() && c < max_candidates; ++c) {
     const int b = adj[c].first;
     const std::vector<int> mb = current_members(ch, b);
     const double cost_b = cost_of_patch(b, mb);
@@ -287,14 +287,12 @@ void split_sweep(const Problem& pb, Chromosome& ch) {
   if (!(ch.energy < before.energy)) ch = std::move(before);
 }
 
-namespace {
-
 // Whether patch c can be reached from patch a over the graph through points the union primitive
 // explains (ρ < T), within `max_rings` rings: the gap between two pieces of one band lies on the
 // band's surface (its points were taken by the neighbour within noise). Two faces that one
 // primitive happens to fit (the opposite side walls of a plate on one cylinder) have the rest of
 // the part between them, off that primitive.
-bool bridged(const Problem& pb, const Chromosome& ch, int a, int c, const PreparedPrimitive& prim, int max_rings = 24) {
+bool bridged(const Problem& pb, const Chromosome& ch, int a, int c, const PreparedPrimitive& prim, int max_rings) {
   // From the smaller piece; the visited flags are allocated per call, which is rare (one per
   // candidate pair that passed the union fit).
   if (ch.patches[std::size_t(a)].members.size() > ch.patches[std::size_t(c)].members.size()) std::swap(a, c);
@@ -314,8 +312,6 @@ bool bridged(const Problem& pb, const Chromosome& ch, int a, int c, const Prepar
   }
   return false;
 }
-
-}  // namespace
 
 bool merge_separated(const Problem& pb, Chromosome& ch) {
   const double T = pb.truncation;
@@ -404,6 +400,34 @@ void merge_sweep(const Problem& pb, Chromosome& ch) {
     for (int guard = 0; guard < 16 && merge_adjacent(pb, ch, k); ++guard) {
     }
   refresh(pb, ch);
+}
+
+bool merge_all_neighbours(const Problem& pb, Chromosome& ch) {
+  bool any = false;
+  for (int sweep = 0; sweep < 4; ++sweep) {
+    bool merged = false;
+    // Largest patches first, as merge_sweep; labels shift after a kept merge, so the order is
+    // rebuilt each time.
+    for (std::size_t r = 0; r < ch.patches.size();) {
+      std::vector<int> order(ch.patches.size());
+      for (std::size_t k = 0; k < order.size(); ++k) order[k] = int(k);
+      std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
+        return ch.patches[std::size_t(x)].members.size() > ch.patches[std::size_t(y)].members.size();
+      });
+      Chromosome trial = ch;
+      // merge_adjacent's estimate keeps the larger part's primitive for a small part; the refit
+      // that follows may choose another type, so the energy after it decides.
+      if (merge_adjacent(pb, trial, order[r], std::numeric_limits<std::size_t>::max())) refresh(pb, trial);
+      if (trial.energy < ch.energy) {
+        ch = std::move(trial);
+        merged = any = true;  // the patch at this rank may merge again
+      } else {
+        ++r;
+      }
+    }
+    if (!merged) break;
+  }
+  return any;
 }
 
 void absorb_noise(const Problem& pb, Chromosome& ch) {

@@ -62,6 +62,17 @@ struct DetectionParams {
   // share a neighbour patch merge when one refitted primitive for both lowers E_fit and the gap
   // between them lies on it (a chamfer ring cut into pieces where it is narrowest) (default true).
   bool merge_separated = true;
+  // After merge_separated (departure, docs/method.md): each group of non-plane patches linked by
+  // merge_separated's test (no contact, a shared neighbour, a quick union fit that bridges the
+  // gap) merges at once when one refitted primitive lowers E_fit judged on positions (ρ's normal
+  // term left out) and raises the mean ρ by at most 0.5: hex_nut's chamfer cones, cut into six
+  // corner pieces that pairwise merges leave apart (default true).
+  bool merge_rings = true;
+  // After merge_rings (departure, docs/method.md): a merge sweep, largest patches first, that
+  // tries every adjacent patch instead of the mutation's four sharing the most edges, merging
+  // where E_fit drops: two pieces of one face that meet along a short neck (l_bracket's L-shaped
+  // side faces) are never among each other's four (default true).
+  bool merge_all_neighbours = true;
   // After the generations (departure, docs/method.md): each patch's type chosen again on its final
   // points, kept when its Σρ drops (default true).
   bool retype = true;

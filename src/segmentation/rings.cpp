@@ -1,0 +1,131 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// merge_rings (departure, docs/method.md "Stage 2"): the pieces of one ring that a wider face cut
+// apart, merged as a group on their positions.
+#include "segmentation/chromosome.hpp"
+
+#include <numeric>
+
+namespace primrecon::seg {
+
+std::vector<std::vector<int>> patch_neighbours(const Problem& pb, const Chromosome& ch) {
+  std::vector<std::vector<int>> adj(ch.patches.size());
+  for (std::size_t i = 0; i < pb.size(); ++i) {
+    const int a = ch.label[i];
+    if (a < 0) continue;
+    for (int j : pb.graph.neighbors(i)) {
+      const int b = ch.label[std::size_t(j)];
+      if (b >= 0 && b != a) adj[std::size_t(a)].push_back(b);
+    }
+  }
+  for (auto& v : adj) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  }
+  return adj;
+}
+
+namespace {
+
+// Σ min((d/σ)², T): ρ without its normal term.
+double position_cost(const Problem& pb, const std::vector<int>& members, const PreparedPrimitive& prim) {
+  double c = 0;
+  for (int i : members) {
+    const double d = prim.distance(pb.points[std::size_t(i)]) / pb.sigma;
+    c += std::min(d * d, pb.truncation);
+  }
+  return c;
+}
+
+int find_root(std::vector<int>& parent, int x) {
+  while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)] = parent[std::size_t(parent[std::size_t(x)])];
+  return x;
+}
+
+}  // namespace
+
+bool merge_rings(const Problem& pb, Chromosome& ch) {
+  const double T = pb.truncation;
+  const std::size_t K = ch.patches.size();
+  if (K < 3) return false;
+  const auto adj = patch_neighbours(pb, ch);
+  auto is_plane = [&](int k) { return ch.patches[std::size_t(k)].prim.primitive().type == PrimitiveType::plane; };
+  std::vector<std::pair<int, int>> cand;
+  for (std::size_t b = 0; b < K; ++b)
+    for (std::size_t x = 0; x < adj[b].size(); ++x)
+      for (std::size_t y = x + 1; y < adj[b].size(); ++y) {
+        const int a = adj[b][x], c = adj[b][y];
+        // A plane piece (a short piece of a wide cone is fitted as well by its tangent plane) joins
+        // when the union's quick fit below is curved; two planes never.
+        if (is_plane(a) && is_plane(c)) continue;
+        if (std::binary_search(adj[std::size_t(a)].begin(), adj[std::size_t(a)].end(), c)) continue;
+        cand.emplace_back(a, c);
+      }
+  std::sort(cand.begin(), cand.end());
+  cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+  std::vector<int> parent(K);
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<int> sample;
+  for (const auto& [a, c] : cand) {
+    if (find_root(parent, a) == find_root(parent, c)) continue;
+    const Patch& pa = ch.patches[std::size_t(a)];
+    const Patch& pc = ch.patches[std::size_t(c)];
+    // The same screen as merge_separated: a quick fit on an even sample of the union must explain
+    // it and bridge the gap.
+    sample.clear();
+    const std::size_t n = pa.members.size() + pc.members.size(), cap = 100;
+    for (std::size_t k = 0; k < std::min(cap, n); ++k) {
+      const std::size_t t = n <= cap ? k : std::size_t(double(k) * double(n) / double(cap));
+      sample.push_back(t < pa.members.size() ? pa.members[t] : pc.members[t - pa.members.size()]);
+    }
+    const Fit quick = fit_best(FitData{pb.points, pb.normals, &sample}, pb.fit);
+    if (!quick.valid || quick.primitive.type == PrimitiveType::plane) continue;
+    const PreparedPrimitive pq(quick.primitive);
+    double q = 0;
+    for (int i : sample) q += pb.rho(i, pq);
+    if (q > 0.5 * T * double(sample.size()) || !bridged(pb, ch, a, c, pq)) continue;
+    parent[std::size_t(find_root(parent, c))] = find_root(parent, a);
+  }
+  std::vector<std::vector<int>> groups(K);
+  for (std::size_t k = 0; k < K; ++k) groups[std::size_t(find_root(parent, int(k)))].push_back(int(k));
+  bool any = false;
+  for (const std::vector<int>& g : groups) {
+    if (g.size() < 2) continue;
+    std::vector<int> uni;
+    double own = 0, own_pos = 0, size_terms = 0;
+    for (int k : g) {
+      const Patch& p = ch.patches[std::size_t(k)];
+      uni.insert(uni.end(), p.members.begin(), p.members.end());
+      own += p.cost;
+      own_pos += position_cost(pb, p.members, p.prim);
+      size_terms += pb.size_term(p.members.size());
+    }
+    const Fit f = fit_patch(pb, uni);
+    if (!f.valid) continue;
+    const PreparedPrimitive pu(f.primitive);
+    double joint = 0;
+    for (int i : uni) joint += pb.rho(i, pu);
+    // No boundary edge changes: the pieces do not touch. Judged on positions (E_fit with ρ's
+    // distance term alone), with the mean ρ allowed to rise by the equivalence slack at most.
+    const double prior = -pb.patch_cost * double(g.size() - 1) + pb.size_term(uni.size()) - size_terms;
+    const double delta = pb.w_error * (position_cost(pb, uni, pu) - own_pos) / T + pb.w_prior * prior;
+    const bool equivalent = joint <= own + pb.equivalence_slack * double(uni.size());
+    if (!(delta < 0) || !equivalent) continue;
+    for (int i : uni) ch.label[std::size_t(i)] = g[0];
+    for (int k : g) {
+      ch.patches[std::size_t(k)].members.clear();
+      ch.patches[std::size_t(k)].dirty = false;
+      ch.patches[std::size_t(k)].cost_valid = false;
+    }
+    Patch& p = ch.patches[std::size_t(g[0])];
+    p.prim = pu;
+    p.cost = joint;
+    p.members = std::move(uni);
+    p.cost_valid = true;
+    p.fitted_size = p.members.size();
+    any = true;
+  }
+  if (any) refresh(pb, ch);
+  return any;
+}
+
+}  // namespace primrecon::seg
