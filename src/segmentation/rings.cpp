@@ -104,8 +104,9 @@ bool merge_rings(const Problem& pb, Chromosome& ch) {
     const PreparedPrimitive pu(f.primitive);
     double joint = 0;
     for (int i : uni) joint += pb.rho(i, pu);
-    // No boundary edge changes: the pieces do not touch. Judged on positions (E_fit with ρ's
-    // distance term alone), with the mean ρ allowed to rise by the equivalence slack at most.
+    // Judged on positions (E_fit with ρ's distance term alone), with the mean ρ allowed to rise by
+    // the equivalence slack at most. The linked pairs do not touch; edges between other members of
+    // a group that do are not credited (the test errs towards keeping the pieces).
     const double prior = -pb.patch_cost * double(g.size() - 1) + pb.size_term(uni.size()) - size_terms;
     const double delta = pb.w_error * (position_cost(pb, uni, pu) - own_pos) / T + pb.w_prior * prior;
     const bool equivalent = joint <= own + pb.equivalence_slack * double(uni.size());
