@@ -405,6 +405,11 @@ TEST_F(CliTest, FeaturesAndDenoiseRejectBadInputWithoutOutput) {
       EXPECT_EQ(w.code, 2) << w.err;
       EXPECT_EQ(entries(), inputs);
     }
+    // A boolean parameter takes a boolean word, not any string that starts like a number.
+    const RunResult b = run(cmd + " '" + file("nan.xyz") + "' --normals-visibility 2x -o '" + file("out.ply") + "'");
+    EXPECT_EQ(b.code, 2) << b.err;
+    EXPECT_NE(b.err.find("'2x' is not a boolean"), std::string::npos) << b.err;
+    EXPECT_EQ(entries(), inputs);
   }
 }
 

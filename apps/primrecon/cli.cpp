@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -47,7 +48,20 @@ class Binder final : public ParamVisitor {
   void field(std::string_view n, std::string& v, std::string_view h) override { add(n, v, h); }
   void field(std::string_view n, bool& v, std::string_view h) override {
     // Booleans take an explicit value so a default of true can be switched off: --flag=false.
-    auto* o = cmd_->add_option(flag_name(prefix_, n), v, std::string(h))->capture_default_str()->group(group_);
+    // CLI11 alone reads "2x" as true; only the words below are accepted.
+    static const CLI::Validator boolean(
+        [](std::string& s) -> std::string {
+          std::string l = s;
+          for (char& c : l) c = char(std::tolower(static_cast<unsigned char>(c)));
+          for (const char* w : {"true", "false", "1", "0", "yes", "no", "on", "off"})
+            if (l == w) return {};
+          return "'" + s + "' is not a boolean (use true/false, 1/0, yes/no or on/off)";
+        },
+        "");
+    auto* o = cmd_->add_option(flag_name(prefix_, n), v, std::string(h))
+                  ->check(boolean)
+                  ->capture_default_str()
+                  ->group(group_);
     out_.emplace_back(std::string(n), o);
   }
 
