@@ -102,6 +102,23 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
 
 namespace {
 
+// The vertices of the faces in `pairs`, fixed ones only when widening, and then their 1-ring too.
+std::vector<char> vertices_to_move(const TriangleMesh& mesh, const PointGraph& ring, const FacePairs& pairs,
+                                   const std::vector<char>& fixed, bool widen) {
+  std::vector<char> pick(mesh.vertices.size(), 0);
+  for (const auto& [a, b] : pairs)
+    for (int f : {a, b})
+      for (int v : mesh.faces[std::size_t(f)])
+        if (widen || fixed.empty() || !fixed[std::size_t(v)]) pick[std::size_t(v)] = 1;
+  if (widen) {
+    const std::vector<char> core = pick;
+    for (std::size_t v = 0; v < core.size(); ++v)
+      if (core[v])
+        for (int u : ring.neighbors(v)) pick[std::size_t(u)] = 1;
+  }
+  return pick;
+}
+
 // Rounds of Jacobi smoothing of the intersecting faces' vertices; keeps the best positions.
 void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const UntangleParams& params,
             const FacePairs& initial, const std::vector<char>& left_alone, UntangleResult& res) {
@@ -114,17 +131,7 @@ void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, co
   FacePairs pairs = initial;
   std::vector<char> face_moved(mesh.faces.size(), 0);
   for (int round = 0; round < params.max_rounds && !pairs.empty(); ++round) {
-    std::vector<char> pick(nv, 0);
-    for (const auto& [a, b] : pairs)
-      for (int f : {a, b})
-        for (int v : mesh.faces[std::size_t(f)])
-          if (widen || fixed.empty() || !fixed[std::size_t(v)]) pick[std::size_t(v)] = 1;
-    if (widen) {
-      const std::vector<char> core = pick;
-      for (std::size_t v = 0; v < nv; ++v)
-        if (core[v])
-          for (int u : ring.neighbors(v)) pick[std::size_t(u)] = 1;
-    }
+    const std::vector<char> pick = vertices_to_move(mesh, ring, pairs, fixed, widen);
     std::vector<Vec3> next = mesh.vertices;  // Jacobi: the result does not depend on the order
     for (std::size_t v = 0; v < nv; ++v) {
       if (!pick[v] || ring.neighbors(v).empty()) continue;
@@ -165,17 +172,7 @@ void snap(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, cons
   for (int round = 0; round < params.snap_rounds; ++round) {
     const FacePairs own = without(pairs, left_alone);
     if (own.empty()) break;
-    std::vector<char> pick(nv, 0);
-    for (const auto& [a, b] : own)
-      for (int f : {a, b})
-        for (int v : mesh.faces[std::size_t(f)])
-          if (widen || fixed.empty() || !fixed[std::size_t(v)]) pick[std::size_t(v)] = 1;
-    if (widen) {
-      const std::vector<char> core = pick;
-      for (std::size_t v = 0; v < nv; ++v)
-        if (core[v])
-          for (int u : ring.neighbors(v)) pick[std::size_t(u)] = 1;
-    }
+    const std::vector<char> pick = vertices_to_move(mesh, ring, own, fixed, widen);
     for (std::size_t v = 0; v < nv; ++v)
       if (pick[v]) mesh.vertices[v] = on_surface[v];
     for (std::size_t f = 0; f < mesh.faces.size(); ++f)

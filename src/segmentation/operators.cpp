@@ -318,19 +318,7 @@ bool merge_separated(const Problem& pb, Chromosome& ch) {
   bool any = false;
   for (int sweep = 0; sweep < 3; ++sweep) {
     const std::size_t K = ch.patches.size();
-    std::vector<std::vector<int>> adj(K);
-    for (std::size_t i = 0; i < pb.size(); ++i) {
-      const int a = ch.label[i];
-      if (a < 0) continue;
-      for (int j : pb.graph.neighbors(i)) {
-        const int b = ch.label[std::size_t(j)];
-        if (b >= 0 && b != a) adj[std::size_t(a)].push_back(b);
-      }
-    }
-    for (auto& v : adj) {
-      std::sort(v.begin(), v.end());
-      v.erase(std::unique(v.begin(), v.end()), v.end());
-    }
+    const std::vector<std::vector<int>> adj = patch_neighbours(pb, ch);
     // Candidates: two patches of one type that do not touch but share a neighbour patch, the
     // smaller first (the pieces of a band a larger face cut apart).
     std::vector<std::pair<int, int>> cand;
