@@ -8,6 +8,7 @@
 #include "segmentation/graph.hpp"
 #include "segmentation/segmentation.hpp"
 
+#include <functional>
 #include <algorithm>
 #include <limits>
 #include <vector>
@@ -132,6 +133,16 @@ bool bridged(const Problem& pb, const Chromosome& ch, int a, int c, const Prepar
 bool merge_rings(const Problem& pb, Chromosome& ch);
 // Per patch: the other patches it shares a graph edge with (sorted).
 std::vector<std::vector<int>> patch_neighbours(const Problem& pb, const Chromosome& ch);
+bool is_plane(const Chromosome& ch, int patch);
+// Pairs (a < c) of patches that do not touch but share a neighbour in `adj` (patch_neighbours),
+// kept by `keep`: the candidate pieces of one band a wider face cut apart.
+std::vector<std::pair<int, int>> separated_pairs(const std::vector<std::vector<int>>& adj,
+                                                 const std::function<bool(int, int)>& keep);
+// The screen of such a pair before any full fit: a quick fit on an even 100-point sample of the
+// union explains it (mean ρ ≤ T/2), is curved when `curved_only`, and bridges the gap (bridged()).
+bool one_band(const Problem& pb, const Chromosome& ch, int a, int c, bool curved_only);
+// Patch indices by decreasing size (ties by index).
+std::vector<int> largest_first(const Chromosome& ch);
 void dissolve_small(const Problem& pb, Chromosome& ch);
 // Chooses each patch's type again on its current members (fit_patch without a previous
 // primitive) and keeps the new primitive when it lowers the patch's Σρ: during the generations

@@ -3,6 +3,7 @@
 // locally on the graph and refits only the patches it touches.
 #include "segmentation/chromosome.hpp"
 
+#include <functional>
 #include <iterator>
 #include <map>
 
@@ -313,6 +314,52 @@ bool bridged(const Problem& pb, const Chromosome& ch, int a, int c, const Prepar
   return false;
 }
 
+bool is_plane(const Chromosome& ch, int k) {
+  return ch.patches[std::size_t(k)].prim.primitive().type == PrimitiveType::plane;
+}
+
+std::vector<std::pair<int, int>> separated_pairs(const std::vector<std::vector<int>>& adj,
+                                                 const std::function<bool(int, int)>& keep) {
+  std::vector<std::pair<int, int>> cand;
+  for (std::size_t b = 0; b < adj.size(); ++b)
+    for (std::size_t x = 0; x < adj[b].size(); ++x)
+      for (std::size_t y = x + 1; y < adj[b].size(); ++y) {
+        const int a = adj[b][x], c = adj[b][y];
+        if (!keep(a, c)) continue;
+        if (std::binary_search(adj[std::size_t(a)].begin(), adj[std::size_t(a)].end(), c)) continue;
+        cand.emplace_back(a, c);
+      }
+  std::sort(cand.begin(), cand.end());
+  cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+  return cand;
+}
+
+bool one_band(const Problem& pb, const Chromosome& ch, int a, int c, bool curved_only) {
+  // On an even sample of the union (most candidate pairs are not one surface), before any full
+  // robust fit.
+  const Patch& pa = ch.patches[std::size_t(a)];
+  const Patch& pc = ch.patches[std::size_t(c)];
+  std::vector<int> sample;
+  const std::size_t n = pa.members.size() + pc.members.size(), cap = 100;
+  for (std::size_t k = 0; k < std::min(cap, n); ++k) {
+    const std::size_t t = n <= cap ? k : std::size_t(double(k) * double(n) / double(cap));
+    sample.push_back(t < pa.members.size() ? pa.members[t] : pc.members[t - pa.members.size()]);
+  }
+  const Fit quick = fit_best(FitData{pb.points, pb.normals, &sample}, pb.fit);
+  if (!quick.valid || (curved_only && quick.primitive.type == PrimitiveType::plane)) return false;
+  const PreparedPrimitive pq(quick.primitive);
+  return cost_on(pb, sample, pq) <= 0.5 * pb.truncation * double(sample.size()) && bridged(pb, ch, a, c, pq);
+}
+
+std::vector<int> largest_first(const Chromosome& ch) {
+  std::vector<int> order(ch.patches.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = int(k);
+  std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
+    return ch.patches[std::size_t(x)].members.size() > ch.patches[std::size_t(y)].members.size();
+  });
+  return order;
+}
+
 bool merge_separated(const Problem& pb, Chromosome& ch) {
   const double T = pb.truncation;
   bool any = false;
@@ -321,21 +368,10 @@ bool merge_separated(const Problem& pb, Chromosome& ch) {
     const std::vector<std::vector<int>> adj = patch_neighbours(pb, ch);
     // Candidates: two patches of one type that do not touch but share a neighbour patch, the
     // smaller first (the pieces of a band a larger face cut apart).
-    std::vector<std::pair<int, int>> cand;
-    for (std::size_t b = 0; b < K; ++b)
-      for (std::size_t x = 0; x < adj[b].size(); ++x)
-        for (std::size_t y = x + 1; y < adj[b].size(); ++y) {
-          const int a = adj[b][x], c = adj[b][y];
-          // Curved pieces of a band may have been typed differently (a short piece of a cone is
-          // fitted as well by a sphere or a cylinder); a plane pairs only with a plane.
-          const bool plane_a = ch.patches[std::size_t(a)].prim.primitive().type == PrimitiveType::plane;
-          const bool plane_c = ch.patches[std::size_t(c)].prim.primitive().type == PrimitiveType::plane;
-          if (plane_a != plane_c) continue;
-          if (std::binary_search(adj[std::size_t(a)].begin(), adj[std::size_t(a)].end(), c)) continue;
-          cand.emplace_back(a, c);
-        }
-    std::sort(cand.begin(), cand.end());
-    cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+    // Curved pieces of a band may have been typed differently (a short piece of a cone is fitted
+    // as well by a sphere or a cylinder); a plane pairs only with a plane.
+    std::vector<std::pair<int, int>> cand =
+        separated_pairs(adj, [&](int a, int c) { return is_plane(ch, a) == is_plane(ch, c); });
     auto size_of = [&](const std::pair<int, int>& p) {
       return ch.patches[std::size_t(p.first)].members.size() + ch.patches[std::size_t(p.second)].members.size();
     };
@@ -346,18 +382,9 @@ bool merge_separated(const Problem& pb, Chromosome& ch) {
       if (touched[std::size_t(a)] || touched[std::size_t(c)]) continue;
       const Patch& pa = ch.patches[std::size_t(a)];
       const Patch& pc = ch.patches[std::size_t(c)];
+      if (!one_band(pb, ch, a, c, false)) continue;
       std::vector<int> uni = pa.members;
       uni.insert(uni.end(), pc.members.begin(), pc.members.end());
-      // Screen on an even sample of the union (most candidate pairs are not one surface): a quick
-      // fit that must explain the sample and bridge the gap, before the full robust fit.
-      std::vector<int> sample;
-      const std::size_t cap = 100;
-      for (std::size_t k = 0; k < std::min(cap, uni.size()); ++k)
-        sample.push_back(uni[uni.size() <= cap ? k : std::size_t(double(k) * double(uni.size()) / double(cap))]);
-      const Fit quick = fit_best(FitData{pb.points, pb.normals, &sample}, pb.fit);
-      if (!quick.valid) continue;
-      const PreparedPrimitive pq(quick.primitive);
-      if (cost_on(pb, sample, pq) > 0.5 * T * double(sample.size()) || !bridged(pb, ch, a, c, pq)) continue;
       const Fit f = fit_patch(pb, uni);
       if (!f.valid) continue;
       const PreparedPrimitive pu(f.primitive);
@@ -379,12 +406,7 @@ bool merge_separated(const Problem& pb, Chromosome& ch) {
 
 void merge_sweep(const Problem& pb, Chromosome& ch) {
   // Largest patches first: they have the most reliable primitives to absorb their neighbours into.
-  std::vector<int> order(ch.patches.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = int(k);
-  std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
-    return ch.patches[std::size_t(x)].members.size() > ch.patches[std::size_t(y)].members.size();
-  });
-  for (int k : order)
+  for (int k : largest_first(ch))
     for (int guard = 0; guard < 16 && merge_adjacent(pb, ch, k); ++guard) {
     }
   refresh(pb, ch);
@@ -395,19 +417,16 @@ bool merge_all_neighbours(const Problem& pb, Chromosome& ch) {
   for (int sweep = 0; sweep < 4; ++sweep) {
     bool merged = false;
     // Largest patches first, as merge_sweep; labels shift after a kept merge, so the order is
-    // rebuilt each time.
+    // rebuilt then.
+    std::vector<int> order = largest_first(ch);
     for (std::size_t r = 0; r < ch.patches.size();) {
-      std::vector<int> order(ch.patches.size());
-      for (std::size_t k = 0; k < order.size(); ++k) order[k] = int(k);
-      std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
-        return ch.patches[std::size_t(x)].members.size() > ch.patches[std::size_t(y)].members.size();
-      });
       Chromosome trial = ch;
       // merge_adjacent's estimate keeps the larger part's primitive for a small part; the refit
       // that follows may choose another type, so the energy after it decides.
       if (merge_adjacent(pb, trial, order[r], std::numeric_limits<std::size_t>::max())) refresh(pb, trial);
       if (trial.energy < ch.energy) {
         ch = std::move(trial);
+        order = largest_first(ch);
         merged = any = true;  // the patch at this rank may merge again
       } else {
         ++r;

@@ -48,41 +48,15 @@ bool merge_rings(const Problem& pb, Chromosome& ch) {
   const std::size_t K = ch.patches.size();
   if (K < 3) return false;
   const auto adj = patch_neighbours(pb, ch);
-  auto is_plane = [&](int k) { return ch.patches[std::size_t(k)].prim.primitive().type == PrimitiveType::plane; };
-  std::vector<std::pair<int, int>> cand;
-  for (std::size_t b = 0; b < K; ++b)
-    for (std::size_t x = 0; x < adj[b].size(); ++x)
-      for (std::size_t y = x + 1; y < adj[b].size(); ++y) {
-        const int a = adj[b][x], c = adj[b][y];
-        // A plane piece (a short piece of a wide cone is fitted as well by its tangent plane) joins
-        // when the union's quick fit below is curved; two planes never.
-        if (is_plane(a) && is_plane(c)) continue;
-        if (std::binary_search(adj[std::size_t(a)].begin(), adj[std::size_t(a)].end(), c)) continue;
-        cand.emplace_back(a, c);
-      }
-  std::sort(cand.begin(), cand.end());
-  cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+  // A plane piece (a short piece of a wide cone is fitted as well by its tangent plane) joins when
+  // the union's quick fit is curved; two planes never.
+  const std::vector<std::pair<int, int>> cand =
+      separated_pairs(adj, [&](int a, int c) { return !is_plane(ch, a) || !is_plane(ch, c); });
   std::vector<int> parent(K);
   std::iota(parent.begin(), parent.end(), 0);
-  std::vector<int> sample;
   for (const auto& [a, c] : cand) {
     if (find_root(parent, a) == find_root(parent, c)) continue;
-    const Patch& pa = ch.patches[std::size_t(a)];
-    const Patch& pc = ch.patches[std::size_t(c)];
-    // The same screen as merge_separated: a quick fit on an even sample of the union must explain
-    // it and bridge the gap.
-    sample.clear();
-    const std::size_t n = pa.members.size() + pc.members.size(), cap = 100;
-    for (std::size_t k = 0; k < std::min(cap, n); ++k) {
-      const std::size_t t = n <= cap ? k : std::size_t(double(k) * double(n) / double(cap));
-      sample.push_back(t < pa.members.size() ? pa.members[t] : pc.members[t - pa.members.size()]);
-    }
-    const Fit quick = fit_best(FitData{pb.points, pb.normals, &sample}, pb.fit);
-    if (!quick.valid || quick.primitive.type == PrimitiveType::plane) continue;
-    const PreparedPrimitive pq(quick.primitive);
-    double q = 0;
-    for (int i : sample) q += pb.rho(i, pq);
-    if (q > 0.5 * T * double(sample.size()) || !bridged(pb, ch, a, c, pq)) continue;
+    if (!one_band(pb, ch, a, c, true)) continue;  // merge_separated's screen, curved fits only
     parent[std::size_t(find_root(parent, c))] = find_root(parent, a);
   }
   std::vector<std::vector<int>> groups(K);
