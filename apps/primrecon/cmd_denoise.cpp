@@ -86,10 +86,7 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
   if (o.projection.max_rms_ratio > 0) {
     auto& flag = out.labels["is_feature"];
     flag.resize(out.size(), 0);
-    auto& type = out.labels["primitive_type"];
-    type.clear();
-    for (int v : out.labels.at("segment"))
-      type.push_back(v >= 0 && std::size_t(v) < s.primitives.size() ? int(s.primitives[std::size_t(v)].type) : -1);
+    out.labels["primitive_type"] = primitive_types(out.labels.at("segment"), s.primitives);
     const ProjectionCounts pc = project_onto_primitives(ctx, out, seg, patch_scale, f ? *f : FeatureResult{},
                                                         delta, o.projection, r.bias);
     ctx.info("projection: {} points onto their primitives ({} onto a neighbour's, {} onto a bias-corrected one), {} "

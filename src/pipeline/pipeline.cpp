@@ -214,10 +214,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   points.positions = den.points;
   points.normals = den.normals;
   for (const auto& [name, values] : augmented.labels) points.labels[name] = gather(values, den.index);
-  std::vector<int>& type = points.labels["primitive_type"];
-  type.clear();
-  for (int s : points.labels.at("segment"))
-    type.push_back(s >= 0 ? int(seg.primitives[std::size_t(s)].type) : -1);
+  points.labels["primitive_type"] = primitive_types(points.labels.at("segment"), seg.primitives);
   const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, robust_patch_scale(cloud.positions, seg),
                                                              feats, delta, params.projection, den.bias);
   out.times.t4 = seconds_since(t0);

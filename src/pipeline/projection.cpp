@@ -13,6 +13,13 @@
 
 namespace primrecon {
 
+std::vector<int> primitive_types(const std::vector<int>& segment, const std::vector<Primitive>& primitives) {
+  std::vector<int> type;
+  type.reserve(segment.size());
+  for (int s : segment) type.push_back(s >= 0 && std::size_t(s) < primitives.size() ? int(primitives[std::size_t(s)].type) : -1);
+  return type;
+}
+
 namespace {
 
 // Moves the points of well-fitted patches onto their primitive, with the primitive's normal

@@ -59,6 +59,10 @@ struct ProjectionCounts {
 // neighbouring face absorbed by the GA can triple a patch's RMS; the median ignores them.
 std::vector<double> robust_patch_scale(const std::vector<Vec3>& positions, const SegmentationResult& seg);
 
+// Per point, the type of its segment's primitive (-1 for a point in no segment or in a segment
+// without a primitive): the "primitive_type" label project_onto_primitives expects.
+std::vector<int> primitive_types(const std::vector<int>& segment, const std::vector<Primitive>& primitives);
+
 // `points` carries labels "segment", "primitive_type" and "is_feature" (updated in place);
 // `patch_scale` is one length per patch (robust_patch_scale); `features` are stage 3's feature
 // points (the same frame); `delta` the average spacing. `bias` (one length per point, may be empty)
