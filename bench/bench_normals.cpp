@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
         normals = std::move(r.normals);
         detail = " k " + std::to_string(r.diagnostics.k) + " (sheets " + std::to_string(r.diagnostics.noise_sheet_ratio).substr(0, 4) + ")" + ", pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
                  std::to_string(r.diagnostics.orient_seconds) + " s, relaxed " + std::to_string(r.diagnostics.relaxed) +
-                 ", wall " + std::to_string(r.diagnostics.wall_points) + ", wedge " + std::to_string(r.diagnostics.wedge_points) +
+                 ", wall " + std::to_string(r.diagnostics.wall_points) + ", sheet edges " + std::to_string(r.diagnostics.sheet_edges) + ", wedge " + std::to_string(r.diagnostics.wedge_points) +
                  "/" + std::to_string(r.diagnostics.wedge_blended);
       }
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -285,3 +285,23 @@ TEST(Normals, RejectsBadWedgeAndSheetParameters) {
   p.noise_sheets = 0.5;
   EXPECT_THROW(estimate_normals(ctx, pts, p), UsageError);
 }
+
+// A clean slab 1.4 spacings thick: the 12 nearest of a sheet point reach through the wall and the
+// traversal carries its sign across. Dropping the edges whose ends lie off each other's tangent
+// plane (sheet_elevation) leaves it the rims. Measured: 36 -> 23 wrong of 4000.
+TEST(Normals, SparseSlabKeepsItsSheetsApart) {
+  Context ctx;
+  const double t = 0.02;
+  const auto s = shapes::sample(shapes::box(Vec3(-0.5, -0.4, -t), Vec3(0.5, 0.4, t)), 4000, 0, 19);
+  NormalParams p;
+  p.sheet_elevation = 0;
+  const auto off = estimate_normals(ctx, s.points, p);
+  p.sheet_elevation = NormalParams{}.sheet_elevation;
+  const auto on = estimate_normals(ctx, s.points, p);
+  const double n = double(s.points.size());
+  const double wrong_off = (1 - correct_share(off.normals, s.normals)) * n;
+  const double wrong_on = (1 - correct_share(on.normals, s.normals)) * n;
+  EXPECT_EQ(off.diagnostics.sheet_edges, 0u);
+  EXPECT_GT(on.diagnostics.sheet_edges, 1000u);
+  EXPECT_LT(wrong_on, 0.8 * wrong_off) << wrong_off << " -> " << wrong_on;
+}

@@ -31,8 +31,8 @@ void run(NormalsOptions& o, const ParamGroup& group) {
   io::write_point_cloud(o.out, cloud, wo);
   const auto& d = r.diagnostics;
   ctx.info("{} points, {} orientation component(s), {} signed by the inside/outside grid, {} flipped, {} "
-           "low-confidence tree edges; PCA {:.3f} s, orientation {:.3f} s; wrote {}",
-           d.points, d.components, d.visibility_seeds, d.flipped, d.low_confidence, d.pca_seconds,
+           "low-confidence tree edges, {} edges across thin walls dropped; PCA {:.3f} s, orientation {:.3f} s; wrote {}",
+           d.points, d.components, d.visibility_seeds, d.flipped, d.low_confidence, d.sheet_edges, d.pca_seconds,
            d.orient_seconds, o.out);
 }
 

@@ -3,6 +3,7 @@
 
 #include "connectivity/noise_scale.hpp"
 #include "connectivity/normals_detail.hpp"
+#include "connectivity/sheet_edges.hpp"
 #include "connectivity/sign_rules.hpp"
 #include "connectivity/wedge.hpp"
 
@@ -62,6 +63,12 @@ void NormalParams::visit(ParamVisitor& v) {
           "seed the orientation with every point whose outward side an occupancy grid of the points tells "
           "(flood fill of the exterior; default true)");
   v.field("orient_k", orient_k, "neighbours per point in the orientation graph (default 12)");
+  v.field("sheet_elevation", sheet_elevation,
+          "drop orientation-graph edges across a thin wall: normal lines within 30 degrees and each end off the "
+          "other's tangent plane by at least this share of their distance (default 0.7; 0 = keep all)");
+  v.field("sheet_offset", sheet_offset,
+          "least offset of such an edge's ends from each other's tangent plane, in multiples of the noise level "
+          "(default 4)");
   v.field("consistency_passes", consistency_passes,
           "consistency passes after the orientation: a point flips when the sum of n_i.n_j over its PCA "
           "neighbourhood is negative (default 3; 0 = off)");
@@ -102,6 +109,10 @@ void check_params(const NormalParams& p) {
   if (p.max_k < 3) throw UsageError(fmt::format("normals: max_k must be at least 3 (got {})", p.max_k));
   if (p.radius < 0) throw UsageError(fmt::format("normals: radius must be >= 0 (got {})", p.radius));
   if (p.orient_k < 1) throw UsageError(fmt::format("normals: orient_k must be at least 1 (got {})", p.orient_k));
+  if (!(p.sheet_elevation >= 0 && p.sheet_elevation <= 1))
+    throw UsageError(fmt::format("normals: sheet_elevation must be in [0, 1] (got {})", p.sheet_elevation));
+  if (!(p.sheet_offset >= 0))
+    throw UsageError(fmt::format("normals: sheet_offset must be >= 0 (got {})", p.sheet_offset));
   if (!(p.slab_share >= 0 && p.slab_share <= 0.5))
     throw UsageError(fmt::format("normals: slab_share must be in [0, 0.5] (got {})", p.slab_share));
   if (p.thin_tolerance < 0)
@@ -461,34 +472,45 @@ void orient_impl(Context& ctx, const std::vector<Vec3>& points, std::vector<Vec3
   const Method method = params.orientation == "bfs" ? Method::bfs
                         : params.orientation == "hoppe" ? Method::hoppe
                                                         : Method::mst;
-  const Graph g = symmetric_knn_graph(ctx, points, params.orient_k, pca_table);
-  const auto comps = components(g);
-  diag.components = comps.size();
+  Graph g = symmetric_knn_graph(ctx, points, params.orient_k, pca_table);
   // The mirrored rule needs edge directions that noise does not dominate: use the centroids of
   // the graph neighbourhoods, whose offset across the surface is about sigma / sqrt(degree).
   std::vector<Vec3> centres(points.size());
-  parallel_for(ctx, points.size(), [&](std::size_t i) {
-    Vec3 c = points[i];
-    for (std::size_t a = g.start[i]; a < g.start[i + 1]; ++a) c += points[std::size_t(g.adj[a])];
-    centres[i] = c / double(g.degree(i) + 1);
-  });
-  // Noise level: median over the points of the rms offset of their neighbours from their
-  // tangent plane (flat regions dominate the median), scaled to the centroids' noise.
-  std::vector<double> offset(points.size());
-  parallel_for(ctx, points.size(), [&](std::size_t i) {
-    // Median, not mean: neighbours on another sheet (thin parts) must not count as noise.
-    thread_local std::vector<double> off;
-    off.clear();
-    for (std::size_t a = g.start[i]; a < g.start[i + 1]; ++a)
-      off.push_back(std::abs(normals[i].dot(points[std::size_t(g.adj[a])] - centres[i])));
-    if (off.empty()) return void(offset[i] = 0);
-    std::nth_element(off.begin(), off.begin() + long(off.size() / 2), off.end());
-    offset[i] = 1.4826 * off[off.size() / 2];  // median absolute offset -> standard deviation
-  });
-  std::nth_element(offset.begin(), offset.begin() + long(offset.size() / 2), offset.end());
-  const double mean_degree = double(g.adj.size()) / double(points.size());
-  const double noise = 3.0 * offset[offset.size() / 2] / std::sqrt(mean_degree + 1);
-  diag.noise = offset[offset.size() / 2];
+  double noise = 0;
+  auto measure = [&] {
+    parallel_for(ctx, points.size(), [&](std::size_t i) {
+      Vec3 c = points[i];
+      for (std::size_t a = g.start[i]; a < g.start[i + 1]; ++a) c += points[std::size_t(g.adj[a])];
+      centres[i] = c / double(g.degree(i) + 1);
+    });
+    // Noise level: median over the points of the rms offset of their neighbours from their
+    // tangent plane (flat regions dominate the median), scaled to the centroids' noise.
+    std::vector<double> offset(points.size());
+    parallel_for(ctx, points.size(), [&](std::size_t i) {
+      // Median, not mean: neighbours on another sheet (thin parts) must not count as noise.
+      thread_local std::vector<double> off;
+      off.clear();
+      for (std::size_t a = g.start[i]; a < g.start[i + 1]; ++a)
+        off.push_back(std::abs(normals[i].dot(points[std::size_t(g.adj[a])] - centres[i])));
+      if (off.empty()) return void(offset[i] = 0);
+      std::nth_element(off.begin(), off.begin() + long(off.size() / 2), off.end());
+      offset[i] = 1.4826 * off[off.size() / 2];  // median absolute offset -> standard deviation
+    });
+    std::nth_element(offset.begin(), offset.begin() + long(offset.size() / 2), offset.end());
+    const double mean_degree = double(g.adj.size()) / double(points.size());
+    noise = 3.0 * offset[offset.size() / 2] / std::sqrt(mean_degree + 1);
+    diag.noise = offset[offset.size() / 2];
+  };
+  measure();
+  diag.sheet_edges = 0;
+  if (params.sheet_elevation > 0) {
+    // Unchanged graph (and output) where no edge crosses a wall.
+    g = drop_cross_sheet_edges(ctx, points, normals, g, params.sheet_elevation, params.sheet_offset * diag.noise,
+                               &diag.sheet_edges);
+    if (diag.sheet_edges > 0) measure();
+  }
+  const auto comps = components(g);
+  diag.components = comps.size();
   std::vector<char> visited(points.size(), 0);
   ProgressScope progress(ctx, "normals: orientation", points.size());
   // Seeds: every point whose outward side the occupancy grid tells (it needs no sign), so that

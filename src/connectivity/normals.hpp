@@ -70,6 +70,15 @@ struct NormalParams {
   bool visibility = true;
   // Neighbours per point of the orientation graph (default 12; the graph is made symmetric).
   int orient_k = 12;
+  // Orientation-graph edges across a thin wall are dropped (sheet_elevation, unitless sine, default
+  // 0.7; 0 = keep every edge): where two points' normal lines agree within 30° and each lies off the
+  // other's tangent plane by at least sheet_elevation × their distance and sheet_offset × the noise
+  // level σ (unitless multiple, default 4), they sit on opposite sides of a wall. Clean pipe_tee at
+  // 5k points (wall 1.8δ): 1,889 → 81 wrong signs of 5,000; thin_plate at 10k 443 → 82; the 50k
+  // parts at 0 / 0.5 / 1% noise no worse in any cell. Where a wall's rims are too thin to carry the
+  // sign a whole sheet can still turn (a 2,000-point slab 1.7δ thick: 378 → 1,006; docs/method.md).
+  double sheet_elevation = 0.7;
+  double sheet_offset = 4.0;
   // Consistency passes after the traversal (default 3): every point re-decides its sign by the
   // sum of n_i·n_j over its whole PCA neighbourhood and flips when it is negative; stops early
   // when a pass flips nothing. 0 = off (the traversal's signs).
@@ -105,6 +114,7 @@ struct NormalsDiagnostics {
   std::size_t wedge_points = 0;   // points whose normal the acute-edge rule set (wedge_angle)
   std::size_t wedge_blended = 0;  // of those, points given the two faces' blend (wedge_hedge)
   std::size_t wall_points = 0;    // points whose neighbourhood along the normal holds two sheets (wall_reach)
+  std::size_t sheet_edges = 0;    // orientation-graph edges dropped as crossing a thin wall (sheet_elevation)
   double noise = 0;               // median rms offset of neighbours from the tangent plane, input units
   double pca_seconds = 0;
   double orient_seconds = 0;

@@ -146,6 +146,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"noise_to_reach", stage1.diagnostics.normals.noise_to_reach},
                            {"noise_sigma", stage1.diagnostics.normals.noise_sigma},
                            {"noise_sheet_ratio", stage1.diagnostics.normals.noise_sheet_ratio},
+                           {"normals_sheet_edges", stage1.diagnostics.normals.sheet_edges},
                            {"seconds_normals", stage1.diagnostics.seconds_normals},
                            {"seconds_poisson", stage1.diagnostics.seconds_poisson},
                            {"seconds_rvd", stage1.diagnostics.seconds_rvd}};
