@@ -78,6 +78,8 @@ int main(int argc, char** argv) {
   const double wedge_angle = argc > 15 ? std::atof(argv[15]) : NormalParams{}.wedge_angle;
   const double wedge_hedge = argc > 16 ? std::atof(argv[16]) : NormalParams{}.wedge_hedge;
   const double noise_sheets = argc > 17 ? std::atof(argv[17]) : NormalParams{}.noise_sheets;
+  const double edge_angle = argc > 18 ? std::atof(argv[18]) : NormalParams{}.edge_angle;
+  const double edge_hedge = argc > 19 ? std::atof(argv[19]) : NormalParams{}.edge_hedge;
   // Inputs read from each gt: folder (env BENCH_NORMALS_FILES, comma-separated; default the three
   // of the table; noisy_0.2.ply can be added).
   const auto noise_levels = std::getenv("BENCH_NORMALS_FILES") ? split(std::getenv("BENCH_NORMALS_FILES"))
@@ -131,13 +133,18 @@ int main(int argc, char** argv) {
         p.wedge_angle = wedge_angle;
         p.wedge_hedge = wedge_hedge;
         p.noise_sheets = noise_sheets;
+        p.edge_angle = edge_angle;
+        p.edge_hedge = edge_hedge;
         p.orientation = m;
         auto r = estimate_normals(ctx, s.points, p);
         normals = std::move(r.normals);
         detail = " k " + std::to_string(r.diagnostics.k) + " (sheets " + std::to_string(r.diagnostics.noise_sheet_ratio).substr(0, 4) + ")" + ", pca " + std::to_string(r.diagnostics.pca_seconds) + " s, orient " +
                  std::to_string(r.diagnostics.orient_seconds) + " s, relaxed " + std::to_string(r.diagnostics.relaxed) +
                  ", wall " + std::to_string(r.diagnostics.wall_points) + ", wedge " + std::to_string(r.diagnostics.wedge_points) +
-                 "/" + std::to_string(r.diagnostics.wedge_blended);
+                 "/" + std::to_string(r.diagnostics.wedge_blended) +
+                 ", edge " + std::to_string(r.diagnostics.edge_points) + "/" + std::to_string(r.diagnostics.edge_blended) + "/" + std::to_string(r.diagnostics.edge_refit) + "/" +
+                 std::to_string(r.diagnostics.edge_flagged) + " ball " + std::to_string(int(r.diagnostics.edge_ball)) +
+                 " sigma " + std::to_string(r.diagnostics.noise_sigma);
       }
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (const char* dump = std::getenv("BENCH_NORMALS_DUMP"); dump && *dump) {

@@ -272,6 +272,64 @@ TEST(Normals, PointsNearAnAcuteEdgeGetTheirOwnFacesLine) {
   EXPECT_GT(b_hedged, b_own + near / 10) << msg;
 }
 
+// A closed bicone whose rim is a 62° wedge (outward normals 118° apart; the screw head's rim is
+// 117°), noise σ = one spacing as at 0.5% on 50k parts. A PCA ball at the rim holds both cones and
+// its line is roughly one cone's: the other cone's points near the rim carry a line 30–60° off.
+// The acute-edge planes (edge_angle) give them their own cone's line (fewer lines > 25° off), and
+// with edge_hedge the points of uncertain face the blend, which is within 90° of both outward
+// normals (fewer sign errors). On a box, whose edges are right angles, the rule must stay out.
+// Measured: lines > 25° off 1,241 plain / 772 own face / 1,518 hedged; wrong signs 282 / 384 / 127
+// (the own face's line is a sign error wherever the face is misjudged: 118° apart); box: 5 of
+// 15,000 points changed, 0 wrong signs either way.
+TEST(Normals, AcuteEdgePlanesGiveRimPointsTheirOwnFacesLine) {
+  Context ctx;
+  const auto s = shapes::sample(shapes::bicone(0.5, 0.3), 15000, 0.0075 * std::sqrt(2.0 + 0.36), 15);
+  auto off_line = [&](const std::vector<Vec3>& n) {
+    std::size_t c = 0;
+    for (std::size_t i = 0; i < n.size(); ++i) c += std::abs(n[i].dot(s.normals[i])) < std::cos(25 * M_PI / 180);
+    return c;
+  };
+  auto wrong = [](const std::vector<Vec3>& n, const std::vector<Vec3>& truth) {
+    std::size_t c = 0;
+    for (std::size_t i = 0; i < n.size(); ++i) c += n[i].dot(truth[i]) < 0;
+    return c;
+  };
+  NormalParams p;
+  const auto plain = estimate_normals(ctx, s.points, p);
+  p.edge_angle = 100;
+  const auto own = estimate_normals(ctx, s.points, p);
+  p.edge_hedge = 0.1;
+  const auto hedged = estimate_normals(ctx, s.points, p);
+  const std::string msg = "off-line plain / own / hedged " + std::to_string(off_line(plain.normals)) + " / " +
+                          std::to_string(off_line(own.normals)) + " / " + std::to_string(off_line(hedged.normals)) +
+                          ", wrong " + std::to_string(wrong(plain.normals, s.normals)) + " / " +
+                          std::to_string(wrong(own.normals, s.normals)) + " / " +
+                          std::to_string(wrong(hedged.normals, s.normals)) + ", edge points " +
+                          std::to_string(own.diagnostics.edge_points) + " of " +
+                          std::to_string(own.diagnostics.edge_flagged) + ", blended " +
+                          std::to_string(hedged.diagnostics.edge_blended);
+  EXPECT_EQ(plain.diagnostics.edge_points, 0u) << msg;
+  EXPECT_GT(own.diagnostics.edge_points, 200u) << msg;
+  EXPECT_EQ(own.diagnostics.edge_blended, 0u) << msg;
+  EXPECT_GT(hedged.diagnostics.edge_blended, 50u) << msg;
+  EXPECT_LT(double(off_line(own.normals)), 0.8 * double(off_line(plain.normals))) << msg;
+  EXPECT_LT(double(wrong(hedged.normals, s.normals)), 0.7 * double(wrong(plain.normals, s.normals))) << msg;
+
+  const auto box = shapes::sample(shapes::box(Vec3(-0.5, -0.4, -0.3), Vec3(0.5, 0.4, 0.3)), 15000, 0.005 * 1.414, 16);
+  p = {};
+  const auto box_plain = estimate_normals(ctx, box.points, p);
+  p.edge_angle = 100;
+  p.edge_hedge = 0.1;
+  const auto box_edge = estimate_normals(ctx, box.points, p);
+  const std::string bmsg = "box: wrong " + std::to_string(wrong(box_plain.normals, box.normals)) + " / " +
+                           std::to_string(wrong(box_edge.normals, box.normals)) + ", edge points " +
+                           std::to_string(box_edge.diagnostics.edge_points) + " of " +
+                           std::to_string(box_edge.diagnostics.edge_flagged);
+  EXPECT_GT(box_edge.diagnostics.edge_flagged, 100u) << bmsg;
+  EXPECT_LT(box_edge.diagnostics.edge_points, box.points.size() / 500) << bmsg;
+  EXPECT_LE(wrong(box_edge.normals, box.normals), wrong(box_plain.normals, box.normals) + 2) << bmsg;
+}
+
 TEST(Normals, RejectsBadWedgeAndSheetParameters) {
   Context ctx;
   const std::vector<Vec3> pts{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
@@ -283,5 +341,11 @@ TEST(Normals, RejectsBadWedgeAndSheetParameters) {
   EXPECT_THROW(estimate_normals(ctx, pts, p), UsageError);
   p = {};
   p.noise_sheets = 0.5;
+  EXPECT_THROW(estimate_normals(ctx, pts, p), UsageError);
+  p = {};
+  p.edge_angle = 60;  // not an acute edge: right-angled ones would go through the rule
+  EXPECT_THROW(estimate_normals(ctx, pts, p), UsageError);
+  p = {};
+  p.edge_hedge = 0.6;
   EXPECT_THROW(estimate_normals(ctx, pts, p), UsageError);
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "connectivity/normals.hpp"
 
+#include "connectivity/edge_planes.hpp"
 #include "connectivity/noise_scale.hpp"
 #include "connectivity/normals_detail.hpp"
 #include "connectivity/sign_rules.hpp"
@@ -54,6 +55,13 @@ void NormalParams::visit(ParamVisitor& v) {
   v.field("wedge_hedge", wedge_hedge,
           "acute-edge rule: where the less likely face's posterior exceeds this, the point takes the blend of "
           "both faces' normals (default 0 = never; at most 0.5)");
+  v.field("edge_angle", edge_angle,
+          "own-face planes at acute edges: where the two best supported planes of a point's wider neighbourhood "
+          "form an edge whose normals are more than this many degrees apart, the point takes the line of its "
+          "likelier face (default 0 = off)");
+  v.field("edge_hedge", edge_hedge,
+          "own-face planes at acute edges: where the less likely face's posterior exceeds this, the point takes "
+          "the blend of both faces' normals (default 0 = never; at most 0.5)");
   v.field("radius", radius, "PCA neighbourhood radius in multiples of the average spacing δ; 0 = use k (default 0)");
   v.field("orientation", orientation,
           "orientation method: mst (spanning tree over mirrored-normal confidence, default), bfs (paper), "
@@ -110,6 +118,10 @@ void check_params(const NormalParams& p) {
     throw UsageError(fmt::format("normals: thin_gain must be >= 1 (got {})", p.thin_gain));
   if (!(p.wedge_angle >= 0 && p.wedge_angle < 180))
     throw UsageError(fmt::format("normals: wedge_angle must be in [0, 180) degrees (got {})", p.wedge_angle));
+  if (!(p.edge_hedge >= 0 && p.edge_hedge <= 0.5))
+    throw UsageError(fmt::format("normals: edge_hedge must be in [0, 0.5] (got {})", p.edge_hedge));
+  if (!(p.edge_angle == 0 || (p.edge_angle >= 90 && p.edge_angle < 180)))
+    throw UsageError(fmt::format("normals: edge_angle must be 0 (off) or in [90, 180) degrees (got {})", p.edge_angle));
   if (!(p.wedge_hedge >= 0 && p.wedge_hedge <= 0.5))
     throw UsageError(fmt::format("normals: wedge_hedge must be in [0, 0.5] (got {})", p.wedge_hedge));
   if (p.wall_reach < 0) throw UsageError(fmt::format("normals: wall_reach must be >= 0 (got {})", p.wall_reach));
@@ -316,7 +328,8 @@ void propagate(const std::vector<Vec3>& points, std::vector<Vec3>& normals, cons
 // `wedge_sigma`: the noise σ for the acute-edge rule (0 = measure it here when the rule is on).
 std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points, const KdTree& tree,
                                    const NormalParams& params, double spacing, std::vector<double>* planarity,
-                                   KnnTable* table_out, double wedge_sigma = 0, NormalsDiagnostics* diag = nullptr) {
+                                   KnnTable* table_out, double wedge_sigma = 0, NormalsDiagnostics* diag = nullptr,
+                                   double noise_sigma = 0) {
   check_params(params);
   check_points(points);
   const std::size_t n = points.size();
@@ -365,6 +378,8 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
     wedge.hedge = params.wedge_hedge;
   }
   std::vector<std::int8_t> wedge_state(params.wedge_angle > 0 ? n : 0, 0);
+  const bool edges = params.edge_angle > 0;
+  std::vector<Vec3> centres(edges ? n : 0);
   parallel_for(ctx, n, [&](std::size_t i) {
     const int* row = t.row(i);
     const double reach = std::sqrt(t.row_sq_distance(i)[k - 1]);
@@ -426,6 +441,7 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
       }
     }
     normals[i] = best.normal;
+    if (edges) centres[i] = best.centre;
     if (wedge.sigma > 0) {
       // A ball three times the PCA's: at 0.5% noise the PCA's 48 nearest reach about 3σ, too little
       // to see two faces apart (with them the rule fired on 1,802 freeform points and fixed none).
@@ -439,6 +455,15 @@ std::vector<Vec3> pca_normals_impl(Context& ctx, const std::vector<Vec3>& points
     progress.advance();
   });
   progress.done();
+  if (edges) {
+    EdgePlaneParams ep;
+    ep.min_angle = params.edge_angle;
+    ep.sigma = noise_sigma > 0 ? noise_sigma : sigma;
+    ep.hedge = params.edge_hedge;
+    const EdgePlaneResult er = acute_edge_planes(ctx, points, tree, normals, centres, t, ep);
+    if (diag) diag->edge_flagged = er.flagged, diag->edge_points = er.changed, diag->edge_blended = er.blended,
+      diag->edge_refit = er.refit, diag->edge_ball = er.mean_ball;
+  }
   if (diag)
     for (const std::int8_t w : wedge_state) diag->wedge_points += w > 0, diag->wedge_blended += w == 2;
   if (table_out) *table_out = std::move(table);
@@ -566,7 +591,7 @@ NormalsResult estimate_normals(Context& ctx, const std::vector<Vec3>& points, co
   KnnTable table;  // reused by the orientation graph (empty with radius neighbourhoods)
   const double wedge_sigma = params.noise_clipped ? r.diagnostics.noise_sigma : 0.0;
   r.normals = pca_normals_impl(ctx, points, tree, used, r.diagnostics.spacing, &r.planarity, &table, wedge_sigma,
-                               &r.diagnostics);
+                               &r.diagnostics, r.diagnostics.noise_sigma);
   r.diagnostics.pca_seconds = seconds_since(t0);
   orient_impl(ctx, points, r.normals, used, &r.diagnostics, &table, &tree);
   return r;

@@ -56,6 +56,17 @@ struct NormalParams {
   // within 90° of the outward normal of either face.
   double wedge_angle = 0.0;
   double wedge_hedge = 0.0;
+  // Own-face planes at acute edges (edge_angle, degrees, default 0 = off; else in [90, 180)): where
+  // the two best supported of the first-pass PCA planes in a ball around the point (radius max(1.5 ×
+  // the k-th neighbour's distance, 8σ)) form an
+  // edge whose normals (each turned away from the other face's points) are more than edge_angle
+  // apart, the point takes the line of the face it most likely lies on (connectivity/edge_planes.hpp).
+  // There a PCA ball over both faces gives roughly one face's line, a coin toss for the other
+  // face's points; right-angled edges stay out of the rule.
+  double edge_angle = 0.0;
+  // Where the less likely face's posterior exceeds edge_hedge (unitless, default 0 = never, at most
+  // 0.5), the point takes the two faces' blend, which lies within 90° of both outward normals.
+  double edge_hedge = 0.0;
   // PCA neighbourhood by radius instead, in multiples of the average spacing δ (default 0 = use k).
   double radius = 0.0;
   // Orientation method (default "mst"): "mst" = minimum spanning tree over the kNN graph with the
@@ -104,6 +115,11 @@ struct NormalsDiagnostics {
   std::size_t relaxed = 0;        // sign flips made by the consistency passes (`flipped` counts the traversal's)
   std::size_t wedge_points = 0;   // points whose normal the acute-edge rule set (wedge_angle)
   std::size_t wedge_blended = 0;  // of those, points given the two faces' blend (wedge_hedge)
+  std::size_t edge_flagged = 0;   // points whose wider ball the acute-edge planes examined (edge_angle)
+  std::size_t edge_points = 0;    // of those, points given their own face's line (or the blend)
+  std::size_t edge_refit = 0;     // of the examined points, those whose two candidate planes were refit
+  double edge_ball = 0;           // mean points per examined ball
+  std::size_t edge_blended = 0;   // of those, points given the blend (edge_hedge)
   std::size_t wall_points = 0;    // points whose neighbourhood along the normal holds two sheets (wall_reach)
   double noise = 0;               // median rms offset of neighbours from the tangent plane, input units
   double pca_seconds = 0;
