@@ -401,6 +401,82 @@ TEST(Segmentation, RetypeGivesAWronglyTypedPatchTheTypeOfItsCore) {
   EXPECT_FALSE(seg::retype(pb, ch)) << "a second pass has nothing to change";
 }
 
+// flange's hub at --seed 2: a short cylinder (height half its radius) that the GA typed sphere.
+// retype_spheres gives it the cylinder, whose Σρ is lower; a true sphere cap keeps its type.
+TEST(Segmentation, ASphereOnAShortCylinderBecomesTheCylinderAndACapStaysASphere) {
+  Context ctx;
+  LabeledCloud part =
+      sample("hub", {cylinder_z(0.3, 0.0, 0.15), sphere_cap(Vec3(0, 0, 1.0), 0.3, 1.1)}, 6000, 21);
+  add_noise(part, 0.002, 22);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  const seg::Problem pb = noisy_problem(part, graph, 0.002 * bounding_box(part.points).diagonal());
+  seg::Chromosome ch;
+  ch.label = part.patch;  // 0 cylinder, 1 cap
+  ch.patches.resize(2);
+  seg::refresh(pb, ch);
+  ASSERT_EQ(ch.patches.size(), 2u);
+  ASSERT_EQ(ch.patches[1].prim.primitive().type, PrimitiveType::sphere);
+  seg::Patch& p = ch.patches[0];
+  const Fit sphere = fit_sphere(FitData{pb.points, pb.normals, &p.members}, pb.fit);
+  ASSERT_TRUE(sphere.valid);
+  p.prim = PreparedPrimitive(sphere.primitive);
+  p.cost = 0;
+  for (int i : p.members) p.cost += pb.rho(i, p.prim);
+  ch.energy = seg::energy(pb, ch);
+  const double before = ch.energy;
+  ASSERT_TRUE(seg::retype_spheres(pb, ch));
+  const Primitive& got = ch.patches[0].prim.primitive();
+  EXPECT_EQ(got.type, PrimitiveType::cylinder);
+  EXPECT_NEAR(got.radius, 0.3, 0.003);
+  EXPECT_GT(std::abs(got.axis.z()), std::cos(kPi / 180));
+  const Primitive& cap = ch.patches[1].prim.primitive();
+  EXPECT_EQ(cap.type, PrimitiveType::sphere);
+  EXPECT_NEAR(cap.radius, 0.3, 0.006);
+  EXPECT_LT(ch.energy, before);
+  EXPECT_FALSE(seg::retype_spheres(pb, ch)) << "a second pass has nothing to change";
+}
+
+// The GA fits a patch on an even sample of 400 members, so its primitive jumps when a few members
+// change (the stride hits other points: screw's shaft at 1 %). The final refit uses all members:
+// the radius is the least-squares one, and four members fewer hardly move it.
+TEST(Segmentation, BigPatchesAreRefittedOnAllTheirMembers) {
+  Context ctx;
+  LabeledCloud part = sample("tube", {cylinder_z(0.3, 0.0, 1.0)}, 8000, 31);
+  add_noise(part, 0.005, 32);
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  const double sigma = 0.005 * bounding_box(part.points).diagonal();
+  seg::Problem pb = noisy_problem(part, graph, sigma);
+  pb.fit.max_points = 400;  // as detect_primitives sets it
+  pb.fit.max_iterations = 15;
+  auto fitted = [&](int drop_every) {
+    seg::Chromosome ch;
+    ch.label.assign(part.points.size(), 0);
+    if (drop_every > 0)
+      for (std::size_t i = 1; i < part.points.size(); i += std::size_t(drop_every)) ch.label[i] = -1;
+    ch.patches.resize(1);
+    seg::refresh(pb, ch);
+    return ch;
+  };
+  seg::Chromosome a = fitted(0), b = fitted(2000);
+  ASSERT_EQ(a.patches.size(), 1u);
+  ASSERT_EQ(b.patches[0].members.size() + 4, a.patches[0].members.size());
+  const double ra = a.patches[0].prim.primitive().radius, rb = b.patches[0].prim.primitive().radius;
+  const double ea = a.energy;
+  const std::vector<int> labels = a.label;
+  ASSERT_TRUE(seg::refit_on_all_points(pb, a, 0));
+  seg::refit_on_all_points(pb, b, 0);
+  const double Ra = a.patches[0].prim.primitive().radius, Rb = b.patches[0].prim.primitive().radius;
+  EXPECT_EQ(a.patches[0].prim.primitive().type, PrimitiveType::cylinder);
+  EXPECT_NEAR(Ra, 0.3, 0.05 * sigma);
+  EXPECT_LT(std::abs(Ra - Rb), 0.01 * sigma);
+  EXPECT_GT(std::abs(ra - rb), 5 * std::abs(Ra - Rb)) << "the sampled fits jump: " << ra << " " << rb;
+  EXPECT_LT(a.energy, ea);
+  EXPECT_EQ(a.label, labels);
+  seg::Chromosome small = a;
+  pb.fit.max_points = 10000;
+  EXPECT_FALSE(seg::refit_on_all_points(pb, small, 0)) << "patches within the sample size are left alone";
+}
+
 // A narrow chamfer cone between a cylinder and its end disk, shared between the two faces (each
 // took the half nearer to it, within the truncation), as the GA leaves stepped_shaft's and
 // pipe_tee's narrow bands: insert_bands gives the band its own patch and leaves the faces alone.

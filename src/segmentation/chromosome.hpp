@@ -148,6 +148,12 @@ void dissolve_small(const Problem& pb, Chromosome& ch);
 // primitive) and keeps the new primitive when it lowers the patch's Σρ: during the generations
 // small changes only refine the type chosen when the patch was smaller.
 bool retype(const Problem& pb, Chromosome& ch);
+// Refits every patch larger than pb.fit.max_points on up to `max_points` of its members (0 = all),
+// same type, warm-started; keeps the refit when Σρ over the members drops. Labels do not change.
+bool refit_on_all_points(const Problem& pb, Chromosome& ch, int max_points);
+// Each sphere patch is refitted as a cylinder and as a cone (the simpler first); the lowest Σρ
+// over its members wins, whatever fit_best's complexity margin says.
+bool retype_spheres(const Problem& pb, Chromosome& ch);
 // For each pair of adjacent patches, the points within `rings` graph rings of their boundary that
 // lie off their own primitive (neighbourhood-mean signed distance beyond pb.split_offset σ),
 // connected across the boundary, become a patch of their own when E_fit drops after the

@@ -46,6 +46,10 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("merge_all_neighbours", merge_all_neighbours,
           "after the generations: a merge sweep trying every adjacent patch, kept where E_fit drops");
   v.field("retype", retype, "after the generations: choose each patch's type again when its residual drops");
+  v.field("retype_spheres", retype_spheres,
+          "after the generations: sphere patches take the cylinder or cone fit when its residual sum is lower");
+  v.field("refit_all_points", refit_all_points,
+          "output: patches larger than the GA's 400-point fit sample are refitted on all their points");
   v.field("band_rings", band_rings,
           "after the generations: rings each side of a patch boundary searched for a shared band (0 = off)");
   v.field("assign_leftovers", assign_leftovers,
@@ -282,7 +286,10 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   if (params.merge_rings && seg::merge_rings(pb, best)) seg::fine_tune_boundaries(pb, best, 2);
   if (params.merge_all_neighbours) seg::merge_all_neighbours(pb, best);
   if (params.merge_equivalent) seg::merge_equivalent(pb, best);
+  if (params.retype_spheres) seg::retype_spheres(pb, best);
   seg::fine_tune_boundaries(pb, best, 2);
+  // After the last refresh: the boundary sweeps refit on the GA's sample again.
+  if (params.refit_all_points) seg::refit_on_all_points(pb, best, 0);
   diag.final_energy = best.energy;
   if (params.assign_leftovers) seg::assign_leftovers(pb, best);
 

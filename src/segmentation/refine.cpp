@@ -54,6 +54,66 @@ bool retype(const Problem& pb, Chromosome& ch) {
   return any;
 }
 
+bool refit_on_all_points(const Problem& pb, Chromosome& ch, int max_points) {
+  // The GA fits patches on an even sample of pb.fit.max_points members, so the output primitive of
+  // a big patch depends on which members the stride hits: on screw at 1 % a 4-point change of the
+  // 22,500-point shaft moved its cylinder's radius by 0.24 σ (docs/method.md, "Final refit").
+  std::size_t largest = 0;
+  for (const Patch& p : ch.patches) largest = std::max(largest, p.members.size());
+  if (largest <= std::size_t(pb.fit.max_points)) return false;
+  Problem all = pb;
+  all.fit.max_points = max_points > 0 ? max_points : int(largest);
+  all.fit.max_iterations = std::max(pb.fit.max_iterations, 40);
+  bool any = false;
+  for (Patch& p : ch.patches) {
+    if (p.members.size() <= std::size_t(pb.fit.max_points)) continue;
+    const Primitive own = p.prim.primitive();
+    const Fit f = fit_patch(all, p.members, &own);
+    if (!f.valid || f.primitive.type != own.type) continue;
+    const PreparedPrimitive prim(f.primitive);
+    double cost = 0;
+    for (int i : p.members) cost += pb.rho(i, prim);
+    if (!(cost < p.cost)) continue;
+    p.prim = prim;
+    p.cost = cost;
+    p.cost_valid = true;
+    p.dirty = false;
+    any = true;
+  }
+  if (any) ch.energy = energy(pb, ch);
+  return any;
+}
+
+bool retype_spheres(const Problem& pb, Chromosome& ch) {
+  // fit_best needs a cylinder or cone to beat a sphere by its complexity margin, but E_fit charges
+  // no type: where the cylinder fitted to the same members explains them with a lower Σρ (positions
+  // and normals), the sphere is the wrong type (flange's hub at --seed 2, docs/method.md).
+  bool any = false;
+  for (Patch& p : ch.patches) {
+    if (p.members.size() < std::size_t(4 * std::max(pb.min_size, 6))) continue;
+    if (p.prim.primitive().type != PrimitiveType::sphere) continue;
+    const FitData data{pb.points, pb.normals, &p.members};
+    for (PrimitiveType t : {PrimitiveType::cylinder, PrimitiveType::cone}) {
+      const Fit start = fit_type(t, data, pb.fit);
+      if (!start.valid) continue;
+      const Fit f = fit_patch(pb, p.members, &start.primitive);
+      if (!f.valid || f.primitive.type != t) continue;
+      const PreparedPrimitive prim(f.primitive);
+      double cost = 0;
+      for (int i : p.members) cost += pb.rho(i, prim);
+      if (!(cost < p.cost)) continue;
+      p.prim = prim;
+      p.cost = cost;
+      p.cost_valid = true;
+      p.dirty = false;
+      p.fitted_size = p.members.size();
+      any = true;
+    }
+  }
+  if (any) ch.energy = energy(pb, ch);
+  return any;
+}
+
 namespace {
 
 // Signed distance to the own primitive in σ units, averaged over the point and its graph

@@ -76,6 +76,14 @@ struct DetectionParams {
   // After the generations (departure, docs/method.md): each patch's type chosen again on its final
   // points, kept when its Σρ drops (default true).
   bool retype = true;
+  // After the generations (departure, docs/method.md): each sphere patch is refitted as a cylinder
+  // and as a cone and takes the type of lowest Σρ over its members (positions and normals), whatever
+  // fit_best's complexity margin says: flange's hub cylinder typed sphere at --seed 2 (default false).
+  bool retype_spheres = false;
+  // Output (departure, docs/method.md): the GA fits patches on an even sample of 400 members; at
+  // the end every larger patch is refitted (same type) on all its members, kept when Σρ drops, so
+  // that the output primitive does not depend on which members the sample stride hit (default false).
+  bool refit_all_points = false;
   // After the generations (departure, docs/method.md): graph rings on each side of the boundary
   // of two adjacent patches searched for a band off both primitives (a chamfer the two faces
   // shared), which becomes a patch when E_fit drops (default 0 = off: on screw, a part the
