@@ -36,6 +36,7 @@ primrecon_test(test_eval_cli SOURCES test_eval_cli.cpp LIBS primrecon::eval prim
 primrecon_test(test_pipeline SOURCES test_pipeline.cpp LIBS primrecon::pipeline)
 primrecon_test(test_untangle SOURCES test_untangle.cpp LIBS primrecon::pipeline)
 primrecon_test(test_projection SOURCES test_projection.cpp LIBS primrecon::pipeline)
+primrecon_test(test_base_check SOURCES test_base_check.cpp LIBS primrecon::pipeline)
 add_dependencies(test_eval_cli primrecon)
 primrecon_test(test_connectivity SOURCES test_connectivity.cpp LIBS primrecon::connectivity)
 primrecon_test(test_reconstruction SOURCES test_reconstruction.cpp LIBS primrecon::reconstruction)

@@ -5,9 +5,11 @@
 #include "core/memory.hpp"
 #include "core/normalize.hpp"
 #include "eval/mesh_validity.hpp"
+#include "pipeline/base_check.hpp"
 #include "pipeline/retriangulate.hpp"
 #include "spatial/kdtree.hpp"
 #include "spatial/spatial_order.hpp"
+#include "core/statistics.hpp"
 
 #include <chrono>
 #include <ctime>
@@ -178,6 +180,12 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   FeatureParams fparams = params.features;
   if (fparams.delta <= 0) fparams.delta = delta;
   FeatureResult feats = detect_features(ctx, fin, fparams);
+  // The noise scale the checks against stage 1's base surface use: the median robust patch scale.
+  const std::vector<double> patch_scale = robust_patch_scale(cloud.positions, seg);
+  const double noise_scale = patch_scale.empty() ? 0.0 : median(patch_scale);
+  const std::size_t features_off_base =
+      drop_features_off_base_surface(ctx, feats, stage1.base_surface, params.projection.base_feature_max_offset * noise_scale,
+                                     params.projection.base_feature_radius * delta);
   PointCloud segmented;
   segmented.positions = cloud.positions;
   segmented.normals = seg.normals;
@@ -199,7 +207,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"candidate_edges", feats.diagnostics.candidate_edges},
                            {"patch_pairs", feats.diagnostics.pairs},
                            {"pairs_rejected", feats.diagnostics.pairs_rejected},
-                           {"unsupported_samples", feats.diagnostics.unsupported_samples}};
+                           {"unsupported_samples", feats.diagnostics.unsupported_samples},
+                           {"dropped_off_base_surface", features_off_base}};
 
   // T4: denoising and normal optimisation (feature points stay on their curves).
   t0 = Clock::now();
@@ -215,8 +224,13 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   points.normals = den.normals;
   for (const auto& [name, values] : augmented.labels) points.labels[name] = gather(values, den.index);
   points.labels["primitive_type"] = primitive_types(points.labels.at("segment"), seg.primitives);
-  const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, robust_patch_scale(cloud.positions, seg),
-                                                             feats, delta, params.projection, den.bias);
+  const ProjectionCounts projected =
+      project_onto_primitives(ctx, points, seg, patch_scale, feats, delta, params.projection, den.bias);
+  BaseSurfaceCheckCounts on_base;
+  if (params.projection.base_max_offset > 0 && params.projection.max_rms_ratio > 0)
+    on_base = move_onto_base_surface(ctx, points, stage1.base_surface, feats.positions,
+                                     params.projection.base_max_offset * noise_scale,
+                                     params.projection.base_feature_margin * delta);
   out.times.t4 = seconds_since(t0);
   out.cpu_times.t4 = cpu_seconds_since(c0);
   out.peak_memory_mb.t4 = peak_resident_memory_mb();
@@ -225,6 +239,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"relabelled_onto_neighbour_primitive", projected.relabelled},
                            {"clipped_onto_sharp_edges", projected.clipped},
                            {"projected_onto_bias_corrected_primitive", projected.shifted},
+                           {"base_surface_checked", on_base.checked},
+                           {"moved_onto_base_surface", on_base.moved},
                            {"iterations", den.diagnostics.iterations},
                            {"objective_before", den.diagnostics.objective_before},
                            {"objective_after", den.diagnostics.objective_after},

@@ -34,6 +34,21 @@ struct ProjectionParams {
   // fin over the edge.
   double clip_tolerance = 0.05;
 
+  // After the projection (run_pipeline only: it needs stage 1's Poisson base surface), a point
+  // farther from that surface than this × the noise scale (the median robust patch scale,
+  // ≈ σ) moves onto it, unless it lies within `base_feature_margin` × δ of a feature point
+  // (default 0 = off). The primitive then does not explain the point where the smooth surface
+  // does: thin_plate's rims, which no patch covers, and points carried past an unfound edge.
+  double base_max_offset = 0.0;
+  // Points this close to a feature point (× δ) keep their primitive: the smooth base surface
+  // rounds the crease there (default 3).
+  double base_feature_margin = 3.0;
+  // Before stage 4 (run_pipeline only), stage 3's feature points whose mean distance to the base
+  // surface over the feature points within `base_feature_radius` × δ exceeds this × the noise
+  // scale are dropped (default 0 = off): curves where two primitives meet off the part.
+  double base_feature_max_offset = 0.0;
+  double base_feature_radius = 2.0;  // × δ, default 2
+
   void visit(ParamVisitor& v) {
     v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
                                             "patch RMS onto their primitive (0 = never)");
@@ -44,6 +59,14 @@ struct ProjectionParams {
                                             "primitives within this x delta (0 = never)");
     v.field("clip_tolerance", clip_tolerance, "points beyond a sharp edge by more than this x delta move onto the "
                                               "edge (negative = never)");
+    v.field("base_max_offset", base_max_offset, "points farther than this x the noise scale from stage 1's Poisson "
+                                                "surface, away from feature points, move onto it (0 = never)");
+    v.field("base_feature_margin", base_feature_margin, "points within this x delta of a feature point keep their "
+                                                        "primitive in that test");
+    v.field("base_feature_max_offset", base_feature_max_offset, "feature points farther than this x the noise scale "
+                                                                "from stage 1's Poisson surface (mean over their "
+                                                                "neighbours) are dropped (0 = never)");
+    v.field("base_feature_radius", base_feature_radius, "neighbourhood of that mean, x delta");
   }
 };
 
