@@ -20,6 +20,7 @@ primrecon_test(test_cli SOURCES test_cli.cpp LIBS primrecon::io primrecon::primi
 add_dependencies(test_cli primrecon)
 primrecon_test(test_fit SOURCES test_fit.cpp LIBS primrecon::primitives)
 primrecon_test(test_segmentation SOURCES test_segmentation.cpp LIBS primrecon::segmentation)
+primrecon_test(test_segmentation_creases SOURCES test_segmentation_creases.cpp LIBS primrecon::segmentation)
 primrecon_test(test_rpd SOURCES test_rpd.cpp LIBS primrecon::rpd)
 primrecon_test(test_normals SOURCES test_normals.cpp LIBS primrecon::connectivity)
 primrecon_test(test_noise_scale SOURCES test_noise_scale.cpp LIBS primrecon::connectivity)

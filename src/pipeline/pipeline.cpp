@@ -165,6 +165,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   out.diagnostics["t2"] = {{"segments", seg.primitives.size()},
                            {"unassigned_points", unassigned},
                            {"generations", seg.diagnostics.generations},
+                           {"crease_splits", seg.diagnostics.crease_splits},
                            {"initial_energy", seg.diagnostics.initial_energy},
                            {"final_energy", seg.diagnostics.final_energy},
                            {"noise", seg.diagnostics.noise},

@@ -34,6 +34,11 @@ struct Problem {
   double split_offset = 1.0;
   // greedy_expansion: a seed neighbourhood no plane explains is tried with its best-typed fit.
   bool curved_seeds = true;
+  // split_creases: smallest mean angle (radians) between the two primitives' normals along the
+  // split's boundary; 0 = no crease splits. crease_planes: planes are candidates too.
+  double crease = 0;
+  bool crease_planes = false;
+  double crease_margin = 1;  // split_creases: extra patch priors a split must save
   FitParams fit;
   std::vector<double> flatness;  // per point: local PCA residual (length), for seed order
 
@@ -153,6 +158,12 @@ bool retype(const Problem& pb, Chromosome& ch);
 // connected across the boundary, become a patch of their own when E_fit drops after the
 // boundaries settle: a chamfer band the two faces shared between them.
 bool insert_bands(const Problem& pb, Chromosome& ch, int rings);
+// Splits each patch (non-plane unless pb.crease_planes) whose two-primitive fit, grown from the
+// band of `rings` graph rings along its border with one of its three most adjacent neighbours and
+// settled by likelier-primitive assignment, lowers E_fit without charging the new boundary's
+// edges, and whose two primitives meet at ≥ pb.crease along it: a narrow face merged into its
+// neighbour across a crease (two passes; ends with refresh()). Returns the number of splits.
+int split_creases(const Problem& pb, Chromosome& ch, int rings);
 void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
 void contract_patch(const Problem& pb, Chromosome& ch, int patch);
 void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps);

@@ -48,6 +48,11 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("retype", retype, "after the generations: choose each patch's type again when its residual drops");
   v.field("band_rings", band_rings,
           "after the generations: rings each side of a patch boundary searched for a shared band (0 = off)");
+  v.field("crease_split", crease_split,
+          "after the generations: split a patch two primitives meeting at >= this angle explain better (degrees; 0 = off)");
+  v.field("crease_rings", crease_rings, "graph rings of the band a crease split grows from");
+  v.field("crease_planes", crease_planes, "crease splits also try plane patches");
+  v.field("crease_margin", crease_margin, "patch costs a crease split must save beyond its own (its edges are not charged)");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -67,6 +72,10 @@ void validate(const DetectionParams& p) {
   if (p.split_offset < 0) throw UsageError("segmentation: split_offset must be >= 0 (0 turns the split off)");
   if (p.noise < 0 || p.normal_noise < 0 || p.patch_cost < 0 || p.edge_cost < 0 || p.w_prior < 0 || p.min_size < 0)
     throw UsageError("segmentation: noise, normal_noise, patch_cost, edge_cost, w_prior and min_size must be >= 0");
+  if (!(p.crease_split >= 0 && p.crease_split < 90))
+    throw UsageError("segmentation: crease_split must be in [0, 90) degrees (0 turns it off)");
+  if (p.crease_margin < 0) throw UsageError("segmentation: crease_margin must be >= 0");
+  if (p.crease_rings < 1) throw UsageError("segmentation: crease_rings must be >= 1");
   if (p.band_rings < 0) throw UsageError("segmentation: band_rings must be >= 0 (0 turns the band search off)");
   if (p.population < 1 || p.offspring < 1 || p.generations < 0 || p.stagnation < 1 || p.average_individuals < 0)
     throw UsageError("segmentation: population and offspring >= 1, generations >= 0, stagnation >= 1");
@@ -197,6 +206,9 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   pb.w_prior = params.w_prior;
   pb.split_offset = params.split_offset;
   pb.curved_seeds = params.curved_seeds;
+  pb.crease = params.crease_split * std::numbers::pi / 180;
+  pb.crease_planes = params.crease_planes;
+  pb.crease_margin = params.crease_margin;
   pb.min_size = params.min_size > 0 ? params.min_size : std::max(12, int(points.size() / 5000));
   pb.fit.noise = pb.sigma;
   pb.fit.normal_noise = pb.sigma_a;
@@ -282,6 +294,9 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   if (params.merge_rings && seg::merge_rings(pb, best)) seg::fine_tune_boundaries(pb, best, 2);
   if (params.merge_all_neighbours) seg::merge_all_neighbours(pb, best);
   if (params.merge_equivalent) seg::merge_equivalent(pb, best);
+  // After every merge pass: their E_fit charges the crease's edges and would join the faces again.
+  diag.crease_splits = seg::split_creases(pb, best, params.crease_rings);
+  if (diag.crease_splits > 0) seg::fine_tune_boundaries(pb, best, 2);
   seg::fine_tune_boundaries(pb, best, 2);
   diag.final_energy = best.energy;
   if (params.assign_leftovers) seg::assign_leftovers(pb, best);

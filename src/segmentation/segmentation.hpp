@@ -82,6 +82,19 @@ struct DetectionParams {
   // primitives only approximate, it adds five small patches and stage 5's EF1 drops 0.48 -> 0.37;
   // `primrecon segment` and bench_segmentation set 4).
   int band_rings = 0;
+  // After the generations (departure, docs/method.md "Narrow faces"): a patch whose points two
+  // primitives explain better than one by more than a patch's prior, the new boundary's edges not
+  // charged, is split in two when the primitives meet along that boundary at a mean angle of at
+  // least this (a crease, not an arbitrary cut): stepped_shaft's shoulder plane and chamfer fitted
+  // as one wide cone. The split grows from a band of crease_rings graph rings along the border with
+  // a neighbour (degrees, default 0 = off: at 20 the 20k segmentation gains, mIoU 0.774 -> 0.783 at
+  // 0.5 %, but stepped_shaft's 50k mesh loses EF1 0.383 -> 0.337, its split faces mistyped).
+  double crease_split = 0.0;
+  int crease_rings = 2;         // rings of the seed band of crease_split (default 2)
+  bool crease_planes = false;   // crease_split also tries plane patches (default false)
+  // A crease split's new boundary is not charged (E_edge); instead it must lower E_fit by this
+  // many more patch costs (patches, default 1).
+  double crease_margin = 1.0;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
@@ -104,6 +117,7 @@ struct SegmentationDiagnostics {
   double normal_noise = 0;       // σ_a used (degrees)
   double spacing = 0;            // δ (length)
   int generations = 0;
+  int crease_splits = 0;         // patches split by crease_split
   std::vector<double> best_energy;  // best E_fit of the initial population, then per generation
   double initial_energy = 0;     // best of the initial population
   double final_energy = 0;

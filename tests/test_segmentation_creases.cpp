@@ -1,0 +1,131 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// split_creases (docs/method.md "Stage 2", "Narrow faces") on stepped_shaft's shoulder built in code:
+// a 45° chamfer and a plane annulus, each 5–6σ wide, between two cylinders.
+#include "core/errors.hpp"
+#include "segmentation/chromosome.hpp"
+#include "test_segmentation_parts.hpp"
+#include "test_segmentation_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+using namespace primrecon;
+using namespace primrecon::testparts;
+
+namespace {
+
+// z-axis annulus between radii r0 < r1 at height z, facing +z.
+Surface annulus(double r0, double r1, double z) {
+  Primitive p;
+  p.type = PrimitiveType::plane;
+  p.origin = Vec3(0, 0, z);
+  p.axis = Vec3::UnitZ();
+  return {kPi * (r1 * r1 - r0 * r0), p, [=](double u, double v, Vec3& x, Vec3& n) {
+            const double rr = std::sqrt(r0 * r0 + u * (r1 * r1 - r0 * r0)), t = 2 * kPi * v;
+            x = Vec3(rr * std::cos(t), rr * std::sin(t), z);
+            n = Vec3::UnitZ();
+            return true;
+          }};
+}
+
+struct Shoulder {
+  LabeledCloud part;  // 0 big cylinder, 1 chamfer, 2 annulus, 3 small cylinder
+  std::vector<Vec3> normals;
+  PointGraph graph;
+};
+
+Shoulder shoulder(Context& ctx) {
+  Shoulder s;
+  s.part = sample("shoulder",
+                  {cylinder_z(0.5, -0.4, 0.0), frustum_z(0.5, 0.0, 0.46, 0.04), annulus(0.40, 0.46, 0.04),
+                   cylinder_z(0.40, 0.04, 0.3)},
+                  8000, 41);
+  add_noise(s.part, 0.005, 42);  // σ ≈ 0.5 δ, as stepped_shaft at 0.5 %
+  s.normals = pca_normals_k(ctx, s.part.points, 16);
+  s.graph = knn_graph(ctx, s.part.points, 8);
+  return s;
+}
+
+seg::Problem problem(const Shoulder& s, double crease_deg) {
+  seg::Problem pb{s.part.points, s.normals, s.graph};
+  pb.sigma = 0.005 * bounding_box(s.part.points).diagonal();
+  pb.sigma_a = 10 * kPi / 180;  // PCA k = 16 normals at this noise
+  pb.fit.noise = pb.sigma;
+  pb.fit.normal_noise = pb.sigma_a;
+  pb.crease = crease_deg * kPi / 180;
+  return pb;
+}
+
+seg::Chromosome labelled(const seg::Problem& pb, const std::vector<int>& label) {
+  seg::Chromosome ch;
+  ch.label = label;
+  ch.patches.resize(4);
+  seg::refresh(pb, ch);
+  return ch;
+}
+
+}  // namespace
+
+// The shoulder's chamfer and annulus given one label, as the GA leaves stepped_shaft at 0.5 %:
+// one curved primitive explains both within the noise, but two explain them better by more than a
+// patch's prior, and they meet at 45°, so the split gives each face its own patch back.
+TEST(Segmentation, ACreaseSplitSeparatesAChamferFromItsShoulderPlane) {
+  Context ctx;
+  const Shoulder s = shoulder(ctx);
+  const seg::Problem pb = problem(s, 20);
+  std::vector<int> merged = s.part.patch;
+  for (int& l : merged) l = l == 2 ? 1 : l;
+  seg::Chromosome ch = labelled(pb, merged);
+  ASSERT_EQ(ch.patches.size(), 3u);
+  EXPECT_EQ(seg::split_creases(problem(s, 0), ch, 2), 0) << "off at crease 0";
+  ASSERT_EQ(seg::split_creases(pb, ch, 2), 1);
+  seg::fine_tune_boundaries(pb, ch, 2);
+  ASSERT_EQ(ch.patches.size(), 4u);
+  for (int face : {1, 2}) {
+    std::map<int, int> votes;
+    int n = 0;
+    for (std::size_t i = 0; i < s.part.points.size(); ++i)
+      if (s.part.patch[i] == face) ++n, ++votes[ch.label[i]];
+    int label = -1, count = 0;
+    for (const auto& [l, c] : votes)
+      if (c > count) label = l, count = c;
+    EXPECT_GT(count, 0.7 * n) << "face " << face << ": " << count << " of " << n << " in one patch";
+    ASSERT_GE(label, 0);
+    const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
+    if (face == 2) {
+      EXPECT_EQ(got.type, PrimitiveType::plane);
+      EXPECT_GT(std::abs(got.axis.z()), std::cos(3 * kPi / 180));
+    } else {
+      EXPECT_NE(got.type, PrimitiveType::plane) << "the chamfer is curved";
+    }
+  }
+}
+
+// The true faces are left as they are: no patch holds a crease.
+TEST(Segmentation, ACreaseSplitLeavesFacesWithoutCreasesAlone) {
+  Context ctx;
+  const Shoulder s = shoulder(ctx);
+  seg::Problem pb = problem(s, 20);
+  pb.crease_planes = true;
+  seg::Chromosome ch = labelled(pb, s.part.patch);
+  ASSERT_EQ(ch.patches.size(), 4u);
+  EXPECT_EQ(seg::split_creases(pb, ch, 2), 0);
+  EXPECT_EQ(ch.patches.size(), 4u);
+}
+
+TEST(Segmentation, ACreaseSplitRejectsBadSettings) {
+  Context ctx;
+  const LabeledCloud part = box_part(500, 1);
+  const PointGraph g = knn_graph(ctx, part.points, 8);
+  DetectionParams p;
+  p.crease_split = 90;
+  EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
+  p = DetectionParams{};
+  p.crease_split = 20;
+  p.crease_rings = 0;
+  EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
+  p = DetectionParams{};
+  p.crease_margin = -1;
+  EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
+}
