@@ -67,8 +67,13 @@ TEST(Normals, ThinPlateKeepsBothSheetsOutward) {
   const auto mst = estimate_normals(ctx, s.points, p);
   EXPECT_GT(correct_share(mst.normals, s.normals), 0.995);
   p.orientation = "hoppe";
+  p.sheet_elevation = 0;
   const auto hoppe = estimate_normals(ctx, s.points, p);
   EXPECT_LT(correct_share(hoppe.normals, s.normals), 0.9);  // the failure the mirrored rule fixes
+  // Without the edges across the plate (sheet_elevation), Hoppe's rule has nothing to carry a sign across.
+  p.sheet_elevation = NormalParams{}.sheet_elevation;
+  const auto hoppe_sheets = estimate_normals(ctx, s.points, p);
+  EXPECT_GT(correct_share(hoppe_sheets.normals, s.normals), 0.995);
 }
 
 TEST(Normals, NoisySphereIsOrientedAndAccurate) {
