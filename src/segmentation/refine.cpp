@@ -8,6 +8,19 @@
 
 namespace primrecon::seg {
 
+namespace {
+
+// A new primitive of a type selected on all of `p`'s members, with its exact cost.
+void adopt(Patch& p, const PreparedPrimitive& prim, double cost) {
+  p.prim = prim;
+  p.cost = cost;
+  p.cost_valid = true;
+  p.dirty = false;
+  p.fitted_size = p.members.size();
+}
+
+}  // namespace
+
 bool retype(const Problem& pb, Chromosome& ch) {
   bool any = false;
   std::vector<int> core, next;
@@ -43,11 +56,7 @@ bool retype(const Problem& pb, Chromosome& ch) {
     double cost = 0, own_cost = 0;
     for (int i : p.members) cost += pb.rho(i, prim), own_cost += pb.rho(i, p.prim);
     if (!(cost <= 1.02 * own_cost)) continue;
-    p.prim = prim;
-    p.cost = cost;
-    p.cost_valid = true;
-    p.dirty = false;
-    p.fitted_size = p.members.size();
+    adopt(p, prim, cost);
     any = true;
   }
   if (any) ch.energy = energy(pb, ch);
@@ -102,11 +111,7 @@ bool retype_spheres(const Problem& pb, Chromosome& ch) {
       double cost = 0;
       for (int i : p.members) cost += pb.rho(i, prim);
       if (!(cost < p.cost)) continue;
-      p.prim = prim;
-      p.cost = cost;
-      p.cost_valid = true;
-      p.dirty = false;
-      p.fitted_size = p.members.size();
+      adopt(p, prim, cost);
       any = true;
     }
   }
