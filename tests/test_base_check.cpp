@@ -3,7 +3,9 @@
 // points the primitives leave off the surface go onto it, away from the feature curves; feature
 // curves that run off it are dropped, single noisy samples are not.
 #include "core/random.hpp"
+#include "core/errors.hpp"
 #include "pipeline/base_check.hpp"
+#include "pipeline/projection.hpp"
 
 #include <gtest/gtest.h>
 
@@ -108,4 +110,20 @@ TEST(BaseCheck, FeatureSamplesRunningOffTheBaseSurfaceAreDropped) {
   EXPECT_EQ(f.curves.vertices.size(), f.positions.size());
   for (const Edge& e : f.curves.edges) EXPECT_EQ(e[1], e[0] + 1);
   EXPECT_EQ(f.curves.edge_labels["curve"].size(), f.curves.edges.size());
+}
+
+TEST(BaseCheck, ProjectionParamsRejectNegativeOrNonFiniteValues) {
+  EXPECT_NO_THROW(validate(ProjectionParams{}));
+  ProjectionParams p;
+  p.base_feature_max_offset = -1;
+  EXPECT_THROW(validate(p), UsageError);
+  p = ProjectionParams{};
+  p.base_max_offset = std::nan("");
+  EXPECT_THROW(validate(p), UsageError);
+  p = ProjectionParams{};
+  p.neighbours = -2;
+  EXPECT_THROW(validate(p), UsageError);
+  p = ProjectionParams{};
+  p.clip_tolerance = -1;  // "never"
+  EXPECT_NO_THROW(validate(p));
 }

@@ -108,6 +108,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   validate(params.features);
   validate(params.denoise);
   validate(params.untangle);
+  validate(params.projection);
   validate(params.reconstruction.flips);
   validate(params.reconstruction.rpd);
   const auto start = Clock::now();

@@ -13,6 +13,22 @@
 
 namespace primrecon {
 
+void validate(const ProjectionParams& p) {
+  auto check = [](const char* name, double v) {
+    if (!(std::isfinite(v) && v >= 0))
+      throw UsageError(std::string("projection: ") + name + " must be a finite number >= 0, got " + std::to_string(v));
+  };
+  check("max_rms_ratio", p.max_rms_ratio);
+  check("max_distance_rms", p.max_distance_rms);
+  check("snap_distance", p.snap_distance);
+  check("base_max_offset", p.base_max_offset);
+  check("base_feature_margin", p.base_feature_margin);
+  check("base_feature_max_offset", p.base_feature_max_offset);
+  check("base_feature_radius", p.base_feature_radius);
+  if (p.neighbours < 0) throw UsageError("projection: neighbours must be >= 0, got " + std::to_string(p.neighbours));
+  if (!std::isfinite(p.clip_tolerance)) throw UsageError("projection: clip_tolerance must be finite");
+}
+
 std::vector<int> primitive_types(const std::vector<int>& segment, const std::vector<Primitive>& primitives) {
   std::vector<int> type;
   type.reserve(segment.size());

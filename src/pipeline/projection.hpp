@@ -77,6 +77,10 @@ struct ProjectionCounts {
   std::size_t shifted = 0;     // of those, onto their primitive shifted by its local bias
 };
 
+// Throws UsageError for a negative or non-finite field (every field is a multiple of δ, of the
+// noise scale or of the patch RMS; clip_tolerance < 0 means never).
+void validate(const ProjectionParams& params);
+
 // Per patch, the scale the projection judges it by: min(stage-2 RMS, 1.4826 × median |residual|
 // of the patch's points `positions`, the input before denoising). A few hundred points of a
 // neighbouring face absorbed by the GA can triple a patch's RMS; the median ignores them.
