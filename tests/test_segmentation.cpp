@@ -367,6 +367,19 @@ TEST(Segmentation, TwoPiecesOfAFaceMeetingAlongANeckMerge) {
       }
 }
 
+// Patch k gets the sphere fitted to its members (what the GA did to these cylinders), with its exact
+// cost and the chromosome's energy updated.
+static bool give_sphere(const seg::Problem& pb, seg::Chromosome& ch, std::size_t k) {
+  seg::Patch& p = ch.patches[k];
+  const Fit sphere = fit_sphere(FitData{pb.points, pb.normals, &p.members}, pb.fit);
+  if (!sphere.valid) return false;
+  p.prim = PreparedPrimitive(sphere.primitive);
+  p.cost = 0;
+  for (int i : p.members) p.cost += pb.rho(i, p.prim);
+  ch.energy = seg::energy(pb, ch);
+  return true;
+}
+
 // A short cylinder whose patch took a sliver of its end disk and was typed a sphere (as flange's
 // hub, where growth chose the type while the patch was small and later changes only refined it):
 // retype chooses the cylinder on the patch's core and keeps it, and leaves the disk a plane.
@@ -383,13 +396,7 @@ TEST(Segmentation, RetypeGivesAWronglyTypedPatchTheTypeOfItsCore) {
   ch.patches.resize(2);
   seg::refresh(pb, ch);
   ASSERT_EQ(ch.patches.size(), 2u);
-  seg::Patch& p = ch.patches[0];
-  const Fit sphere = fit_sphere(FitData{pb.points, pb.normals, &p.members}, pb.fit);
-  ASSERT_TRUE(sphere.valid);
-  p.prim = PreparedPrimitive(sphere.primitive);
-  p.cost = 0;
-  for (int i : p.members) p.cost += pb.rho(i, p.prim);
-  ch.energy = seg::energy(pb, ch);
+  ASSERT_TRUE(give_sphere(pb, ch, 0));
   const double before = ch.energy;
   ASSERT_TRUE(seg::retype(pb, ch));
   const Primitive& got = ch.patches[0].prim.primitive();
@@ -416,13 +423,7 @@ TEST(Segmentation, ASphereOnAShortCylinderBecomesTheCylinderAndACapStaysASphere)
   seg::refresh(pb, ch);
   ASSERT_EQ(ch.patches.size(), 2u);
   ASSERT_EQ(ch.patches[1].prim.primitive().type, PrimitiveType::sphere);
-  seg::Patch& p = ch.patches[0];
-  const Fit sphere = fit_sphere(FitData{pb.points, pb.normals, &p.members}, pb.fit);
-  ASSERT_TRUE(sphere.valid);
-  p.prim = PreparedPrimitive(sphere.primitive);
-  p.cost = 0;
-  for (int i : p.members) p.cost += pb.rho(i, p.prim);
-  ch.energy = seg::energy(pb, ch);
+  ASSERT_TRUE(give_sphere(pb, ch, 0));
   const double before = ch.energy;
   ASSERT_TRUE(seg::retype_spheres(pb, ch));
   const Primitive& got = ch.patches[0].prim.primitive();
