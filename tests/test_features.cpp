@@ -346,3 +346,33 @@ TEST(Features, PrimitivesCrossingAtASmallAngleAtATangentJunctionGiveNoFeature) {
   FeatureInput in2{pts2, normals2, segment2, prims2, rms, edges2};
   EXPECT_GT(detect_features(ctx, in2, params).size(), 100u);
 }
+
+// keep_features removes points with their curve edges and corners, and renumbers the rest.
+TEST(Features, KeepFeaturesRenumbersCurvesAndCorners) {
+  FeatureResult f;
+  for (int i = 0; i < 4; ++i) {
+    f.positions.push_back(Vec3(i, 0, 0));
+    f.normal.push_back(Vec3(0, 0, 1));
+    f.normal_a.push_back(Vec3(0, 0, 1));
+    f.normal_b.push_back(Vec3(0, 1, 0));
+    f.segment_a.push_back(0);
+    f.segment_b.push_back(1);
+    f.segment_c.push_back(-1);
+    f.curve.push_back(i == 3 ? -1 : 7);
+  }
+  f.corners = {3};
+  f.curves.vertices = f.positions;
+  f.curves.edges = {{0, 1}, {1, 2}, {2, 3}};
+  f.curves.edge_labels["curve"] = {7, 7, 7};
+  EXPECT_EQ(keep_features(f, {1, 0, 1, 1}), 1u);
+  ASSERT_EQ(f.size(), 3u);
+  EXPECT_EQ(f.positions[1], Vec3(2, 0, 0));
+  ASSERT_EQ(f.curves.edges.size(), 1u);
+  EXPECT_EQ(f.curves.edges[0][0], 1);
+  EXPECT_EQ(f.curves.edges[0][1], 2);
+  EXPECT_EQ(f.curves.edge_labels.at("curve"), std::vector<int>{7});
+  EXPECT_EQ(f.corners, std::vector<int>{2});
+  EXPECT_EQ(f.diagnostics.corner_count, 1u);
+  EXPECT_EQ(f.curves.vertices.size(), 3u);
+  EXPECT_THROW(keep_features(f, {1}), InternalError);
+}

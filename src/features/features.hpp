@@ -85,6 +85,10 @@ struct FeatureResult {
   std::size_t size() const { return positions.size(); }
 };
 
+// Keeps the feature points i with keep[i] != 0 (keep.size() == f.size()), with the curve edges
+// between kept points and the kept corners, renumbered. Returns the number removed.
+std::size_t keep_features(FeatureResult& f, const std::vector<char>& keep);
+
 // Throws InputError on inconsistent array lengths or segment ids without a primitive.
 /// Throws UsageError for a parameter out of range; detect_features calls it, run_pipeline calls it up front.
 void validate(const FeatureParams& params);

@@ -55,7 +55,7 @@ std::size_t drop_features_off_base_surface(Context& ctx, FeatureResult& f, const
   const KdTree tree(f.positions);
   std::vector<char> keep(m, 1);
   parallel_for(ctx, m, [&](std::size_t i) {
-    std::vector<int> idx;
+    thread_local std::vector<int> idx;
     tree.radius(f.positions[i], radius, idx);
     double sum = closest[i].distance;
     std::size_t count = 1;
@@ -63,38 +63,7 @@ std::size_t drop_features_off_base_surface(Context& ctx, FeatureResult& f, const
       if (std::size_t(j) != i) sum += closest[std::size_t(j)].distance, ++count;
     if (sum / double(count) > max_offset) keep[i] = 0;
   });
-  std::vector<int> new_index(m, -1);
-  FeatureResult out;
-  out.diagnostics = f.diagnostics;
-  for (std::size_t i = 0; i < m; ++i) {
-    if (!keep[i]) continue;
-    new_index[i] = int(out.positions.size());
-    out.positions.push_back(f.positions[i]);
-    out.normal.push_back(f.normal[i]);
-    out.normal_a.push_back(f.normal_a[i]);
-    out.normal_b.push_back(f.normal_b[i]);
-    out.segment_a.push_back(f.segment_a[i]);
-    out.segment_b.push_back(f.segment_b[i]);
-    out.segment_c.push_back(f.segment_c[i]);
-    out.curve.push_back(f.curve[i]);
-  }
-  const std::size_t removed = m - out.positions.size();
-  if (removed == 0) return 0;
-  for (int c : f.corners)
-    if (new_index[std::size_t(c)] >= 0) out.corners.push_back(new_index[std::size_t(c)]);
-  const std::vector<int>* label = nullptr;
-  if (auto it = f.curves.edge_labels.find("curve"); it != f.curves.edge_labels.end()) label = &it->second;
-  std::vector<int>& out_label = out.curves.edge_labels["curve"];
-  for (std::size_t e = 0; e < f.curves.edges.size(); ++e) {
-    const int a = new_index[std::size_t(f.curves.edges[e][0])], b = new_index[std::size_t(f.curves.edges[e][1])];
-    if (a < 0 || b < 0) continue;
-    out.curves.edges.push_back({a, b});
-    out_label.push_back(label && e < label->size() ? (*label)[e] : -1);
-  }
-  out.curves.vertices = out.positions;
-  out.diagnostics.corner_count = out.corners.size();
-  f = std::move(out);
-  return removed;
+  return keep_features(f, keep);
 }
 
 }  // namespace primrecon

@@ -4,12 +4,12 @@
 #include "core/errors.hpp"
 #include "core/memory.hpp"
 #include "core/normalize.hpp"
+#include "core/statistics.hpp"
 #include "eval/mesh_validity.hpp"
 #include "pipeline/base_check.hpp"
 #include "pipeline/retriangulate.hpp"
 #include "spatial/kdtree.hpp"
 #include "spatial/spatial_order.hpp"
-#include "core/statistics.hpp"
 
 #include <chrono>
 #include <ctime>
