@@ -374,3 +374,13 @@ TEST(Normals, SparseSlabKeepsItsSheetsApart) {
   EXPECT_GT(on.diagnostics.sheet_edges, 1000u);
   EXPECT_LT(wrong_on, 0.8 * wrong_off) << wrong_off << " -> " << wrong_on;
 }
+
+// Coincident points lie on no wall: the sheet rule keeps their edges (it used to drop all of
+// them when σ = 0, leaving one orientation component per point).
+TEST(Normals, CoincidentPointsKeepTheirOrientationEdges) {
+  Context ctx;
+  const std::vector<Vec3> points(40, Vec3(0.5, 0.5, 0.5));
+  const auto r = estimate_normals(ctx, points, NormalParams{});
+  EXPECT_EQ(r.diagnostics.sheet_edges, 0u);
+  EXPECT_EQ(r.diagnostics.components, 1u);
+}

@@ -15,7 +15,8 @@ Graph drop_cross_sheet_edges(Context& ctx, const std::vector<Vec3>& points, cons
     if (std::abs(normals[i].dot(normals[j])) < parallel_lines) return false;
     const Vec3 d = points[j] - points[i];
     const double len = d.norm(), oi = std::abs(normals[i].dot(d)), oj = std::abs(normals[j].dot(d));
-    return std::min(oi, oj) >= std::max(elevation * len, offset);
+    // Coincident points (len 0, and offset 0 on clean input) share a sheet.
+    return len > 0 && std::min(oi, oj) >= std::max(elevation * len, offset);
   };
   std::vector<std::size_t> keep(n, 0);
   std::vector<char> cut(g.adj.size(), 0);
