@@ -78,8 +78,9 @@ struct DetectionParams {
   bool retype = true;
   // After the generations (departure, docs/method.md): each sphere patch is refitted as a cylinder
   // and as a cone and takes the type of lowest Σρ over its members (positions and normals), whatever
-  // fit_best's complexity margin says: flange's hub cylinder typed sphere at --seed 2 (default false).
-  bool retype_spheres = false;
+  // fit_best's complexity margin says: flange's hub cylinder typed sphere at --seed 2 (default true
+  // since the tenth session's 32-row matrix).
+  bool retype_spheres = true;
   // Output (departure, docs/method.md): the GA fits patches on an even sample of 400 members; at
   // the end every larger patch is refitted (same type) on all its members, kept when Σρ drops, so
   // that the output primitive does not depend on which members the sample stride hit (default false).
