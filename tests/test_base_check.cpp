@@ -30,6 +30,48 @@ TriangleMesh flat_base() {
   return m;
 }
 
+// A right-angled crease along y, as a smooth surface rounds it: the plane z = 0 for x <= -r, a
+// quarter circle of radius r about (-r, ., -r), the plane x = 0 for z <= -r; over y in [-1, 1],
+// wound outward (+z on top, +x on the side). The sharp part it stands for is x <= 0, z <= 0.
+TriangleMesh rounded_crease(double r) {
+  std::vector<std::pair<double, double>> profile;  // (x, z)
+  const int line = 40, arc = 24;
+  for (int k = 0; k < line; ++k) profile.emplace_back(-1.0 + (1.0 - r) * k / line, 0.0);
+  for (int k = 0; k < arc; ++k) {
+    const double a = M_PI / 2 * (1.0 - double(k) / arc);
+    profile.emplace_back(-r + r * std::cos(a), -r + r * std::sin(a));
+  }
+  for (int k = 0; k <= line; ++k) profile.emplace_back(0.0, -r - (1.0 - r) * k / line);
+  TriangleMesh m;
+  const int ny = 40, np = int(profile.size());
+  for (int j = 0; j <= ny; ++j)
+    for (const auto& [x, z] : profile) m.vertices.emplace_back(x, -1.0 + 2.0 * j / ny, z);
+  auto v = [&](int k, int j) { return j * np + k; };
+  for (int j = 0; j < ny; ++j)
+    for (int k = 0; k + 1 < np; ++k) {
+      m.faces.push_back({v(k, j), v(k + 1, j), v(k + 1, j + 1)});
+      m.faces.push_back({v(k, j), v(k + 1, j + 1), v(k, j + 1)});
+    }
+  return m;
+}
+
+// Points on the sharp part (x <= 0, z <= 0) within 0.5 of its crease, |y| <= 0.8: every fifth one on
+// the top face lifted 0.03 (3 × the offset threshold below) where no crease is near (x < -0.3).
+PointCloud crease_points(std::vector<char>& lifted) {
+  Rng g = make_rng(11, 0);
+  PointCloud c;
+  for (int i = 0; i < 4000; ++i) {
+    const double t = -0.5 * uniform01(g), y = 1.6 * uniform01(g) - 0.8;
+    const bool top = i % 2 == 0;
+    const bool lift = top && t < -0.3 && i % 5 == 0;
+    c.positions.push_back(top ? Vec3(t, y, lift ? 0.03 : 0.0) : Vec3(0.0, y, t));
+    c.normals.push_back(top ? Vec3::UnitZ() : Vec3::UnitX());
+    lifted.push_back(lift);
+  }
+  c.labels["is_feature"] = std::vector<int>(c.size(), 0);
+  return c;
+}
+
 }  // namespace
 
 TEST(BaseCheck, PointsOffTheBaseSurfaceAwayFromFeaturesGoOntoIt) {
@@ -47,7 +89,7 @@ TEST(BaseCheck, PointsOffTheBaseSurfaceAwayFromFeaturesGoOntoIt) {
   c.labels["is_feature"] = std::vector<int>(c.size(), 0);
   const Vec3 feature(-0.5, 0.0, 0.03);
   const std::vector<Vec3> before = c.positions;
-  const BaseSurfaceCheckCounts counts = move_onto_base_surface(ctx, c, flat_base(), {feature}, 0.02, 0.1);
+  const BaseSurfaceCheckCounts counts = move_onto_base_surface(ctx, c, flat_base(), {feature}, BaseSurfaceMove{0.02, 0.1});
   std::size_t expected = 0, checked = 0;
   for (std::size_t i = 0; i < c.size(); ++i) {
     const bool near_feature = (before[i] - feature).norm() <= 0.1;
@@ -66,6 +108,123 @@ TEST(BaseCheck, PointsOffTheBaseSurfaceAwayFromFeaturesGoOntoIt) {
   EXPECT_EQ(counts.moved, expected);
   EXPECT_EQ(counts.checked, checked);
   EXPECT_LT(checked, c.size());  // the feature point's neighbourhood was left out
+}
+
+TEST(BaseCheck, PointsOnTheirPrimitiveKeepAUnfoundCreaseSharp) {
+  // No feature point on the crease (stage 3 did not find it). The base surface cuts the crease by
+  // r(sqrt 2 - 1) = 0.041; the points within about 0.1 of it are farther than 0.01 from the round.
+  Context ctx;
+  std::vector<char> lifted;
+  PointCloud c = crease_points(lifted);
+  const std::vector<Vec3> before = c.positions;
+  const TriangleMesh base = rounded_crease(0.1);
+  // The projection put the points on the crease's faces onto their planes (flag 1); the lifted
+  // ones it left where they were (0).
+  std::vector<char> on_primitive(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) on_primitive[i] = lifted[i] ? 0 : 1;
+  auto crease_distance = [](const Vec3& x) { return std::hypot(x.x(), x.z()); };
+
+  // Without the gate the crease is rounded: its points go onto the quarter circle.
+  PointCloud rounded = c;
+  const BaseSurfaceCheckCounts all = move_onto_base_surface(ctx, rounded, base, {}, BaseSurfaceMove{0.01, 0});
+  std::size_t cut = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) cut += !lifted[i] && rounded.positions[i] != before[i];
+  EXPECT_GT(cut, 200u);
+
+  // With the trust gate alone, a point on its plane moves only where the base normal at its foot is
+  // more than 30° off the plane's: near the middle of the round, which still rounds the crease.
+  BaseSurfaceMove m{0.01, 0, 1, 30};
+  m.normal_radius = 0.02;
+  PointCloud kept = c;
+  const BaseSurfaceCheckCounts counts = move_onto_base_surface(ctx, kept, base, {}, m, on_primitive);
+  std::size_t moved = 0, inner = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (lifted[i]) {
+      ++moved;
+      EXPECT_NEAR(kept.positions[i].z(), 0.0, 1e-12);  // onto the top plane of the base surface
+      EXPECT_NEAR(kept.positions[i].x(), before[i].x(), 1e-12);
+      EXPECT_NEAR(kept.normals[i].z(), 1.0, 1e-12);
+    } else if (kept.positions[i] != before[i]) {
+      ++inner;
+      EXPECT_LT(crease_distance(before[i]), 0.05);
+    }
+  }
+  EXPECT_GT(moved, 100u);
+  EXPECT_GT(inner, 0u);
+  EXPECT_LT(inner, cut);
+  EXPECT_EQ(counts.moved, moved + inner);
+  EXPECT_EQ(counts.spared_primitive + inner, cut);
+  EXPECT_EQ(all.moved, cut + moved);
+
+  // The crease test spares those too: the top and the side are two patches at 90°.
+  std::vector<int>& segment = c.labels["segment"];
+  for (const Vec3& x : c.positions) segment.push_back(x.z() > -1e-12 && x.x() < -1e-12 ? 0 : 1);
+  m.crease_radius = 0.05;
+  const BaseSurfaceCheckCounts sharp = move_onto_base_surface(ctx, c, base, {}, m, on_primitive);
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (!lifted[i]) EXPECT_EQ(c.positions[i], before[i]);  // the crease stays sharp
+  EXPECT_EQ(sharp.moved, moved);
+  EXPECT_GT(sharp.spared_crease, 0u);
+}
+
+TEST(BaseCheck, APointProjectedPastItsFaceMovesOntoTheFaceThatHasNoPatch) {
+  // thin_plate's rim: the side x = 0 has no primitive, and points of it (within 3 RMS of the top
+  // plane z = 0) were projected onto that plane beyond its edge, at x = 0.005 .. 0.02. The base
+  // surface rounds the edge by r = 0.01; at their foot it faces 56°-71° away from +z.
+  Context ctx;
+  PointCloud c;
+  Rng g = make_rng(13, 0);
+  std::vector<char> on_primitive;
+  for (int i = 0; i < 400; ++i) {
+    const bool rim = i % 4 == 0;
+    const double y = 1.6 * uniform01(g) - 0.8;
+    c.positions.push_back(rim ? Vec3(0.005 + 0.015 * uniform01(g), y, 0.0) : Vec3(-0.3 - 0.2 * uniform01(g), y, 0.0));
+    c.normals.push_back(Vec3::UnitZ());
+    on_primitive.push_back(1);
+  }
+  c.labels["is_feature"] = std::vector<int>(c.size(), 0);
+  c.labels["segment"] = std::vector<int>(c.size(), 0);
+  const std::vector<Vec3> before = c.positions;
+  BaseSurfaceMove m{0.003, 0, 1, 30};
+  m.normal_radius = 0.002;
+  m.crease_radius = 0.05;
+  const BaseSurfaceCheckCounts counts = move_onto_base_surface(ctx, c, rounded_crease(0.01), {}, m, on_primitive);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (i % 4 == 0) {
+      // Onto the round (its chords are within 1e-6 of the circle), facing it.
+      EXPECT_NEAR(std::hypot(c.positions[i].x() + 0.01, c.positions[i].z() + 0.01), 0.01, 1e-5);
+      EXPECT_GT(c.normals[i].x(), 0.5);
+    } else {
+      EXPECT_EQ(c.positions[i], before[i]);
+    }
+  }
+  EXPECT_EQ(counts.moved, 100u);
+  EXPECT_EQ(counts.unexplained, 100u);
+}
+
+TEST(BaseCheck, WhereTheBaseSurfaceTurnsPointsStay) {
+  // The same crease with no projection flags: the turn test (20 degrees within 0.05) spares the
+  // points whose foot point is on or near the quarter circle and still moves the lifted ones.
+  Context ctx;
+  std::vector<char> lifted;
+  PointCloud c = crease_points(lifted);
+  const std::vector<Vec3> before = c.positions;
+  BaseSurfaceMove m{0.01, 0};
+  m.max_turn_deg = 20;
+  m.turn_radius = 0.05;
+  const BaseSurfaceCheckCounts counts = move_onto_base_surface(ctx, c, rounded_crease(0.1), {}, m);
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (lifted[i]) {
+      ++moved;
+      EXPECT_NEAR(c.positions[i].z(), 0.0, 1e-12);
+    } else {
+      EXPECT_EQ(c.positions[i], before[i]);
+    }
+  }
+  EXPECT_GT(moved, 100u);
+  EXPECT_EQ(counts.moved, moved);
+  EXPECT_GT(counts.spared_rounded, 200u);
 }
 
 TEST(BaseCheck, FeatureSamplesRunningOffTheBaseSurfaceAreDropped) {
@@ -126,4 +285,13 @@ TEST(BaseCheck, ProjectionParamsRejectNegativeOrNonFiniteValues) {
   p = ProjectionParams{};
   p.clip_tolerance = -1;  // "never"
   EXPECT_NO_THROW(validate(p));
+  p = ProjectionParams{};
+  p.base_trust_primitives = 3;
+  EXPECT_THROW(validate(p), UsageError);
+  p = ProjectionParams{};
+  p.base_max_turn = 200;
+  EXPECT_THROW(validate(p), UsageError);
+  p = ProjectionParams{};
+  p.base_feature_min_offset = -0.5;
+  EXPECT_THROW(validate(p), UsageError);
 }

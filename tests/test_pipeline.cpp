@@ -69,6 +69,36 @@ SharpEdges sharp_edges(const TriangleMesh& m, double min_angle_deg) {
   return s;
 }
 
+// The mesh's creases (dihedral angle above 30°) are the box's edges: every crease lies within
+// 0.2δ of an edge and every edge is within 0.2δ of a crease.
+void expect_box_creases(const PipelineResult& r) {
+  const SharpEdges s = sharp_edges(r.mesh, 30.0);
+  ASSERT_FALSE(s.segments.empty());
+  // Every crease of the mesh lies on a box edge ...
+  double worst = 0;
+  for (const auto& [a, b] : s.segments) worst = std::max({worst, distance_to_box_edges(a), distance_to_box_edges(b)});
+  EXPECT_LT(worst, 0.2 * r.spacing) << s.segments.size() << " sharp edges";
+  // ... and every box edge is a crease of the mesh.
+  double gap = 0;
+  for (int along = 0; along < 3; ++along)
+    for (double sa : {-1.0, 1.0})
+      for (double sb : {-1.0, 1.0})
+        for (int k = 0; k <= 40; ++k) {
+          Vec3 q;
+          q[along] = (2.0 * k / 40 - 1) * kHalf[along];
+          q[(along + 1) % 3] = sa * kHalf[(along + 1) % 3];
+          q[(along + 2) % 3] = sb * kHalf[(along + 2) % 3];
+          double d = 1e9;
+          for (const auto& [a, b] : s.segments) {
+            const Vec3 ab = b - a;
+            const double along_ab = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+            d = std::min(d, (a + along_ab * ab - q).norm());
+          }
+          gap = std::max(gap, d);
+        }
+  EXPECT_LT(gap, 0.2 * r.spacing);
+}
+
 }  // namespace
 
 // One pipeline run (each ctest case is its own process, so a fixture would rerun it per case).
@@ -100,31 +130,7 @@ TEST(Pipeline, NoisyBox) {
   for (const Primitive& p : r.primitives) EXPECT_EQ(p.type, PrimitiveType::plane);
 
   // ... whose creases are the box's edges.
-  const SharpEdges s = sharp_edges(r.mesh, 30.0);
-  ASSERT_FALSE(s.segments.empty());
-  // Every crease of the mesh lies on a box edge ...
-  double worst = 0;
-  for (const auto& [a, b] : s.segments) worst = std::max({worst, distance_to_box_edges(a), distance_to_box_edges(b)});
-  EXPECT_LT(worst, 0.2 * r.spacing) << s.segments.size() << " sharp edges";
-  // ... and every box edge is a crease of the mesh.
-  double gap = 0;
-  for (int along = 0; along < 3; ++along)
-    for (double sa : {-1.0, 1.0})
-      for (double sb : {-1.0, 1.0})
-        for (int k = 0; k <= 40; ++k) {
-          Vec3 q;
-          q[along] = (2.0 * k / 40 - 1) * kHalf[along];
-          q[(along + 1) % 3] = sa * kHalf[(along + 1) % 3];
-          q[(along + 2) % 3] = sb * kHalf[(along + 2) % 3];
-          double d = 1e9;
-          for (const auto& [a, b] : s.segments) {
-            const Vec3 ab = b - a;
-            const double along_ab = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-            d = std::min(d, (a + along_ab * ab - q).norm());
-          }
-          gap = std::max(gap, d);
-        }
-  EXPECT_LT(gap, 0.2 * r.spacing);
+  expect_box_creases(r);
 
   // The same seed gives the same mesh on one thread.
   Context one;
@@ -132,6 +138,28 @@ TEST(Pipeline, NoisyBox) {
   const PipelineResult again = run_pipeline(one, cloud, defaults);
   EXPECT_EQ(again.mesh.faces, r.mesh.faces);
   EXPECT_EQ(again.mesh.vertices, r.mesh.vertices);
+}
+
+// The checks against stage 1's base surface at 6,000 points, where screened Poisson rounds the
+// box's creases by more than 1.6 noise scales: the feature test's δ floor keeps the box's feature
+// curves, and the surface-point move leaves the points on the six planes where they are.
+TEST(Pipeline, NoisyBoxKeepsItsCreasesWithTheBaseSurfaceChecks) {
+  const PointCloud cloud = noisy_box(6000, 0.003, 7);
+  Context ctx;
+  ctx.set_threads(2);
+  PipelineParams p;
+  p.projection.base_feature_max_offset = 1.6;
+  p.projection.base_feature_min_offset = 1.5;
+  p.projection.base_max_offset = 1.0;
+  p.projection.base_feature_margin = 1.5;
+  p.projection.base_trust_primitives = 1;
+  const PipelineResult r = run_pipeline(ctx, cloud, p);
+  const MeshTopology t = mesh_topology(r.mesh);
+  EXPECT_TRUE(t.closed_manifold());
+  EXPECT_EQ(r.diagnostics["t5"]["self_intersecting_pairs"].get<std::size_t>(), 0u);
+  ASSERT_EQ(r.primitives.size(), 6u);
+  EXPECT_EQ(r.diagnostics["t3"]["dropped_off_base_surface"].get<std::size_t>(), 0u);
+  expect_box_creases(r);
 }
 
 TEST(Pipeline, RejectsUnusableInput) {

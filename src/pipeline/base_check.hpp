@@ -12,18 +12,45 @@
 namespace primrecon {
 
 struct BaseSurfaceCheckCounts {
-  std::size_t checked = 0;  // non-feature points beyond the margin round the feature points
-  std::size_t moved = 0;    // of those, put onto the base surface
+  std::size_t checked = 0;        // non-feature points beyond the margin round the feature points
+  std::size_t moved = 0;          // of those, put onto the base surface
+  std::size_t spared_primitive = 0;  // farther than max_offset, but left on the primitive that explains them
+  std::size_t spared_rounded = 0;    // farther than max_offset, but the base surface turns there (a crease)
+  std::size_t spared_crease = 0;     // farther than max_offset, but near a crease between two patches
+  std::size_t unexplained = 0;       // moved although on a primitive: the base surface faces another way there
 };
 
-// A non-feature point farther than `max_offset` from `base` (stage 1's Poisson surface, same frame)
-// and farther than `feature_margin` from every point of `feature_points` moves to its closest point
-// on `base`, with that face's normal. Near feature curves the primitives are trusted instead: a
-// smooth surface rounds the crease there. Both lengths are absolute (the caller scales them);
-// max_offset <= 0 or an empty base does nothing. Deterministic for any thread count.
+// What move_onto_base_surface() spares. Every length is absolute (the caller scales it).
+struct BaseSurfaceMove {
+  double max_offset = 0;      // points farther than this from the base surface move (<= 0: none)
+  double feature_margin = 0;  // ... unless this close to a feature point
+  // ... or unless the point's projection flag (project_onto_primitives' on_primitive) is in
+  // 1..trust_primitives: 1 spares points on a primitive, 2 also those on a bias-shifted one.
+  int trust_primitives = 0;
+  // ... as long as the base surface's normal at their foot point is within this (degrees) of theirs.
+  double trust_max_angle = 30;
+  // The base normal there: the area-weighted mean over the faces whose centroids lie within this of
+  // the foot point (0 = the foot's face alone).
+  double normal_radius = 0;
+  // ... or unless the base surface's face normals within turn_radius of the foot point turn by
+  // more than max_turn_deg from the foot's (the smooth surface rounds a crease there; 0 = no test).
+  double max_turn_deg = 0;
+  // ... or unless a point of another patch within crease_radius (on its primitive, when the flags are
+  // given) has a normal at an angle in [crease_min_angle, 180 - crease_min_angle] to the point's
+  // (a crease between two primitives, found by stage 3 or not; 0 = no test). Needs label "segment".
+  double crease_radius = 0;
+  double crease_min_angle = 30;
+  double turn_radius = 0;
+};
+
+// A non-feature point farther than `m.max_offset` from `base` (stage 1's Poisson surface, same
+// frame) and not spared by `m` moves to its closest point on `base`, with that face's normal. Near
+// feature curves, on primitives that explain their points, and where the base surface bends, the
+// primitives are trusted instead: a smooth surface rounds a crease, found or not. `on_primitive`
+// (one flag per point, may be empty when m.trust_primitives is 0). Deterministic for any thread count.
 BaseSurfaceCheckCounts move_onto_base_surface(Context& ctx, PointCloud& points, const TriangleMesh& base,
-                                              const std::vector<Vec3>& feature_points, double max_offset,
-                                              double feature_margin);
+                                              const std::vector<Vec3>& feature_points, const BaseSurfaceMove& m,
+                                              const std::vector<char>& on_primitive = {});
 
 // Stage 3's feature points whose mean distance to `base`, over the feature points within `radius`
 // of them (themselves included), exceeds `max_offset` are removed, with the curve edges that touch

@@ -187,7 +187,11 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   const std::vector<double> patch_scale = robust_patch_scale(cloud.positions, seg);
   const double noise_scale = patch_scale.empty() ? 0.0 : median(patch_scale);
   const std::size_t features_off_base =
-      drop_features_off_base_surface(ctx, feats, stage1.base_surface, params.projection.base_feature_max_offset * noise_scale,
+      drop_features_off_base_surface(ctx, feats, stage1.base_surface,
+                                     params.projection.base_feature_max_offset > 0
+                                         ? std::max(params.projection.base_feature_max_offset * noise_scale,
+                                                    params.projection.base_feature_min_offset * delta)
+                                         : 0.0,
                                      params.projection.base_feature_radius * delta);
   PointCloud segmented;
   segmented.positions = cloud.positions;
@@ -227,13 +231,19 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   points.normals = den.normals;
   for (const auto& [name, values] : augmented.labels) points.labels[name] = gather(values, den.index);
   points.labels["primitive_type"] = primitive_types(points.labels.at("segment"), seg.primitives);
-  const ProjectionCounts projected =
-      project_onto_primitives(ctx, points, seg, patch_scale, feats, delta, params.projection, den.bias);
+  std::vector<char> on_primitive;
+  const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, patch_scale, feats, delta,
+                                                             params.projection, den.bias, &on_primitive);
   BaseSurfaceCheckCounts on_base;
-  if (params.projection.base_max_offset > 0 && params.projection.max_rms_ratio > 0)
-    on_base = move_onto_base_surface(ctx, points, stage1.base_surface, feats.positions,
-                                     params.projection.base_max_offset * noise_scale,
-                                     params.projection.base_feature_margin * delta);
+  if (params.projection.base_max_offset > 0 && params.projection.max_rms_ratio > 0) {
+    const ProjectionParams& pp = params.projection;
+    BaseSurfaceMove move{pp.base_max_offset * noise_scale, pp.base_feature_margin * delta,
+                         pp.base_trust_primitives,    pp.base_trust_max_angle,
+                         pp.base_max_turn,            pp.base_turn_radius * delta};
+    move.crease_radius = pp.base_crease_radius * delta;
+    move.normal_radius = pp.base_normal_radius * delta;
+    on_base = move_onto_base_surface(ctx, points, stage1.base_surface, feats.positions, move, on_primitive);
+  }
   out.times.t4 = seconds_since(t0);
   out.cpu_times.t4 = cpu_seconds_since(c0);
   out.peak_memory_mb.t4 = peak_resident_memory_mb();
@@ -244,6 +254,10 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"projected_onto_bias_corrected_primitive", projected.shifted},
                            {"base_surface_checked", on_base.checked},
                            {"moved_onto_base_surface", on_base.moved},
+                           {"base_surface_spared_on_primitive", on_base.spared_primitive},
+                           {"base_surface_spared_rounded", on_base.spared_rounded},
+                           {"base_surface_spared_crease", on_base.spared_crease},
+                           {"base_surface_unexplained", on_base.unexplained},
                            {"iterations", den.diagnostics.iterations},
                            {"objective_before", den.diagnostics.objective_before},
                            {"objective_after", den.diagnostics.objective_after},

@@ -25,6 +25,17 @@ void validate(const ProjectionParams& p) {
   check("base_feature_margin", p.base_feature_margin);
   check("base_feature_max_offset", p.base_feature_max_offset);
   check("base_feature_radius", p.base_feature_radius);
+  check("base_feature_min_offset", p.base_feature_min_offset);
+  check("base_turn_radius", p.base_turn_radius);
+  check("base_crease_radius", p.base_crease_radius);
+  check("base_normal_radius", p.base_normal_radius);
+  if (!(std::isfinite(p.base_trust_max_angle) && p.base_trust_max_angle >= 0 && p.base_trust_max_angle <= 180))
+    throw UsageError("projection: base_trust_max_angle must be an angle in [0, 180] degrees, got " +
+                     std::to_string(p.base_trust_max_angle));
+  if (!(std::isfinite(p.base_max_turn) && p.base_max_turn >= 0 && p.base_max_turn <= 180))
+    throw UsageError("projection: base_max_turn must be an angle in [0, 180] degrees, got " + std::to_string(p.base_max_turn));
+  if (p.base_trust_primitives < 0 || p.base_trust_primitives > 2)
+    throw UsageError("projection: base_trust_primitives must be 0, 1 or 2, got " + std::to_string(p.base_trust_primitives));
   if (p.neighbours < 0) throw UsageError("projection: neighbours must be >= 0, got " + std::to_string(p.neighbours));
   if (!std::isfinite(p.clip_tolerance)) throw UsageError("projection: clip_tolerance must be finite");
 }
@@ -52,7 +63,7 @@ namespace {
 // unassigned points were in 77% of the mesh's false sharp edges.
 ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const SegmentationResult& seg,
                                     const std::vector<double>& scale, double delta, const ProjectionParams& p,
-                                    std::span<const double> bias) {
+                                    std::span<const double> bias, std::vector<char>* on_primitive) {
   ProjectionCounts counts;
   if (p.max_rms_ratio <= 0 || scale.empty()) return counts;
   const double typical = median(scale);
@@ -166,6 +177,7 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
       ++counts.relabelled;
     }
     ++counts.moved;
+    if (on_primitive) (*on_primitive)[i] = biased(i) ? 2 : 1;
   }
   return counts;
 }
@@ -175,7 +187,7 @@ ProjectionCounts project_to_patches(Context& ctx, PointCloud& points, const Segm
 // tolerance crossed the edge (tangential noise, which equation (3.1) does not move) and is moved
 // onto the intersection curve, where the feature points' larger weights hide it in stage 5.
 std::size_t clip_beyond_features(PointCloud& points, const SegmentationResult& seg, const FeatureResult& f,
-                                 double delta, const ProjectionParams& p) {
+                                 double delta, const ProjectionParams& p, std::vector<char>* on_primitive) {
   if (p.clip_tolerance < 0 || f.size() == 0) return 0;
   const std::vector<int>& segment = points.labels.at("segment");
   const std::vector<int>& is_feature = points.labels.at("is_feature");
@@ -211,6 +223,7 @@ std::size_t clip_beyond_features(PointCloud& points, const SegmentationResult& s
                                                           points.positions[n.point]);
     if (!q || (*q - points.positions[n.point]).norm() > reach) continue;
     points.positions[n.point] = *q;
+    if (on_primitive) (*on_primitive)[n.point] = 1;
     ++clipped;
   }
   return clipped;
@@ -235,10 +248,12 @@ std::vector<double> robust_patch_scale(const std::vector<Vec3>& positions, const
 ProjectionCounts project_onto_primitives(Context& ctx, PointCloud& points, const SegmentationResult& seg,
                                          const std::vector<double>& patch_scale, const FeatureResult& features,
                                          double delta, const ProjectionParams& params,
-                                         std::span<const double> bias) {
+                                         std::span<const double> bias, std::vector<char>* on_primitive) {
   if (!bias.empty() && bias.size() != points.size()) throw InputError("projection: need one bias per point");
-  ProjectionCounts counts = project_to_patches(ctx, points, seg, patch_scale, delta, params, bias);
-  if (params.max_rms_ratio > 0) counts.clipped = clip_beyond_features(points, seg, features, delta, params);
+  if (on_primitive) on_primitive->assign(points.size(), 0);
+  ProjectionCounts counts = project_to_patches(ctx, points, seg, patch_scale, delta, params, bias, on_primitive);
+  if (params.max_rms_ratio > 0)
+    counts.clipped = clip_beyond_features(points, seg, features, delta, params, on_primitive);
   return counts;
 }
 

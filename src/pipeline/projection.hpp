@@ -43,11 +43,38 @@ struct ProjectionParams {
   // Points this close to a feature point (× δ) keep their primitive: the smooth base surface
   // rounds the crease there (default 3).
   double base_feature_margin = 3.0;
+  // Points the projection put onto a primitive keep it in that test when their projection flag is
+  // at most this (0 = none; 1 = points on a primitive or an edge; 2 = also on a bias-shifted
+  // primitive). Such a point is explained by its primitive; the base surface is then off by its own
+  // rounding of a crease, found or not (default 0).
+  int base_trust_primitives = 0;
+  // ... unless the base surface's normal at their foot point is farther than this (degrees) from
+  // the primitive's (default 30): the point went onto its primitive beyond the primitive's face
+  // (thin_plate's rims: points of a 4σ-wide face that no patch covers lie within 3 RMS of the
+  // sheets' planes). Where the base surface only wobbles about a primitive, following the noise at
+  // its resolution, its normal stays within about 30° (box_hole: median 16°, 90% below 29°).
+  double base_trust_max_angle = 30.0;
+  // That base normal is the area-weighted mean over the faces within this × δ of the foot point
+  // (default 1.5; 0 = the foot's face alone, whose normal marching cubes tilts by up to ~45°).
+  double base_normal_radius = 1.5;
+  // Points whose foot point on the base surface has a face within `base_turn_radius` × δ whose
+  // normal turns by more than this (degrees) keep their place (default 0 = no test): the base surface
+  // rounds a crease there.
+  double base_max_turn = 0.0;
+  double base_turn_radius = 2.0;  // × δ, default 2
+  // Points with a point of another patch within this × δ whose (primitive) normal is at 30°-150° to
+  // theirs keep their place (default 0 = no test): a crease between two primitives, which the base
+  // surface rounds whether stage 3 found it or not.
+  double base_crease_radius = 0.0;
   // Before stage 4 (run_pipeline only), stage 3's feature points whose mean distance to the base
   // surface over the feature points within `base_feature_radius` × δ exceeds this × the noise
   // scale are dropped (default 0 = off): curves where two primitives meet off the part.
   double base_feature_max_offset = 0.0;
   double base_feature_radius = 2.0;  // × δ, default 2
+  // The feature test's threshold is at least this × δ (default 0): the base surface rounds a true
+  // crease by an amount that grows with the spacing (Poisson's depth follows the point count),
+  // while the noise-scale threshold does not.
+  double base_feature_min_offset = 0.0;
 
   void visit(ParamVisitor& v) {
     v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
@@ -63,10 +90,22 @@ struct ProjectionParams {
                                                 "surface, away from feature points, move onto it (0 = never)");
     v.field("base_feature_margin", base_feature_margin, "points within this x delta of a feature point keep their "
                                                         "primitive in that test");
+    v.field("base_trust_primitives", base_trust_primitives, "in that test, points the projection put onto a "
+                                                            "primitive (1) or also a bias-shifted one (2) stay (0 = none)");
+    v.field("base_trust_max_angle", base_trust_max_angle, "... unless the base surface's normal at their foot "
+                                                          "differs from the primitive's by more (degrees)");
+    v.field("base_normal_radius", base_normal_radius, "that base normal is the mean over the faces within this x "
+                                                      "delta of the foot (0 = the foot's face)");
+    v.field("base_max_turn", base_max_turn, "in that test, points where the base surface's normal turns by more "
+                                            "than this (degrees) within base_turn_radius stay (0 = no test)");
+    v.field("base_turn_radius", base_turn_radius, "neighbourhood of that turn test, x delta");
+    v.field("base_crease_radius", base_crease_radius, "in that test, points within this x delta of a point of "
+                                                      "another patch at a 30-150 degree angle stay (0 = no test)");
     v.field("base_feature_max_offset", base_feature_max_offset, "feature points farther than this x the noise scale "
                                                                 "from stage 1's Poisson surface (mean over their "
                                                                 "neighbours) are dropped (0 = never)");
     v.field("base_feature_radius", base_feature_radius, "neighbourhood of that mean, x delta");
+    v.field("base_feature_min_offset", base_feature_min_offset, "that threshold is at least this x delta");
   }
 };
 
@@ -95,10 +134,12 @@ std::vector<int> primitive_types(const std::vector<int>& segment, const std::vec
 // points (the same frame); `delta` the average spacing. `bias` (one length per point, may be empty)
 // is stage 4's local bias of each point's own primitive (DenoiseResult::bias): where it is nonzero
 // the primitive only approximates the surface, and the point goes onto the primitive shifted by it
-// along its normal (no relabelling, no vote).
+// along its normal (no relabelling, no vote). `on_primitive`, when given, is set to one flag per
+// point: 1 where the point went onto a primitive (its own, a neighbour's, or an edge's intersection
+// curve), 2 onto its bias-shifted primitive, 0 where it stayed where stage 4 put it.
 ProjectionCounts project_onto_primitives(Context& ctx, PointCloud& points, const SegmentationResult& seg,
                                          const std::vector<double>& patch_scale, const FeatureResult& features,
                                          double delta, const ProjectionParams& params,
-                                         std::span<const double> bias = {});
+                                         std::span<const double> bias = {}, std::vector<char>* on_primitive = nullptr);
 
 }  // namespace primrecon
