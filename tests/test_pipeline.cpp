@@ -129,7 +129,13 @@ TEST(Pipeline, NoisyBox) {
   ASSERT_EQ(r.primitives.size(), 6u);
   for (const Primitive& p : r.primitives) EXPECT_EQ(p.type, PrimitiveType::plane);
 
-  // ... whose creases are the box's edges.
+  // ... whose creases are the box's edges. The checks against stage 1's base surface are on by
+  // default; at 6,000 points screened Poisson rounds the box's creases by more than 1.6 noise
+  // scales, and the feature test's δ floor keeps every feature point (without it all 777 went and
+  // the creases ended up 0.045 from the edges); no point on the six planes moves onto the round.
+  EXPECT_EQ(r.diagnostics["t3"]["dropped_off_base_surface"].get<std::size_t>(), 0u);
+  EXPECT_GT(r.diagnostics["t4"]["base_surface_checked"].get<std::size_t>(), 1000u);
+  EXPECT_GT(r.diagnostics["t4"]["base_surface_spared_on_primitive"].get<std::size_t>(), 0u);
   expect_box_creases(r);
 
   // The same seed gives the same mesh on one thread.
@@ -138,28 +144,6 @@ TEST(Pipeline, NoisyBox) {
   const PipelineResult again = run_pipeline(one, cloud, defaults);
   EXPECT_EQ(again.mesh.faces, r.mesh.faces);
   EXPECT_EQ(again.mesh.vertices, r.mesh.vertices);
-}
-
-// The checks against stage 1's base surface at 6,000 points, where screened Poisson rounds the
-// box's creases by more than 1.6 noise scales: the feature test's δ floor keeps the box's feature
-// curves, and the surface-point move leaves the points on the six planes where they are.
-TEST(Pipeline, NoisyBoxKeepsItsCreasesWithTheBaseSurfaceChecks) {
-  const PointCloud cloud = noisy_box(6000, 0.003, 7);
-  Context ctx;
-  ctx.set_threads(2);
-  PipelineParams p;
-  p.projection.base_feature_max_offset = 1.6;
-  p.projection.base_feature_min_offset = 1.5;
-  p.projection.base_max_offset = 1.0;
-  p.projection.base_feature_margin = 1.5;
-  p.projection.base_trust_primitives = 1;
-  const PipelineResult r = run_pipeline(ctx, cloud, p);
-  const MeshTopology t = mesh_topology(r.mesh);
-  EXPECT_TRUE(t.closed_manifold());
-  EXPECT_EQ(r.diagnostics["t5"]["self_intersecting_pairs"].get<std::size_t>(), 0u);
-  ASSERT_EQ(r.primitives.size(), 6u);
-  EXPECT_EQ(r.diagnostics["t3"]["dropped_off_base_surface"].get<std::size_t>(), 0u);
-  expect_box_creases(r);
 }
 
 TEST(Pipeline, RejectsUnusableInput) {

@@ -37,17 +37,18 @@ struct ProjectionParams {
   // After the projection (run_pipeline only: it needs stage 1's Poisson base surface), a point
   // farther from that surface than this × the noise scale (the median robust patch scale,
   // ≈ σ) moves onto it, unless it lies within `base_feature_margin` × δ of a feature point
-  // (default 0 = off). The primitive then does not explain the point where the smooth surface
-  // does: thin_plate's rims, which no patch covers, and points carried past an unfound edge.
-  double base_max_offset = 0.0;
+  // (default 1.0, surface8; 0 = off). The primitive then does not explain the point where the
+  // smooth surface does: thin_plate's rims, which no patch covers, and points carried past an
+  // unfound edge.
+  double base_max_offset = 1.0;
   // Points this close to a feature point (× δ) keep their primitive: the smooth base surface
-  // rounds the crease there (default 3).
-  double base_feature_margin = 3.0;
+  // rounds the crease there (default 1.5).
+  double base_feature_margin = 1.5;
   // Points the projection put onto a primitive keep it in that test when their projection flag is
   // at most this (0 = none; 1 = points on a primitive or an edge; 2 = also on a bias-shifted
   // primitive). Such a point is explained by its primitive; the base surface is then off by its own
-  // rounding of a crease, found or not (default 0).
-  int base_trust_primitives = 0;
+  // rounding of a crease, found or not (default 1).
+  int base_trust_primitives = 1;
   // ... unless the base surface's normal at their foot point is farther than this (degrees) from
   // the primitive's (default 30): the point went onto its primitive beyond the primitive's face
   // (thin_plate's rims: points of a 4σ-wide face that no patch covers lie within 3 RMS of the
@@ -68,13 +69,13 @@ struct ProjectionParams {
   double base_crease_radius = 0.0;
   // Before stage 4 (run_pipeline only), stage 3's feature points whose mean distance to the base
   // surface over the feature points within `base_feature_radius` × δ exceeds this × the noise
-  // scale are dropped (default 0 = off): curves where two primitives meet off the part.
-  double base_feature_max_offset = 0.0;
+  // scale are dropped (default 1.6, surface8; 0 = off): curves where two primitives meet off the part.
+  double base_feature_max_offset = 1.6;
   double base_feature_radius = 2.0;  // × δ, default 2
-  // The feature test's threshold is at least this × δ (default 0): the base surface rounds a true
+  // The feature test's threshold is at least this × δ (default 1.5): the base surface rounds a true
   // crease by an amount that grows with the spacing (Poisson's depth follows the point count),
   // while the noise-scale threshold does not.
-  double base_feature_min_offset = 0.0;
+  double base_feature_min_offset = 1.5;
 
   void visit(ParamVisitor& v) {
     v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
