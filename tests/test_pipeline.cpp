@@ -69,6 +69,36 @@ SharpEdges sharp_edges(const TriangleMesh& m, double min_angle_deg) {
   return s;
 }
 
+// The mesh's creases (dihedral angle above 30°) are the box's edges: every crease lies within
+// 0.2δ of an edge and every edge is within 0.2δ of a crease.
+void expect_box_creases(const PipelineResult& r) {
+  const SharpEdges s = sharp_edges(r.mesh, 30.0);
+  ASSERT_FALSE(s.segments.empty());
+  // Every crease of the mesh lies on a box edge ...
+  double worst = 0;
+  for (const auto& [a, b] : s.segments) worst = std::max({worst, distance_to_box_edges(a), distance_to_box_edges(b)});
+  EXPECT_LT(worst, 0.2 * r.spacing) << s.segments.size() << " sharp edges";
+  // ... and every box edge is a crease of the mesh.
+  double gap = 0;
+  for (int along = 0; along < 3; ++along)
+    for (double sa : {-1.0, 1.0})
+      for (double sb : {-1.0, 1.0})
+        for (int k = 0; k <= 40; ++k) {
+          Vec3 q;
+          q[along] = (2.0 * k / 40 - 1) * kHalf[along];
+          q[(along + 1) % 3] = sa * kHalf[(along + 1) % 3];
+          q[(along + 2) % 3] = sb * kHalf[(along + 2) % 3];
+          double d = 1e9;
+          for (const auto& [a, b] : s.segments) {
+            const Vec3 ab = b - a;
+            const double along_ab = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+            d = std::min(d, (a + along_ab * ab - q).norm());
+          }
+          gap = std::max(gap, d);
+        }
+  EXPECT_LT(gap, 0.2 * r.spacing);
+}
+
 }  // namespace
 
 // One pipeline run (each ctest case is its own process, so a fixture would rerun it per case).
@@ -99,32 +129,14 @@ TEST(Pipeline, NoisyBox) {
   ASSERT_EQ(r.primitives.size(), 6u);
   for (const Primitive& p : r.primitives) EXPECT_EQ(p.type, PrimitiveType::plane);
 
-  // ... whose creases are the box's edges.
-  const SharpEdges s = sharp_edges(r.mesh, 30.0);
-  ASSERT_FALSE(s.segments.empty());
-  // Every crease of the mesh lies on a box edge ...
-  double worst = 0;
-  for (const auto& [a, b] : s.segments) worst = std::max({worst, distance_to_box_edges(a), distance_to_box_edges(b)});
-  EXPECT_LT(worst, 0.2 * r.spacing) << s.segments.size() << " sharp edges";
-  // ... and every box edge is a crease of the mesh.
-  double gap = 0;
-  for (int along = 0; along < 3; ++along)
-    for (double sa : {-1.0, 1.0})
-      for (double sb : {-1.0, 1.0})
-        for (int k = 0; k <= 40; ++k) {
-          Vec3 q;
-          q[along] = (2.0 * k / 40 - 1) * kHalf[along];
-          q[(along + 1) % 3] = sa * kHalf[(along + 1) % 3];
-          q[(along + 2) % 3] = sb * kHalf[(along + 2) % 3];
-          double d = 1e9;
-          for (const auto& [a, b] : s.segments) {
-            const Vec3 ab = b - a;
-            const double along_ab = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-            d = std::min(d, (a + along_ab * ab - q).norm());
-          }
-          gap = std::max(gap, d);
-        }
-  EXPECT_LT(gap, 0.2 * r.spacing);
+  // ... whose creases are the box's edges. The checks against stage 1's base surface are on by
+  // default; at 6,000 points screened Poisson rounds the box's creases by more than 1.6 noise
+  // scales, and the feature test's δ floor keeps every feature point (without it all 777 went and
+  // the creases ended up 0.045 from the edges); no point on the six planes moves onto the round.
+  EXPECT_EQ(r.diagnostics["t3"]["dropped_off_base_surface"].get<std::size_t>(), 0u);
+  EXPECT_GT(r.diagnostics["t4"]["base_surface_checked"].get<std::size_t>(), 1000u);
+  EXPECT_GT(r.diagnostics["t4"]["base_surface_spared_on_primitive"].get<std::size_t>(), 0u);
+  expect_box_creases(r);
 
   // The same seed gives the same mesh on one thread.
   Context one;
