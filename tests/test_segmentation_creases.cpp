@@ -129,3 +129,76 @@ TEST(Segmentation, ACreaseSplitRejectsBadSettings) {
   p.crease_margin = -1;
   EXPECT_THROW(detect_primitives(ctx, part.points, part.normals, g, p), UsageError);
 }
+
+// fit_coaxial on each true face of the shoulder, about the big cylinder's axis (slightly off, as a
+// fit leaves it): the chamfer is the 45° cone, the annulus the plane z = 0.04, the cylinders
+// cylinders of their radii.
+TEST(Segmentation, ACoaxialFitRecoversTheShouldersFaces) {
+  Context ctx;
+  const Shoulder s = shoulder(ctx);
+  const seg::Problem pb = problem(s, 20);
+  std::vector<std::vector<int>> faces(4);
+  for (std::size_t i = 0; i < s.part.points.size(); ++i) faces[std::size_t(s.part.patch[i])].push_back(int(i));
+  const Vec3 origin(0.002, -0.001, -0.2), axis = Vec3(0.01, 0.0, 1.0).normalized();
+  const Fit chamfer = seg::fit_coaxial(pb, faces[1], origin, axis);
+  std::printf("DBG true chamfer %zu: %.2f\n", faces[1].size(), chamfer.primitive.angle * 180 / kPi);
+  ASSERT_TRUE(chamfer.valid);
+  ASSERT_EQ(chamfer.primitive.type, PrimitiveType::cone);
+  EXPECT_NEAR(chamfer.primitive.angle * 180 / kPi, 45.0, 3.0);
+  EXPECT_GT(chamfer.primitive.axis.dot(-axis), 0.999) << "opens downwards";
+  const Fit annulus = seg::fit_coaxial(pb, faces[2], origin, axis);
+  ASSERT_EQ(annulus.primitive.type, PrimitiveType::plane);
+  EXPECT_GT(annulus.primitive.axis.z(), 0.999);
+  EXPECT_NEAR(annulus.primitive.origin.z(), 0.04, 0.005);
+  for (int face : {0, 3}) {
+    const Fit cyl = seg::fit_coaxial(pb, faces[std::size_t(face)], origin, axis);
+    ASSERT_EQ(cyl.primitive.type, PrimitiveType::cylinder) << "face " << face;
+    EXPECT_NEAR(cyl.primitive.radius, face == 0 ? 0.5 : 0.4, 0.005);
+  }
+}
+
+// With crease_coaxial the split's two parts are the chamfer's 45° cone and the annulus's plane, and
+// keep_coaxial keeps them so after the boundary sweeps' free refits.
+TEST(Segmentation, ACoaxialCreaseSplitGivesTheChamferItsHalfAngle) {
+  Context ctx;
+  const Shoulder s = shoulder(ctx);
+  seg::Problem pb = problem(s, 20);
+  pb.crease_coaxial = true;
+  std::vector<int> merged = s.part.patch;
+  for (int& l : merged) l = l == 2 ? 1 : l;
+  seg::Chromosome ch = labelled(pb, merged);
+  ASSERT_EQ(ch.patches.size(), 3u);
+  std::vector<seg::CoaxialPiece> pieces;
+  ASSERT_EQ(seg::split_creases(pb, ch, 2, &pieces), 1);
+  EXPECT_EQ(pieces.size(), 2u);
+  for (auto& q : ch.patches) {
+    int t[4] = {0, 0, 0, 0};
+    for (int i : q.members) ++t[s.part.patch[std::size_t(i)]];
+    std::printf("DBG split %d %zu %.2f true %d %d %d %d\n", int(q.prim.primitive().type), q.members.size(), q.prim.primitive().angle * 180 / kPi, t[0], t[1], t[2], t[3]);
+  }
+  seg::fine_tune_boundaries(pb, ch, 2);
+  for (auto& q : ch.patches) std::printf("DBG tuned %d %zu %.2f\n", int(q.prim.primitive().type), q.members.size(), q.prim.primitive().angle * 180 / kPi);
+  EXPECT_EQ(seg::keep_coaxial(pb, ch, pieces), 2);
+  ASSERT_EQ(ch.patches.size(), 4u);
+  for (int face : {1, 2}) {
+    std::map<int, int> votes;
+    int n = 0;
+    for (std::size_t i = 0; i < s.part.points.size(); ++i)
+      if (s.part.patch[i] == face) ++n, ++votes[ch.label[i]];
+    int label = -1, count = 0;
+    for (const auto& [l, c] : votes)
+      if (c > count) label = l, count = c;
+    EXPECT_GT(count, 0.7 * n) << "face " << face;
+    ASSERT_GE(label, 0);
+    const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
+    if (face == 2) {
+      ASSERT_EQ(got.type, PrimitiveType::plane);
+      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
+      EXPECT_NEAR(got.origin.z(), 0.04, 0.005);
+    } else {
+      ASSERT_EQ(got.type, PrimitiveType::cone);
+      EXPECT_NEAR(got.angle * 180 / kPi, 45.0, 3.0);
+      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
+    }
+  }
+}

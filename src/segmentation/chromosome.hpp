@@ -39,6 +39,7 @@ struct Problem {
   double crease = 0;
   bool crease_planes = false;
   double crease_margin = 1;  // split_creases: extra patch priors a split must save
+  bool crease_coaxial = false;  // split_creases: also fit the pieces about a neighbour's axis
   FitParams fit;
   std::vector<double> flatness;  // per point: local PCA residual (length), for seed order
 
@@ -169,7 +170,24 @@ bool insert_bands(const Problem& pb, Chromosome& ch, int rings);
 // settled by likelier-primitive assignment, lowers E_fit without charging the new boundary's
 // edges, and whose two primitives meet at ≥ pb.crease along it: a narrow face merged into its
 // neighbour across a crease (two passes; ends with refresh()). Returns the number of splits.
-int split_creases(const Problem& pb, Chromosome& ch, int rings);
+// With pb.crease_coaxial, each split is also tried with both parts fitted about the axis of the
+// patch or of a cylinder or cone neighbour (fit_coaxial), and that split wins unless the free one
+// lowers E_fit by more than a patch's prior; its two parts are appended to `pieces`.
+struct CoaxialPiece {
+  Primitive primitive;       // fitted about the shared axis on the split's partition
+  std::vector<int> members;  // its points at the split
+};
+int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<CoaxialPiece>* pieces = nullptr);
+// The plane normal to the axis, cylinder or cone about it (a line fitted to the members' profile,
+// the simplest that is not clearly worse): a turned part's shoulders and chamfers. Members within 2σ
+// of `other` (the neighbouring face) are left out of the line; `type` forces the type.
+Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& origin, const Vec3& axis,
+                const Primitive* other = nullptr, const PrimitiveType* type = nullptr);
+// After the last refits: the patches holding most of each split's two pieces take the pieces'
+// coaxial primitives back (the boundary sweeps' free refits tilt a narrow band again) unless that
+// costs more than a patch's prior each in Σ min((d/σ)², T), each point on the nearer of the two.
+// Labels do not change. Returns the number of patches changed.
+int keep_coaxial(const Problem& pb, Chromosome& ch, const std::vector<CoaxialPiece>& pieces);
 void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
 void contract_patch(const Problem& pb, Chromosome& ch, int patch);
 void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps);

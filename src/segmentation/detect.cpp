@@ -57,6 +57,8 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("crease_rings", crease_rings, "graph rings of the band a crease split grows from");
   v.field("crease_planes", crease_planes, "crease splits also try plane patches");
   v.field("crease_margin", crease_margin, "patch costs a crease split must save beyond its own (its edges are not charged)");
+  v.field("crease_coaxial", crease_coaxial,
+          "crease splits also fit both pieces about a neighbouring cylinder's or cone's axis, preferred when as good");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -213,6 +215,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   pb.crease = params.crease_split * std::numbers::pi / 180;
   pb.crease_planes = params.crease_planes;
   pb.crease_margin = params.crease_margin;
+  pb.crease_coaxial = params.crease_coaxial;
   pb.min_size = params.min_size > 0 ? params.min_size : std::max(12, int(points.size() / 5000));
   pb.fit.noise = pb.sigma;
   pb.fit.normal_noise = pb.sigma_a;
@@ -300,11 +303,13 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   if (params.merge_equivalent) seg::merge_equivalent(pb, best);
   if (params.retype_spheres) seg::retype_spheres(pb, best);
   // After every merge pass: their E_fit charges the crease's edges and would join the faces again.
-  diag.crease_splits = seg::split_creases(pb, best, params.crease_rings);
+  std::vector<seg::CoaxialPiece> pieces;
+  diag.crease_splits = seg::split_creases(pb, best, params.crease_rings, &pieces);
   if (diag.crease_splits > 0) seg::fine_tune_boundaries(pb, best, 2);
   seg::fine_tune_boundaries(pb, best, 2);
   // After the last refresh: the boundary sweeps refit on the GA's sample again.
   if (params.refit_all_points) seg::refit_on_all_points(pb, best, 0);
+  if (!pieces.empty()) seg::keep_coaxial(pb, best, pieces);
   diag.final_energy = best.energy;
   if (params.assign_leftovers) seg::assign_leftovers(pb, best);
 
