@@ -371,6 +371,7 @@ int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<Coax
   if (!(pb.crease > 0)) return 0;
   int splits = 0;
   std::vector<int> slot(pb.size(), 0);
+  std::vector<char> coaxial_piece(pb.size(), 0);
   for (int pass = 0; pass < 2; ++pass) {
     refresh(pb, ch);
     const std::size_t K = ch.patches.size();
@@ -385,6 +386,10 @@ int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<Coax
     for (std::size_t k = 0; k < K; ++k) {
       const Patch& p = ch.patches[k];
       if (!pb.crease_planes && p.prim.primitive().type == PrimitiveType::plane) continue;
+      // The pieces of a coaxial split are the faces: not split again.
+      if (std::count_if(p.members.begin(), p.members.end(), [&](int i) { return coaxial_piece[std::size_t(i)] != 0; }) * 2 >
+          std::ptrdiff_t(p.members.size()))
+        continue;
       if (p.members.size() < std::size_t(4 * std::max(2 * pb.min_size, 24))) continue;
       const std::size_t S = std::min<std::size_t>(3, seeds[k].size());
       // Axes of revolution the pieces may share: the patch's own and its neighbours' (cylinders
@@ -417,10 +422,17 @@ int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<Coax
       // The coaxial pieces have three to five parameters fewer each: they win unless the free
       // fits explain the points' positions better by more than a patch's prior (positions: ρ's
       // normal term rewards following the stage-1 normals' blending across a narrow band).
-      if (!best_coaxial.band.empty() &&
+      // Where an axis is there, only coaxial splits: a free split of a turned part's narrow faces
+      // explains the points better (each point on the nearer part: stepped_shaft's shoulder at 50k,
+      // 233 against 304 noise points) by tilting the chamfer with the normals' blending (70° for 45°),
+      // and the mesh's edges follow the primitives.
+      if (!axes.empty()) best = std::move(best_coaxial);
+      else if (!best_coaxial.band.empty() &&
           (best.band.empty() || best_coaxial.distances <= best.distances + pb.truncation * pb.w_prior * pb.patch_cost))
         best = std::move(best_coaxial);
       if (best.band.empty()) continue;
+      if (best.axis)
+        for (int i : p.members) coaxial_piece[std::size_t(i)] = 1;
       if (pieces && best.axis)
         for (const std::vector<int>* part : {&best.band, &best.rest})
           pieces->push_back({(part == &best.band ? best.band_fit : best.rest_fit).primitive, *part});
