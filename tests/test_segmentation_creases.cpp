@@ -141,7 +141,6 @@ TEST(Segmentation, ACoaxialFitRecoversTheShouldersFaces) {
   for (std::size_t i = 0; i < s.part.points.size(); ++i) faces[std::size_t(s.part.patch[i])].push_back(int(i));
   const Vec3 origin(0.002, -0.001, -0.2), axis = Vec3(0.01, 0.0, 1.0).normalized();
   const Fit chamfer = seg::fit_coaxial(pb, faces[1], origin, axis);
-  std::printf("DBG true chamfer %zu: %.2f\n", faces[1].size(), chamfer.primitive.angle * 180 / kPi);
   ASSERT_TRUE(chamfer.valid);
   ASSERT_EQ(chamfer.primitive.type, PrimitiveType::cone);
   EXPECT_NEAR(chamfer.primitive.angle * 180 / kPi, 45.0, 3.0);
@@ -171,13 +170,7 @@ TEST(Segmentation, ACoaxialCreaseSplitGivesTheChamferItsHalfAngle) {
   std::vector<seg::CoaxialPiece> pieces;
   ASSERT_EQ(seg::split_creases(pb, ch, 2, &pieces), 1);
   EXPECT_EQ(pieces.size(), 2u);
-  for (auto& q : ch.patches) {
-    int t[4] = {0, 0, 0, 0};
-    for (int i : q.members) ++t[s.part.patch[std::size_t(i)]];
-    std::printf("DBG split %d %zu %.2f true %d %d %d %d\n", int(q.prim.primitive().type), q.members.size(), q.prim.primitive().angle * 180 / kPi, t[0], t[1], t[2], t[3]);
-  }
   seg::fine_tune_boundaries(pb, ch, 2);
-  for (auto& q : ch.patches) std::printf("DBG tuned %d %zu %.2f\n", int(q.prim.primitive().type), q.members.size(), q.prim.primitive().angle * 180 / kPi);
   EXPECT_EQ(seg::keep_coaxial(pb, ch, pieces), 2);
   ASSERT_EQ(ch.patches.size(), 4u);
   for (int face : {1, 2}) {

@@ -179,10 +179,8 @@ struct CoaxialPiece {
 };
 int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<CoaxialPiece>* pieces = nullptr);
 // The plane normal to the axis, cylinder or cone about it (a line fitted to the members' profile,
-// the simplest that is not clearly worse): a turned part's shoulders and chamfers. Members within 2σ
-// of `other` (the neighbouring face) are left out of the line; `type` forces the type.
-Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& origin, const Vec3& axis,
-                const Primitive* other = nullptr, const PrimitiveType* type = nullptr);
+// the simplest that is not clearly worse, on positions): a turned part's shoulders and chamfers.
+Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& origin, const Vec3& axis);
 // After the last refits: the patches holding most of each split's two pieces take the pieces'
 // coaxial primitives back (the boundary sweeps' free refits tilt a narrow band again) unless that
 // costs more than a patch's prior each in Σ min((d/σ)², T), each point on the nearer of the two.

@@ -11,11 +11,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
-#include <utility>
 #include <numbers>
+#include <utility>
 
 namespace primrecon::seg {
 
@@ -58,25 +56,15 @@ double median_of(std::vector<double> v) {
 }  // namespace
 
 // The members' profile (h along the axis, r from it) is fitted by a line, on the members within
-// 3σ of the first line a second time; the line is a plane normal to the axis, a cylinder or a cone
-// about it. With `other` (the neighbouring face's primitive), members within 2σ of it do not enter
-// the line: near the crease either face explains them, and a narrow band's line tilts towards
-// its neighbour's when it takes them (the shoulder's 45° chamfer came out 50°). The plane (h = median h) or cylinder (r = median r) is kept over the cone unless the
-// cone lowers Σρ by more than the fit's complexity margin.
-Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& origin, const Vec3& axis,
-                const Primitive* other, const PrimitiveType* type) {
+// 3σ of the first line a second time; a line is a plane normal to the axis, a cylinder or a cone
+// about it. Each type's one or two profile parameters then minimise distance_cost (positions only,
+// see there) by a compass search from the line, and the plane or cylinder (one parameter) is kept
+// over the cone (two) unless the cone lowers that cost by more than the fit's complexity margin.
+Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& origin, const Vec3& axis) {
   Fit out;
   if (members.size() < 8) return out;
   const Vec3 a = axis.normalized();
   std::vector<double> h(members.size()), r(members.size());
-  std::vector<char> ambiguous(members.size(), 0);
-  if (other) {
-    const PreparedPrimitive o(*other);
-    std::size_t n = 0;
-    for (std::size_t s = 0; s < members.size(); ++s)
-      n += ambiguous[s] = std::abs(o.distance(pb.points[std::size_t(members[s])])) < 2 * pb.sigma;
-    if (4 * (members.size() - n) < members.size() || members.size() - n < 8) std::fill(ambiguous.begin(), ambiguous.end(), 0);
-  }
   Vec3 centroid = Vec3::Zero();
   double facing = 0;  // which way the members' normals point along the axis (the plane's side)
   for (std::size_t s = 0; s < members.size(); ++s) {
@@ -94,7 +82,6 @@ Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& 
     std::size_t n = 0;
     const double limit = 3 * pb.sigma;
     auto keep = [&](std::size_t s) {
-      if (ambiguous[s]) return false;
       if (!c0) return true;
       const Eigen::Vector2d q(h[s] - c0->x(), r[s] - c0->y());
       return std::abs(q.x() * d0->y() - q.y() * d0->x()) < limit;
@@ -118,14 +105,10 @@ Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& 
   if (!line(nullptr, nullptr, c1, d1) || !line(&c1, &d1, c, d)) return out;
   if (d.y() < 0) d = -d;  // r grows along d
 
-  // Each type's one or two profile parameters then minimise Σρ over the members the line used
-  // (a compass search from the line: ρ's normal term counts, and the TLS line of a band a few σ
-  // wide is tilted by the points near its creases).
-  std::vector<int> used;
-  for (std::size_t s = 0; s < members.size(); ++s)
-    if (!ambiguous[s]) used.push_back(members[s]);
   const double min_angle = pb.fit.min_cone_angle * std::numbers::pi / 180;
-  const double far = pb.fit.max_radius * 10 * pb.sigma + (centroid - origin).norm() * pb.fit.max_radius;
+  Box3 box;
+  for (int i : members) box.extend(pb.points[std::size_t(i)]);
+  const double far = pb.fit.max_radius * box.extent().norm();  // a farther apex: degenerate, as in fit.cpp
   auto make = [&](PrimitiveType type, double x, double y, Primitive& q) {
     q = Primitive{};
     q.type = type;
@@ -153,7 +136,7 @@ Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& 
   auto objective = [&](PrimitiveType type, double x, double y) {
     Primitive q;
     if (!make(type, x, y, q)) return std::numeric_limits<double>::infinity();
-    return distance_cost(pb, used, PreparedPrimitive(q));
+    return distance_cost(pb, members, PreparedPrimitive(q));
   };
   // Compass search on (x, y) from the start with steps (sx, sy), halved down to 1/64 (sy = 0: 1-D).
   auto search = [&](PrimitiveType type, double x, double y, double sx, double sy) {
@@ -180,14 +163,10 @@ Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& 
   const auto [phi, off] = search(PrimitiveType::cone, phi0, 0, 4 * std::numbers::pi / 180, pb.sigma);
   if (make(PrimitiveType::cone, phi, off, q)) candidates.push_back(q);
   std::vector<double> cost;
-  for (const Primitive& p : candidates) cost.push_back(distance_cost(pb, used, PreparedPrimitive(p)));
+  for (const Primitive& p : candidates) cost.push_back(distance_cost(pb, members, PreparedPrimitive(p)));
   // The plane or cylinder (one parameter) unless the cone (two) is better by the fit's margin.
   std::size_t best = 0;
-  if (type) {
-    while (best < candidates.size() && candidates[best].type != *type) ++best;
-    if (best == candidates.size()) return out;
-  }
-  for (std::size_t t = 1; !type && t < candidates.size(); ++t) {
+  for (std::size_t t = 1; t < candidates.size(); ++t) {
     const bool cone = candidates[t].type == PrimitiveType::cone;
     if (cone ? cost[t] * (1 + pb.fit.margin) < cost[best] : cost[t] < cost[best]) best = t;
   }
@@ -224,8 +203,8 @@ double crease_angle(const Problem& pb, const std::vector<int>& members, const st
 // The two-segment profile of the members about `axis`: points ordered along the profile's
 // principal direction, cut where two total-least-squares lines leave the least squared distance
 // (both sides ≥ m points). side[s] = 1 for the smaller side. A shoulder's annulus and chamfer are
-// two segments of the turned part's profile; a band grown a few rings from a neighbour is not
-// where their crease is, and the distance-only reassignment does not travel that far.
+// two segments of the turned part's profile, and the order along it is what the noise (across the
+// profile) disturbs least; a band grown a few rings from a neighbour is not where their crease is.
 bool profile_breakpoint(const Problem& pb, const std::vector<int>& mem, const Primitive& axis, std::size_t m,
                         std::vector<char>& side) {
   const std::size_t n = mem.size();
@@ -278,8 +257,8 @@ bool profile_breakpoint(const Problem& pb, const std::vector<int>& mem, const Pr
 
 // Patch `k` split from the band of `rings` graph rings along its border with patch `seed`, then
 // alternating refits and likelier-primitive assignment. Returns false when a part gets too small
-// or a fit fails.
-// With `axis`, both parts are fitted about it (fit_coaxial) instead of freely.
+// or a fit fails. With `axis`, the parts are the two sides of profile_breakpoint, fitted about the
+// axis (fit_coaxial), and not reassigned.
 bool try_split(const Problem& pb, const Chromosome& ch, int k, int seed, int rings, std::vector<int>& slot,
                Split& out, const Primitive* axis = nullptr) {
   const Patch& p = ch.patches[std::size_t(k)];
@@ -303,7 +282,11 @@ bool try_split(const Problem& pb, const Chromosome& ch, int k, int seed, int rin
   }
   std::vector<char> side(mem.size());
   for (std::size_t s = 0; s < mem.size(); ++s) side[s] = depth[s] >= 0;
-  if (axis && !profile_breakpoint(pb, mem, *axis, m, side)) return false;
+  // Both coaxial parts hold at least a tenth of the patch: the faces a crease split looks for are
+  // comparable (a chamfer and its annulus or disc), while the best cut of one face's profile is at
+  // its end, the sliver where the stage-1 normals blend it with the next face, and a coaxial line
+  // fits that as a cone steep enough for the crease test (cone_cylinder's cylinder at 50k: 2 %).
+  if (axis && !profile_breakpoint(pb, mem, *axis, std::max(m, mem.size() / 10), side)) return false;
   std::vector<int> band, rest;
   Fit fb, fr;
   for (int round = 0; round < 4; ++round) {
@@ -344,7 +327,17 @@ bool try_split(const Problem& pb, const Chromosome& ch, int k, int seed, int rin
   out.band_cost = cost_of(pb, band, a);
   out.rest_cost = cost_of(pb, rest, b);
   const double T = pb.truncation;
-  out.delta = pb.w_error * (out.band_cost + out.rest_cost - p.cost) / T +
+  // Each point on the nearer of the two: the primitive pairs compared, not their partitions.
+  out.distances = 0;
+  for (int i : mem) {
+    const double da = a.distance(pb.points[std::size_t(i)]) / pb.sigma, db = b.distance(pb.points[std::size_t(i)]) / pb.sigma;
+    out.distances += std::min({da * da, db * db, pb.truncation});
+  }
+  // Coaxial parts are fitted and chosen on positions, and so are they tested: by E_fit's normal
+  // term the stage-1 normals, blended across a narrow band, favour the one wide primitive (the
+  // shoulder at 20k: −20 noise points on ρ for the coaxial split, a margin of 24 needed).
+  const double fit_change = axis ? out.distances - distance_cost(pb, mem, p.prim) : out.band_cost + out.rest_cost - p.cost;
+  out.delta = pb.w_error * fit_change / T +
               pb.w_prior * (pb.patch_cost + pb.size_term(band.size()) + pb.size_term(rest.size()) -
                             pb.size_term(mem.size()));
   // The new boundary is not charged; instead the split must save crease_margin more patches'
@@ -352,12 +345,6 @@ bool try_split(const Problem& pb, const Chromosome& ch, int k, int seed, int rin
   // wherever they are tried.
   if (!(out.delta < -pb.w_prior * pb.crease_margin * pb.patch_cost)) return false;
   if (crease_angle(pb, mem, side, slot, a, b, k, ch) < pb.crease) return false;
-  // Each point on the nearer of the two: the primitive pairs compared, not their partitions.
-  out.distances = 0;
-  for (int i : mem) {
-    const double da = a.distance(pb.points[std::size_t(i)]) / pb.sigma, db = b.distance(pb.points[std::size_t(i)]) / pb.sigma;
-    out.distances += std::min({da * da, db * db, pb.truncation});
-  }
   out.band = std::move(band);
   out.rest = std::move(rest);
   out.band_fit = fb;
@@ -405,31 +392,22 @@ int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<Coax
       Split best, best_coaxial;
       for (std::size_t s = 0; s < S; ++s) {
         Split t;
-        if (try_split(pb, ch, int(k), seeds[k][s], rings, slot, t) && t.delta < best.delta) best = std::move(t);
+        if (axes.empty() && try_split(pb, ch, int(k), seeds[k][s], rings, slot, t) && t.delta < best.delta)
+          best = std::move(t);
         for (const Primitive& ax : s ? std::vector<Primitive>{} : axes) {  // the seed does not matter
           Split c;
           const bool ok = try_split(pb, ch, int(k), seeds[k][s], rings, slot, c, &ax);
-          if (std::getenv("CREASE_DEBUG"))
-            std::fprintf(stderr, "  axis type %d z %.4f: ok %d delta %.1f d %.1f band %zu angles %.1f/%.1f\n", int(ax.type), ax.axis.z(), ok, c.delta, c.distances / pb.truncation, c.band.size(), c.band_fit.primitive.angle * 180 / std::numbers::pi, c.rest_fit.primitive.angle * 180 / std::numbers::pi);
           if (ok && c.delta < best_coaxial.delta) {
             best_coaxial = std::move(c);
             best_coaxial.axis = &ax;
           }
         }
       }
-      if (std::getenv("CREASE_DEBUG"))
-        std::fprintf(stderr, "crease k %zu n %zu axes %zu free %.1f d %.1f (%zu, %d/%d %.1f/%.1f) coax %.1f d %.1f (%zu, type %d/%d angle %.1f/%.1f)\n", k, p.members.size(), axes.size(), best.delta, best.distances / pb.truncation, best.band.size(), int(best.band_fit.primitive.type), int(best.rest_fit.primitive.type), best.band_fit.primitive.angle * 180 / std::numbers::pi, best.rest_fit.primitive.angle * 180 / std::numbers::pi, best_coaxial.delta, best_coaxial.distances / pb.truncation, best_coaxial.band.size(), int(best_coaxial.band_fit.primitive.type), int(best_coaxial.rest_fit.primitive.type), best_coaxial.band_fit.primitive.angle * 180 / std::numbers::pi, best_coaxial.rest_fit.primitive.angle * 180 / std::numbers::pi);
-      // The coaxial pieces have three to five parameters fewer each: they win unless the free
-      // fits explain the points' positions better by more than a patch's prior (positions: ρ's
-      // normal term rewards following the stage-1 normals' blending across a narrow band).
       // Where an axis is there, only coaxial splits: a free split of a turned part's narrow faces
       // explains the points better (each point on the nearer part: stepped_shaft's shoulder at 50k,
       // 233 against 304 noise points) by tilting the chamfer with the normals' blending (70° for 45°),
       // and the mesh's edges follow the primitives.
       if (!axes.empty()) best = std::move(best_coaxial);
-      else if (!best_coaxial.band.empty() &&
-          (best.band.empty() || best_coaxial.distances <= best.distances + pb.truncation * pb.w_prior * pb.patch_cost))
-        best = std::move(best_coaxial);
       if (best.band.empty()) continue;
       if (best.axis)
         for (int i : p.members) coaxial_piece[std::size_t(i)] = 1;
@@ -460,7 +438,7 @@ int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<Coax
 
 int keep_coaxial(const Problem& pb, Chromosome& ch, const std::vector<CoaxialPiece>& pieces) {
   int kept = 0;
-  // Each piece's label, to give its partner (pieces come in pairs: band, rest) as the other face.
+  // The patch holding most of each piece (pieces come in pairs: band, rest).
   std::vector<int> at(pieces.size(), -1);
   for (std::size_t k = 0; k < pieces.size(); ++k) {
     const CoaxialPiece& piece = pieces[k];
@@ -502,7 +480,6 @@ int keep_coaxial(const Problem& pb, Chromosome& ch, const std::vector<CoaxialPie
     const Patch& qb = ch.patches[std::size_t(labels.back())];
     const double now = nearest_cost(all, qa.prim, pair ? &qb.prim : nullptr);
     const double coaxial = nearest_cost(all, na, pair ? &nb : nullptr);
-    if (std::getenv("CREASE_DEBUG")) std::fprintf(stderr, "keep pair %zu (%zu): coax %.1f now %.1f\n", k, labels.size(), coaxial / pb.truncation, now / pb.truncation);
     if (!(coaxial <= now + double(labels.size()) * pb.truncation * pb.w_prior * pb.patch_cost)) continue;
     for (std::size_t t = 0; t < labels.size(); ++t) {
       Patch& q = ch.patches[std::size_t(labels[t])];
