@@ -170,9 +170,10 @@ bool insert_bands(const Problem& pb, Chromosome& ch, int rings);
 // settled by likelier-primitive assignment, lowers E_fit without charging the new boundary's
 // edges, and whose two primitives meet at ≥ pb.crease along it: a narrow face merged into its
 // neighbour across a crease (two passes; ends with refresh()). Returns the number of splits.
-// With pb.crease_coaxial, each split is also tried with both parts fitted about the axis of the
-// patch or of a cylinder or cone neighbour (fit_coaxial), and that split wins unless the free one
-// lowers E_fit by more than a patch's prior; its two parts are appended to `pieces`.
+// With pb.crease_coaxial, a patch that is or borders a cylinder or cone is split only with both
+// parts fitted about one of those axes (fit_coaxial, on the two sides of the profile's best
+// two-line breakpoint, each >= a tenth of the patch); the two parts are appended to `pieces` and
+// are not split again.
 struct CoaxialPiece {
   Primitive primitive;       // fitted about the shared axis on the split's partition
   std::vector<int> members;  // its points at the split

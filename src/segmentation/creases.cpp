@@ -26,7 +26,6 @@ struct Split {
   const Primitive* axis = nullptr;  // the axis both parts were fitted about (null: free fits)
   Fit band_fit, rest_fit;
   double band_cost = 0, rest_cost = 0;
-  double distances = 0;          // Σ min((d/σ)², T) over the patch, d to the nearer part's primitive
 };
 
 double cost_of(const Problem& pb, const std::vector<int>& members, const PreparedPrimitive& prim) {
@@ -327,17 +326,10 @@ bool try_split(const Problem& pb, const Chromosome& ch, int k, int seed, int rin
   out.band_cost = cost_of(pb, band, a);
   out.rest_cost = cost_of(pb, rest, b);
   const double T = pb.truncation;
-  // Each point on the nearer of the two: the primitive pairs compared, not their partitions.
-  out.distances = 0;
-  for (int i : mem) {
-    const double da = a.distance(pb.points[std::size_t(i)]) / pb.sigma, db = b.distance(pb.points[std::size_t(i)]) / pb.sigma;
-    out.distances += std::min({da * da, db * db, pb.truncation});
-  }
-  // Coaxial parts are fitted and chosen on positions, and so are they tested: by E_fit's normal
-  // term the stage-1 normals, blended across a narrow band, favour the one wide primitive (the
-  // shoulder at 20k: −20 noise points on ρ for the coaxial split, a margin of 24 needed).
-  const double fit_change = axis ? out.distances - distance_cost(pb, mem, p.prim) : out.band_cost + out.rest_cost - p.cost;
-  out.delta = pb.w_error * fit_change / T +
+  // Coaxial splits too are tested on E_fit (ρ), though fitted on positions: tested on positions
+  // alone they pass on true faces (50k, 0.5 %: hex_nut EF1 0.699 -> 0.637, pipe_tee 0.818 -> 0.771),
+  // while on ρ they still pass on stepped_shaft at 50k (not at 20k: -20 noise points, 24 needed).
+  out.delta = pb.w_error * (out.band_cost + out.rest_cost - p.cost) / T +
               pb.w_prior * (pb.patch_cost + pb.size_term(band.size()) + pb.size_term(rest.size()) -
                             pb.size_term(mem.size()));
   // The new boundary is not charged; instead the split must save crease_margin more patches'

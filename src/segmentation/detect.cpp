@@ -58,7 +58,7 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("crease_planes", crease_planes, "crease splits also try plane patches");
   v.field("crease_margin", crease_margin, "patch costs a crease split must save beyond its own (its edges are not charged)");
   v.field("crease_coaxial", crease_coaxial,
-          "crease splits also fit both pieces about a neighbouring cylinder's or cone's axis, preferred when as good");
+          "crease splits fit both pieces about the patch's or a neighbouring cylinder's or cone's axis where there is one");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,

@@ -103,10 +103,12 @@ struct DetectionParams {
   // A crease split's new boundary is not charged (E_edge); instead it must lower E_fit by this
   // many more patch costs (patches, default 1).
   double crease_margin = 1.0;
-  // crease_split also fits both pieces about the axis of the split patch or of a cylinder or cone
-  // neighbour (a turned part's chamfer is a cone about its cylinder's axis, a shoulder a plane
-  // normal to it), preferred unless free fits are better by more than a patch's prior, and the
-  // pieces are fitted about that axis again after the last refits (default false).
+  // crease_split fits both pieces about the axis of the split patch or of a cylinder or cone
+  // neighbour instead of freely, wherever there is one (a turned part's chamfer is a cone about
+  // its cylinder's axis, a shoulder or end disc a plane normal to it): the pieces are the two
+  // sides of the profile's best two-line breakpoint, fitted on positions, and get their coaxial
+  // primitives back after the last refits (default false: at 50k, 0.5 %, stepped_shaft's EF1
+  // 0.383 -> 0.461, but at 20k it makes no split; docs/method.md "Coaxial crease splits").
   bool crease_coaxial = false;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
