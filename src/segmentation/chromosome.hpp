@@ -8,7 +8,6 @@
 #include "segmentation/graph.hpp"
 #include "segmentation/segmentation.hpp"
 
-#include <cstdlib>
 #include <functional>
 #include <algorithm>
 #include <limits>
@@ -41,7 +40,6 @@ struct Problem {
   bool crease_planes = false;
   double crease_margin = 1;  // split_creases: extra patch priors a split must save
   bool crease_coaxial = false;  // split_creases: also fit the pieces about a neighbour's axis
-  bool crease_trim = std::getenv("CREASE_TRIM") != nullptr;  // EXPERIMENT
   FitParams fit;
   std::vector<double> flatness;  // per point: local PCA residual (length), for seed order
 
@@ -183,9 +181,7 @@ struct CoaxialPiece {
 int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<CoaxialPiece>* pieces = nullptr);
 // The plane normal to the axis, cylinder or cone about it (a line fitted to the members' profile,
 // the simplest that is not clearly worse, on positions): a turned part's shoulders and chamfers.
-// Members within 2σ of `other` (the neighbouring face's primitive) are left out of the fit.
-Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& origin, const Vec3& axis,
-                const Primitive* other = nullptr);
+Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& origin, const Vec3& axis);
 // After the last refits: the patches holding most of each split's two pieces take the pieces'
 // coaxial primitives back (the boundary sweeps' free refits tilt a narrow band again) unless that
 // costs more than a patch's prior each in Σ min((d/σ)², T), each point on the nearer of the two.

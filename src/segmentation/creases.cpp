@@ -59,18 +59,8 @@ double median_of(std::vector<double> v) {
 // about it. Each type's one or two profile parameters then minimise distance_cost (positions only,
 // see there) by a compass search from the line, and the plane or cylinder (one parameter) is kept
 // over the cone (two) unless the cone lowers that cost by more than the fit's complexity margin.
-Fit fit_coaxial(const Problem& pb, const std::vector<int>& members_in, const Vec3& origin, const Vec3& axis,
-                const Primitive* other) {
+Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& origin, const Vec3& axis) {
   Fit out;
-  // With `other` (the other part's coaxial primitive), the members within 2σ of it are left out:
-  // either line explains them, and the cut along the profile blurs there.
-  std::vector<int> kept;
-  if (other) {
-    const PreparedPrimitive o(*other);
-    for (int i : members_in)
-      if (!(std::abs(o.distance(pb.points[std::size_t(i)])) < 2 * pb.sigma)) kept.push_back(i);
-  }
-  const std::vector<int>& members = other && kept.size() * 2 >= members_in.size() ? kept : members_in;
   if (members.size() < 8) return out;
   const Vec3 a = axis.normalized();
   std::vector<double> h(members.size()), r(members.size());
@@ -179,7 +169,7 @@ Fit fit_coaxial(const Problem& pb, const std::vector<int>& members_in, const Vec
     const bool cone = candidates[t].type == PrimitiveType::cone;
     if (cone ? cost[t] * (1 + pb.fit.margin) < cost[best] : cost[t] < cost[best]) best = t;
   }
-  const FitData data{pb.points, pb.normals, &members_in};
+  const FitData data{pb.points, pb.normals, &members};
   out = evaluate_fit(data, candidates[best]);
   out.valid = std::isfinite(out.rms);
   return out;
@@ -307,11 +297,6 @@ bool try_split(const Problem& pb, const Chromosome& ch, int k, int seed, int rin
     if (axis) {
       fb = fit_coaxial(pb, band, axis->origin, axis->axis);
       fr = fit_coaxial(pb, rest, axis->origin, axis->axis);
-      if (fb.valid && fr.valid && pb.crease_trim) {
-        const Fit first_band = fb;
-        fb = fit_coaxial(pb, band, axis->origin, axis->axis, &fr.primitive);
-        fr = fit_coaxial(pb, rest, axis->origin, axis->axis, &first_band.primitive);
-      }
     } else {
       fb = fit_patch(pb, band, round ? &fb.primitive : nullptr);
       fr = fit_patch(pb, rest, round ? &fr.primitive : nullptr);
