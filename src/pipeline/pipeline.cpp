@@ -170,6 +170,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"unassigned_points", unassigned},
                            {"generations", seg.diagnostics.generations},
                            {"crease_splits", seg.diagnostics.crease_splits},
+                           {"rim_normals", seg.diagnostics.rim_normals},
                            {"initial_energy", seg.diagnostics.initial_energy},
                            {"final_energy", seg.diagnostics.final_energy},
                            {"noise", seg.diagnostics.noise},

@@ -3,6 +3,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include "core/context.hpp"
 #include "core/random.hpp"
 #include "primitives/fit.hpp"
 #include "segmentation/graph.hpp"
@@ -178,6 +179,27 @@ void absorb_noise(const Problem& pb, Chromosome& ch);
 // the primitive of an adjacent patch joins the nearest such patch, spreading over the graph; the
 // primitives are not refitted.
 void assign_leftovers(const Problem& pb, Chromosome& ch);
+// thin_wall_rim_normals' settings (DetectionParams::rim_*).
+struct RimParams {
+  double max_angle_deg = 5;     // the two sheets' planes are this close to parallel (degrees)
+  double min_wall = 0.5;        // their separation, σ units: above this (one sheet split in two is not a wall)
+  double max_wall = 6;          // and below this
+  // One plane patch holds both sheets when its members' mean distances on either side differ by
+  // more than this (σ units; one noisy sheet: 1.6).
+  double min_spread = 2.5;
+  int neighbours = 48;          // footprint neighbourhood (points)
+  double outline_offset = 0.4;  // centroid offset marking the outline, × the mean neighbour distance
+};
+// Before the GA: for each pair of graph-adjacent, near-parallel plane patches of `probe` a thin
+// wall apart (rp.min_wall–max_wall σ), and each plane patch that holds both sheets, the points whose neighbourhood in the wall's mid-plane
+// is off-centre (the outline of the footprint: the rims) get the outward outline direction as
+// their normal in `normals`. Returns those points (ascending).
+std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Chromosome& probe, const RimParams& rp,
+                                       std::vector<Vec3>& normals);
+// After the GA: the `outline` points (thin_wall_rim_normals) are segmented on their own (greedy
+// expansion on the graph they induce); its patches of >= max(2m, 24) points join `ch` as new
+// patches, kept when E_fit drops after two boundary sweeps. Returns the patches added.
+int insert_rims(const Problem& pb, Chromosome& ch, const std::vector<int>& outline);
 // Crossover: `child` (a copy of one parent) takes `other`'s boundary between two adjacent patches.
 void crossover(const Problem& pb, Chromosome& child, const Chromosome& other, Rng& rng);
 

@@ -57,6 +57,12 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("crease_rings", crease_rings, "graph rings of the band a crease split grows from");
   v.field("crease_planes", crease_planes, "crease splits also try plane patches");
   v.field("crease_margin", crease_margin, "patch costs a crease split must save beyond its own (its edges are not charged)");
+  v.field("rim_normals", rim_normals,
+          "before the GA: outline points of a thin wall (two near-parallel planes) take the outline's direction as normal");
+  v.field("rim_max_wall", rim_max_wall, "rim_normals: largest separation of a thin wall's two planes (sigma)");
+  v.field("rim_neighbours", rim_neighbours, "rim_normals: neighbourhood size in the wall's mid-plane (points)");
+  v.field("rim_outline_offset", rim_outline_offset,
+          "rim_normals: centroid offset marking the outline, x the mean neighbour distance");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -80,6 +86,10 @@ void validate(const DetectionParams& p) {
     throw UsageError("segmentation: crease_split must be in [0, 90) degrees (0 turns it off)");
   if (p.crease_margin < 0) throw UsageError("segmentation: crease_margin must be >= 0");
   if (p.crease_rings < 1) throw UsageError("segmentation: crease_rings must be >= 1");
+  if (!(p.rim_max_wall > 0.5)) throw UsageError("segmentation: rim_max_wall must be > 0.5 (sigma units)");
+  if (p.rim_neighbours < 8) throw UsageError("segmentation: rim_neighbours must be >= 8");
+  if (!(p.rim_outline_offset > 0 && p.rim_outline_offset < 1))
+    throw UsageError("segmentation: rim_outline_offset must be in (0, 1)");
   if (p.band_rings < 0) throw UsageError("segmentation: band_rings must be >= 0 (0 turns the band search off)");
   if (p.population < 1 || p.offspring < 1 || p.generations < 0 || p.stagnation < 1 || p.average_individuals < 0)
     throw UsageError("segmentation: population and offspring >= 1, generations >= 0, stagnation >= 1");
@@ -219,6 +229,13 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   pb.fit.max_points = 400;
   pb.fit.max_iterations = 15;
   pb.fit.ring_band_deg = params.ring_band;
+  // A provisional greedy segmentation (σ_a 15°), for σ_a and rim_normals; it skips the split sweep.
+  seg::Chromosome probe;
+  if (!(params.normal_noise > 0) || params.rim_normals) {
+    seg::Problem probe_pb = pb;
+    probe_pb.split_offset = 0;
+    probe = seg::greedy_expansion(probe_pb, seg::seed_order(probe_pb, nullptr));
+  }
   if (!(params.normal_noise > 0)) {
     // Neighbouring normals share most of their PCA neighbourhoods, so their differences
     // underestimate the noise: measure it against the primitives of a provisional greedy
@@ -226,9 +243,6 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
     // median is 1.18 σ.
     // The probe skips the split sweep: σ_a describes the normals, not how far the
     // initialisation is refined (measured: with it, σ_a drops by ~10 % and flange loses a hole).
-    seg::Problem probe_pb = pb;
-    probe_pb.split_offset = 0;
-    const seg::Chromosome probe = seg::greedy_expansion(probe_pb, seg::seed_order(probe_pb, nullptr));
     std::vector<double> angles;
     for (const seg::Patch& p : probe.patches)
       for (int i : p.members) {
@@ -238,6 +252,17 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
       }
     pb.sigma_a = std::max(median(std::move(angles)) / 1.18, std::numbers::pi / 180);
     pb.fit.normal_noise = pb.sigma_a;
+  }
+  // The input normals, for the output's unassigned points: rim_normals replaces some in `unit`.
+  const std::vector<Vec3> stage1_unit = params.rim_normals ? unit : std::vector<Vec3>{};
+  std::vector<int> outline;
+  if (params.rim_normals) {
+    seg::RimParams rp;
+    rp.max_wall = params.rim_max_wall;
+    rp.neighbours = params.rim_neighbours;
+    rp.outline_offset = params.rim_outline_offset;
+    outline = seg::thin_wall_rim_normals(ctx, pb, probe, rp, unit);
+    diag.rim_normals = int(outline.size());
   }
   diag.noise = pb.sigma;
   diag.normal_noise = pb.sigma_a * 180 / std::numbers::pi;
@@ -299,6 +324,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   if (params.merge_all_neighbours) seg::merge_all_neighbours(pb, best);
   if (params.merge_equivalent) seg::merge_equivalent(pb, best);
   if (params.retype_spheres) seg::retype_spheres(pb, best);
+  diag.rims = seg::insert_rims(pb, best, outline);
   // After every merge pass: their E_fit charges the crease's edges and would join the faces again.
   diag.crease_splits = seg::split_creases(pb, best, params.crease_rings);
   if (diag.crease_splits > 0) seg::fine_tune_boundaries(pb, best, 2);
@@ -324,10 +350,11 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
     }
     result.segment_rms[k] = p.members.empty() ? 0.0 : std::sqrt(s / double(p.members.size()));
   }
-  result.normals = unit;
+  result.normals = params.rim_normals ? stage1_unit : unit;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const int l = result.segment[i];
     if (l < 0) continue;
+    // unit[i] is the outline's outward direction where rim_normals replaced it.
     Vec3 n = normal_at(result.primitives[std::size_t(l)], points[i]);
     if (n.dot(unit[i]) < 0) n = -n;
     result.normals[i] = n;

@@ -103,6 +103,17 @@ struct DetectionParams {
   // A crease split's new boundary is not charged (E_edge); instead it must lower E_fit by this
   // many more patch costs (patches, default 1).
   double crease_margin = 1.0;
+  // Before the GA (departure, docs/method.md "Thin-wall rims"): where a probe segmentation has two
+  // near-parallel planes less than rim_max_wall σ apart (a thin wall's two sheets), the points on
+  // the outline of their common footprint take the outline's outward direction as their normal for
+  // the segmentation: a rim a few σ tall gets the sheets' stage-1 normals, and ρ's normal term then
+  // gives every rim point to a sheet (default false).
+  bool rim_normals = false;
+  double rim_max_wall = 6.0;        // largest sheet separation of a thin wall (σ units, default 6)
+  int rim_neighbours = 48;          // neighbourhood in the wall's mid-plane (points, default 48)
+  // Centroid offset of that neighbourhood that marks the outline, × its mean distance (default 0.4;
+  // ~0.15 inside, 0.64 at a straight outline).
+  double rim_outline_offset = 0.4;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
@@ -126,6 +137,8 @@ struct SegmentationDiagnostics {
   double spacing = 0;            // δ (length)
   int generations = 0;
   int crease_splits = 0;         // patches split by crease_split
+  int rim_normals = 0;           // normals replaced by rim_normals
+  int rims = 0;                  // rim patches inserted after the GA (rim_normals)
   std::vector<double> best_energy;  // best E_fit of the initial population, then per generation
   double initial_energy = 0;     // best of the initial population
   double final_energy = 0;
