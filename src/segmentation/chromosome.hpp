@@ -182,11 +182,14 @@ void assign_leftovers(const Problem& pb, Chromosome& ch);
 // thin_wall_rim_normals' settings (DetectionParams::rim_*).
 struct RimParams {
   double max_angle_deg = 5;     // the two sheets' planes are this close to parallel (degrees)
-  double min_wall = 0.5;        // their separation, σ units: above this (one sheet split in two is not a wall)
+  // Their separation, σ units: above this (pieces of one face, 0.6–1.1σ apart in the probes of
+  // flange, l_bracket and pipe_tee at 0.5 %, are not a wall; thin_plate's sheets are 3.4σ apart).
+  double min_wall = 2;
   double max_wall = 6;          // and below this
   // One plane patch holds both sheets when its members' mean distances on either side differ by
   // more than this (σ units; one noisy sheet: 1.6).
   double min_spread = 2.5;
+  double max_central = 0.25;  // and fewer than this fraction of its members lie within σ/2 of it
   int neighbours = 48;          // footprint neighbourhood (points)
   double outline_offset = 0.4;  // centroid offset marking the outline, × the mean neighbour distance
 };

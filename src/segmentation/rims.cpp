@@ -48,15 +48,20 @@ std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Ch
     if (!is_plane(probe, int(k)) || p.members.size() < big) continue;
     const Plane A = plane_of(p);
     double sp = 0, sn = 0;
-    std::size_t np = 0, nn = 0;
+    std::size_t np = 0, nn = 0, central = 0;
     for (int i : p.members) {
       const double d = A.normal.dot(pb.points[std::size_t(i)] - A.origin);
       if (d > 0) sp += d, ++np;
       else sn += d, ++nn;
+      central += std::abs(d) < 0.5 * pb.sigma;
     }
     if (!np || !nn) continue;
     const double h = sp / double(np) - sn / double(nn);
-    if (h > rp.min_spread * pb.sigma && h < rp.max_wall * pb.sigma) walls.push_back({int(k), int(k), A.normal, A.origin, h});
+    // And few members near the fitted plane, between the sheets: 38 % within σ/2 for one sheet,
+    // 10 % for two sheets 3.4σ apart (a wide band of outliers also spreads the two means).
+    if (h > rp.min_spread * pb.sigma && h < rp.max_wall * pb.sigma &&
+        double(central) < rp.max_central * double(p.members.size()))
+      walls.push_back({int(k), int(k), A.normal, A.origin, h});
   }
   for (const auto& [ab, count] : adjacent_pairs(pb, probe)) {
     const auto [a, b] = ab;
