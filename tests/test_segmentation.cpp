@@ -627,3 +627,65 @@ TEST(PointGraph, FromMeshAndEdgesIsSymmetricAndDeduplicated) {
       EXPECT_NE(std::find(nb.begin(), nb.end(), int(i)), nb.end());
     }
 }
+
+// A thin plate (thin_plate's proportions: 1 × 0.6 × 0.02, 0.5 % noise, so its sheets are 3.4 σ apart
+// and its rims 2.6 δ tall at 20k points). PCA normals on the rims are the sheets' normals, and ρ's
+// normal term gives every rim point to a sheet; rim_normals gives the outline points the outline's
+// direction, and the rims get planes of their own.
+TEST(Segmentation, ThinPlateRimsGetTheirPlanesWithRimNormals) {
+  Context ctx;
+  const double L = 1.0, W = 0.6, t = 0.02;
+  const Vec3 lo(-L / 2, -W / 2, -t / 2), X(L, 0, 0), Y(0, W, 0), Z(0, 0, t);
+  LabeledCloud part = sample("thin_plate",
+                             {rect(lo, X, Y, -Vec3::UnitZ()), rect(lo + Z, X, Y, Vec3::UnitZ()),
+                              rect(lo, Y, Z, -Vec3::UnitX()), rect(lo + X, Y, Z, Vec3::UnitX()),
+                              rect(lo, X, Z, -Vec3::UnitY()), rect(lo + Y, X, Z, Vec3::UnitY())},
+                             20000, 31);
+  add_noise(part, 0.005, 32);
+  // Share of the rim points (patches 2–5) in segments whose primitive is a plane within 20° of the
+  // rim's own (normal within 20° of horizontal and of the rim's normal).
+  auto rim_share = [&](const SegmentationResult& res) {
+    int rim = 0, ok = 0;
+    for (std::size_t i = 0; i < part.points.size(); ++i) {
+      if (part.patch[i] < 2) continue;
+      ++rim;
+      const int l = res.segment[i];
+      if (l < 0) continue;
+      const Primitive& p = res.primitives[std::size_t(l)];
+      ok += p.type == PrimitiveType::plane &&
+            std::abs(p.axis.normalized().dot(part.primitives[std::size_t(part.patch[i])].axis)) > std::cos(20 * kPi / 180);
+    }
+    return double(ok) / double(rim);
+  };
+  const Outcome off = run(part, ctx);
+  EXPECT_LT(rim_share(off.result), 0.05) << "the mechanism: the sheets take the rims";
+  DetectionParams params;
+  params.rim_normals = true;
+  const Outcome on = run(part, ctx, params);
+  EXPECT_GT(on.result.diagnostics.rim_normals, 0);
+  EXPECT_GT(rim_share(on.result), 0.4);
+  EXPECT_GT(on.scores.miou, off.scores.miou + 0.1);
+  // The sheets stay two planes: at most a tenth of either sheet's points go elsewhere.
+  for (int sheet = 0; sheet < 2; ++sheet) {
+    std::map<int, int> votes;
+    int n = 0;
+    for (std::size_t i = 0; i < part.points.size(); ++i)
+      if (part.patch[i] == sheet) ++n, ++votes[on.result.segment[i]];
+    int best = 0;
+    for (const auto& [l, c] : votes)
+      if (l >= 0) best = std::max(best, c);
+    EXPECT_GT(best, 0.85 * n) << "sheet " << sheet;
+  }
+}
+
+// A box has no thin wall: rim_normals replaces no normal and changes nothing.
+TEST(Segmentation, RimNormalsLeaveABoxAlone) {
+  Context ctx;
+  LabeledCloud part = box_part(6000, 5);
+  add_noise(part, 0.005, 6);
+  DetectionParams params;
+  params.rim_normals = true;
+  const Outcome off = run(part, ctx), on = run(part, ctx, params);
+  EXPECT_EQ(on.result.diagnostics.rim_normals, 0);
+  EXPECT_EQ(on.result.segment, off.result.segment);
+}
