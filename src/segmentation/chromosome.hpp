@@ -190,6 +190,11 @@ struct RimParams {
   // more than this (σ units; one noisy sheet: 1.6).
   double min_spread = 2.5;
   double max_central = 0.25;  // and fewer than this fraction of its members lie within σ/2 of it
+  // Two planes: the smaller has at least this fraction of the larger's points, and at least
+  // min_stacked of it projects within 2 spacings of the larger (the sheets lie on top of each other).
+  double min_balance = 0.25;
+  double min_stacked = 0.5;
+  double spacing = 0;  // δ (length)
   int neighbours = 48;          // footprint neighbourhood (points)
   double outline_offset = 0.4;  // centroid offset marking the outline, × the mean neighbour distance
 };

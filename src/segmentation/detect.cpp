@@ -261,6 +261,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
     rp.max_wall = params.rim_max_wall;
     rp.neighbours = params.rim_neighbours;
     rp.outline_offset = params.rim_outline_offset;
+    rp.spacing = diag.spacing;
     outline = seg::thin_wall_rim_normals(ctx, pb, probe, rp, unit);
     diag.rim_normals = int(outline.size());
   }

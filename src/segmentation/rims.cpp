@@ -26,6 +26,32 @@ Plane plane_of(const Patch& p) {
   return {q.axis.normalized(), q.origin};
 }
 
+// Whether the two sheets lie on top of each other: most of the smaller patch, projected onto the
+// larger's plane, is within 2δ of the larger's projected points. Two parallel plane strips side by
+// side (a turned part's probe fits planes to strips of its cylinders: stepped_shaft at 50k, 4σ
+// apart) touch only along their common border.
+bool stacked(const Problem& pb, const Patch& a, const Patch& b, const Plane& A, const RimParams& rp) {
+  const Patch& big = a.members.size() >= b.members.size() ? a : b;
+  const Patch& small = &big == &a ? b : a;
+  if (double(small.members.size()) < rp.min_balance * double(big.members.size())) return false;
+  auto flat = [&](int i) {
+    const Vec3& p = pb.points[std::size_t(i)];
+    return Vec3(p - A.normal.dot(p - A.origin) * A.normal);
+  };
+  std::vector<Vec3> base;
+  base.reserve(big.members.size());
+  for (int i : big.members) base.push_back(flat(i));
+  const KdTree tree(std::move(base));
+  const std::size_t step = std::max<std::size_t>(1, small.members.size() / 500);
+  std::size_t near = 0, tried = 0;
+  for (std::size_t s = 0; s < small.members.size(); s += step, ++tried) {
+    double d2 = 0;
+    tree.nearest(flat(small.members[s]), &d2);
+    near += d2 < 4 * rp.spacing * rp.spacing;
+  }
+  return double(near) >= rp.min_stacked * double(tried);
+}
+
 }  // namespace
 
 std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Chromosome& probe, const RimParams& rp,
@@ -77,6 +103,7 @@ std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Ch
     cb /= double(pq.members.size());
     const double h = std::abs(A.normal.dot(cb - A.origin));
     if (!(h > rp.min_wall * pb.sigma && h < rp.max_wall * pb.sigma)) continue;
+    if (!stacked(pb, pa, pq, A, rp)) continue;
     walls.push_back({a, b, A.normal, A.origin + 0.5 * A.normal.dot(cb - A.origin) * A.normal, h});
   }
   for (const Wall& w : walls) {
