@@ -195,6 +195,7 @@ struct RimParams {
   double min_balance = 0.25;
   double min_stacked = 0.5;
   double spacing = 0;  // δ (length)
+  double min_share = 0.2;  // each plane of a wall holds at least this fraction of all points
   int neighbours = 48;          // footprint neighbourhood (points)
   double outline_offset = 0.4;  // centroid offset marking the outline, × the mean neighbour distance
 };

@@ -86,7 +86,7 @@ void validate(const DetectionParams& p) {
     throw UsageError("segmentation: crease_split must be in [0, 90) degrees (0 turns it off)");
   if (p.crease_margin < 0) throw UsageError("segmentation: crease_margin must be >= 0");
   if (p.crease_rings < 1) throw UsageError("segmentation: crease_rings must be >= 1");
-  if (!(p.rim_max_wall > 0.5)) throw UsageError("segmentation: rim_max_wall must be > 0.5 (sigma units)");
+  if (!(p.rim_max_wall > 2)) throw UsageError("segmentation: rim_max_wall must be > 2 (sigma units; walls thinner than 2 sigma are never considered)");
   if (p.rim_neighbours < 8) throw UsageError("segmentation: rim_neighbours must be >= 8");
   if (!(p.rim_outline_offset > 0 && p.rim_outline_offset < 1))
     throw UsageError("segmentation: rim_outline_offset must be in (0, 1)");

@@ -57,7 +57,10 @@ bool stacked(const Problem& pb, const Patch& a, const Patch& b, const Plane& A, 
 std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Chromosome& probe, const RimParams& rp,
                                        std::vector<Vec3>& normals) {
   const std::size_t K = probe.patches.size();
-  const std::size_t big = std::size_t(std::max(8 * pb.min_size, 100));
+  // Each sheet of a wall is a large face: at 1 % the probe fits planes to strips of pipe_tee's inner
+  // and outer cylinders (9 % of the points each, stacked 4.4 σ apart across its wall), whose
+  // outlines are not rims.
+  const std::size_t big = std::max(std::size_t(std::max(8 * pb.min_size, 100)), std::size_t(rp.min_share * double(pb.size())));
   const double cos_parallel = std::cos(rp.max_angle_deg * 3.14159265358979323846 / 180);
   std::vector<char> done(pb.size(), 0);
   // The walls: two near-parallel planes a few σ apart, or one plane whose members lie in two
