@@ -218,3 +218,79 @@ TEST(Untangle, SnapsTheVerticesOfCrossingFacesOntoTheBaseSurface) {
   none.snap_rounds = -1;
   EXPECT_THROW(untangle_self_intersections(ctx, m, {}, none), UsageError);
 }
+
+namespace {
+
+// `part` plus `piece` as a second component (reversed when `inward`), with the piece's vertex 0
+// pushed through the piece when `pierce` (so that it crosses itself, as a reversed bore's wall does).
+TriangleMesh with_piece(TriangleMesh part, TriangleMesh piece, bool inward, bool pierce) {
+  const Vec3 centre = [&] {
+    Vec3 c = Vec3::Zero();
+    for (const Vec3& v : piece.vertices) c += v;
+    return Vec3(c / double(piece.vertices.size()));
+  }();
+  if (pierce) piece.vertices[0] = centre - 1.4 * (piece.vertices[0] - centre);
+  const int n = int(part.vertices.size());
+  part.vertices.insert(part.vertices.end(), piece.vertices.begin(), piece.vertices.end());
+  for (Triangle t : piece.faces) {
+    if (inward) std::swap(t[1], t[2]);
+    part.faces.push_back({t[0] + n, t[1] + n, t[2] + n});
+  }
+  return part;
+}
+
+}  // namespace
+
+// The winding number inside a closed piece that crosses faces decides: 2 (an outward piece inside
+// the part, what a region with reversed normals gives) and -1 (an inward piece outside it) go; 0 (a
+// cavity) and 1 (a separate solid) stay, and nothing goes without a crossing pair.
+TEST(Shells, PiecesEnclosingAWindingNumberOfTwoOrMinusOneAreRemoved) {
+  Context ctx;
+  const TriangleMesh part = test::icosphere(3);  // radius 0.5, outward
+  const TriangleMesh inner = test::icosphere(2, 0.15, Vec3(0.1, 0, 0));
+  const TriangleMesh outer = test::icosphere(2, 0.15, Vec3(2, 0, 0));
+  struct Case {
+    const TriangleMesh& piece;
+    bool inward;
+    bool removed;
+  };
+  for (const Case& c : {Case{inner, false, true}, Case{inner, true, false}, Case{outer, true, true}, Case{outer, false, false}}) {
+    TriangleMesh m = with_piece(part, c.piece, c.inward, true);
+    const auto pairs = self_intersections(ctx, m, std::numeric_limits<std::size_t>::max()).examples;
+    ASSERT_GT(pairs.size(), 4u);
+    const InvertedShells r = remove_inverted_shells(m, pairs);
+    EXPECT_EQ(r.shells, c.removed ? 1u : 0u) << c.inward;
+    EXPECT_EQ(r.faces_removed, c.removed ? c.piece.faces.size() : 0u);
+    EXPECT_EQ(m.faces.size(), part.faces.size() + (c.removed ? 0 : c.piece.faces.size()));
+    if (c.removed) {
+      EXPECT_EQ(m.faces, part.faces);
+      EXPECT_EQ(drop_unused_vertices(m), c.piece.vertices.size());
+      EXPECT_TRUE(mesh_validity(ctx, m).valid);
+    }
+  }
+  TriangleMesh clean = with_piece(part, inner, false, false);  // winding number 2 but no crossing: left to others
+  EXPECT_EQ(remove_inverted_shells(clean, {}).shells, 0u);
+  EXPECT_EQ(clean.faces.size(), part.faces.size() + inner.faces.size());
+}
+
+// In the untangling, the shell goes last, only when pairs are left, and only when asked to.
+TEST(Untangle, RemovesAnOutwardShellInsideThePartWhenPairsAreLeft) {
+  Context ctx;
+  const TriangleMesh part = test::icosphere(3);
+  const TriangleMesh inner = test::icosphere(2, 0.15, Vec3(0.1, 0, 0));
+  UntangleParams no_local;
+  no_local.max_rounds = 0;
+  no_local.retriangulate_rings = 0;
+  TriangleMesh m = with_piece(part, inner, false, true);
+  const UntangleResult r = untangle_self_intersections(ctx, m, {}, no_local);
+  EXPECT_GT(r.pairs_before, 4u);
+  EXPECT_EQ(r.inverted_shells.shells, 1u);
+  EXPECT_EQ(r.inverted_shells.faces_removed, inner.faces.size());
+  EXPECT_EQ(r.pairs_after, 0u);
+  EXPECT_EQ(m.faces, part.faces);
+  no_local.remove_inverted_shells = false;
+  TriangleMesh kept = with_piece(part, inner, false, true);
+  const UntangleResult q = untangle_self_intersections(ctx, kept, {}, no_local);
+  EXPECT_EQ(q.inverted_shells.shells, 0u);
+  EXPECT_EQ(q.pairs_after, q.pairs_before);
+}

@@ -85,6 +85,10 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
         res.pairs_after = self_intersections(ctx, mesh, 0).pairs;
     }
   }
+  if (params.remove_inverted_shells && (res.pairs_after > 0 || all.size() != initial.size())) {
+    res.inverted_shells = remove_inverted_shells(mesh, self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples);
+    if (res.inverted_shells.shells > 0 && all.size() == initial.size()) res.pairs_after = self_intersections(ctx, mesh, 0).pairs;
+  }
   if (all.size() != initial.size()) {
     // Every pair is counted again as it is now; the retriangulation renumbers faces, so the marked
     // ones are recognised by their vertices.

@@ -10,6 +10,7 @@
 #include "core/params.hpp"
 #include "core/types.hpp"
 #include "pipeline/retriangulate.hpp"
+#include "pipeline/shells.hpp"
 
 #include <vector>
 
@@ -29,12 +30,18 @@ struct UntangleParams {
   // clear freeform's 19 pairs and stepped_shaft's 8, but thin_plate's 20,530 only fall to 18,220
   // while its F1 drops 0.547 -> 0.496 (the base surface is far from its two sheets): docs/method.md.
   int snap_rounds = 0;
+  // Last, when pairs still cross: remove the closed pieces inside which the winding number is 2 or
+  // -1 and that have a crossing face (shells.hpp; default true). anchor_dense at 1%: a
+  // reversed bore's wall, 4,454 faces crossing themselves in 326 of the 328 pairs left; removing it
+  // leaves 2 pairs (F1 0.8026 -> 0.7972, EF1 0.131 -> 0.145). Only meshes with crossings change.
+  bool remove_inverted_shells = true;
 
   void visit(ParamVisitor& v) {
     v.field("max_rounds", max_rounds, "rounds of smoothing the vertices of self-intersecting faces (0 = off)");
     v.field("snap_rounds", snap_rounds, "rounds moving the vertices of faces still intersecting onto the base surface (0 = off)");
     v.field("step", step, "fraction of the way to the 1-ring mean a vertex moves per round");
     v.field("retriangulate_rings", retriangulate_rings, "rings of faces cut out round a pair smoothing leaves, triangulated again (0 = off)");
+    v.field("remove_inverted_shells", remove_inverted_shells, "remove closed pieces with a crossing face inside which the winding number is 2 or -1, when pairs are left");
   }
 };
 
@@ -50,6 +57,7 @@ struct UntangleResult {
   std::size_t vertices_snapped = 0;   // put on the base surface (after the smoothing moved vertices_moved)
   std::size_t pairs_left_alone = 0;    // of pairs_after: pairs with a `left_alone` face, never smoothed
   RetriangulateResult retriangulated;  // the fallback after smoothing
+  InvertedShells inverted_shells;      // removed last (remove_inverted_shells); pairs_after counts without them
 };
 
 // Smooths the vertices of self-intersecting faces, non-`fixed` ones first; the fixed ones (feature
@@ -61,6 +69,8 @@ struct UntangleResult {
 // only counted: a hole fill that spans two sheets crosses the other sheet however its vertices
 // move, and smoothing it drags the sheets along (thin_plate at 1%: F1 0.62 → 0.54).
 // `on_surface` (per vertex, or empty: no snapping) is each vertex's position on the base surface.
+// Last, with pairs left, inverted shells that cross are removed (remove_inverted_shells): their
+// vertices, too, are left in no face.
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
                                            const UntangleParams& params, const std::vector<char>& left_alone = {},
                                            const std::vector<Vec3>& on_surface = {});

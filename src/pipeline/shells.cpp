@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "pipeline/shells.hpp"
+
+#include "core/mesh_topology.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+namespace primrecon {
+
+namespace {
+
+// The generalised winding number at x of the faces outside component `skip` (the solid angle they
+// subtend, over 4 pi; Van Oosterom and Strackee's formula).
+double winding_number(const TriangleMesh& mesh, const std::vector<int>& comp, int skip, const Vec3& x) {
+  double sum = 0;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (comp[f] == skip) continue;
+    const Triangle& t = mesh.faces[f];
+    const Vec3 a = mesh.vertices[std::size_t(t[0])] - x, b = mesh.vertices[std::size_t(t[1])] - x,
+               c = mesh.vertices[std::size_t(t[2])] - x;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double num = a.dot(b.cross(c));
+    const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    sum += 2.0 * std::atan2(num, den);
+  }
+  return sum / (4.0 * M_PI);
+}
+
+}  // namespace
+
+InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs) {
+  InvertedShells res;
+  if (pairs.empty()) return res;
+  std::size_t count = 0;
+  const std::vector<int> comp = face_components(mesh, &count);
+  if (count < 2) return res;
+  std::vector<std::size_t> faces(count, 0);
+  std::vector<double> volume(count, 0.0);  // six times the signed volume
+  std::vector<char> crossing(count, 0), open(count, 0);
+  std::unordered_map<std::uint64_t, int> edge_uses;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Triangle& t = mesh.faces[f];
+    const auto c = std::size_t(comp[f]);
+    ++faces[c];
+    volume[c] += mesh.vertices[std::size_t(t[0])].dot(mesh.vertices[std::size_t(t[1])].cross(mesh.vertices[std::size_t(t[2])]));
+    for (int e = 0; e < 3; ++e) ++edge_uses[undirected_edge_key(t[e], t[(e + 1) % 3])];
+  }
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f)
+    for (int e = 0; e < 3; ++e)
+      if (edge_uses[undirected_edge_key(mesh.faces[f][e], mesh.faces[f][(e + 1) % 3])] != 2) open[std::size_t(comp[f])] = 1;
+  for (const auto& [a, b] : pairs) crossing[std::size_t(comp[std::size_t(a)])] = crossing[std::size_t(comp[std::size_t(b)])] = 1;
+  const std::size_t largest = std::size_t(std::max_element(faces.begin(), faces.end()) - faces.begin());
+  std::vector<char> drop(count, 0);
+  for (std::size_t c = 0; c < count; ++c) {
+    if (c == largest || !crossing[c] || open[c] || volume[c] == 0) continue;
+    // The winding number of the rest of the mesh round this piece, plus its own +-1, is the
+    // winding number inside it: 0 (a cavity) or 1 (a separate solid) is a valid solid, 2 (an
+    // outward piece inside the part: a reversed region's wall) or -1 (an inward piece outside
+    // it) is not. The median over a few of its faces' centroids: it may touch the rest.
+    std::vector<double> w;
+    const std::size_t step = std::max<std::size_t>(1, faces[c] / 15);
+    std::size_t seen = 0;
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+      if (std::size_t(comp[f]) != c || seen++ % step != 0) continue;
+      const Triangle& t = mesh.faces[f];
+      const Vec3 x = (mesh.vertices[std::size_t(t[0])] + mesh.vertices[std::size_t(t[1])] + mesh.vertices[std::size_t(t[2])]) / 3.0;
+      w.push_back(winding_number(mesh, comp, int(c), x));
+    }
+    std::nth_element(w.begin(), w.begin() + std::ptrdiff_t(w.size() / 2), w.end());
+    const long inside = std::lround(w[w.size() / 2]) + (volume[c] > 0 ? 1 : -1);
+    if (inside == 0 || inside == 1) continue;
+    drop[c] = 1;
+    ++res.shells;
+    res.faces_removed += faces[c];
+  }
+  if (res.shells == 0) return res;
+  const auto kept = [&](std::size_t f) { return !drop[std::size_t(comp[f])]; };
+  std::size_t w = 0;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f)
+    if (kept(f)) mesh.faces[w++] = mesh.faces[f];
+  for (auto& [name, values] : mesh.face_labels) {
+    if (values.size() != comp.size()) continue;
+    std::size_t k = 0;
+    for (std::size_t f = 0; f < values.size(); ++f)
+      if (kept(f)) values[k++] = values[f];
+    values.resize(k);
+  }
+  mesh.faces.resize(w);
+  return res;
+}
+
+}  // namespace primrecon

@@ -1,0 +1,31 @@
+// Inverted shells of stage 5's mesh. Where a region's normals came out reversed (anchor_dense at 1%
+// noise: the wall of a bore), the Poisson surface takes the region for solid: the part's surface
+// closes over it, and the region's own wall comes out as a separate closed piece inside the part,
+// winding outwards like the part (so the winding number inside it is 2) and crossing itself. No
+// smoothing or local retriangulation can untangle such a piece; removing it leaves the rest closed
+// and free of its crossings.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "core/types.hpp"
+
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+namespace primrecon {
+
+struct InvertedShells {
+  std::size_t shells = 0;         // components removed
+  std::size_t faces_removed = 0;  // their faces
+};
+
+// Removes each closed face-connected component of `mesh` (every edge of it shared by two faces)
+// but the largest (by face count) that has a face in one of the intersecting face pairs `pairs`
+// (indices into mesh.faces) and inside which the mesh's winding number is neither 0 nor 1: an
+// outward piece inside another (2), or an inward one outside (-1). A cavity (an inward piece
+// inside the part) or a separate solid stays. The removed faces' vertices stay in the mesh, in no
+// face (see drop_unused_vertices); face labels are kept in step. Deterministic.
+InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs);
+
+}  // namespace primrecon
