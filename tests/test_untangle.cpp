@@ -258,7 +258,11 @@ TEST(Shells, PiecesEnclosingAWindingNumberOfTwoOrMinusOneAreRemoved) {
     TriangleMesh m = with_piece(part, c.piece, c.inward, true);
     const auto pairs = self_intersections(ctx, m, std::numeric_limits<std::size_t>::max()).examples;
     ASSERT_GT(pairs.size(), 4u);
+    InvertedShells found;
+    const std::vector<char> in_shell = inverted_shell_faces(m, pairs, found);
+    for (std::size_t f = 0; f < m.faces.size(); ++f) EXPECT_EQ(in_shell[f] != 0, c.removed && f >= part.faces.size()) << f;
     const InvertedShells r = remove_inverted_shells(m, pairs);
+    EXPECT_EQ(found.shells, r.shells);
     EXPECT_EQ(r.shells, c.removed ? 1u : 0u) << c.inward;
     EXPECT_EQ(r.faces_removed, c.removed ? c.piece.faces.size() : 0u);
     EXPECT_EQ(m.faces.size(), part.faces.size() + (c.removed ? 0 : c.piece.faces.size()));

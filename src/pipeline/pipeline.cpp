@@ -8,12 +8,14 @@
 #include "eval/mesh_validity.hpp"
 #include "pipeline/base_check.hpp"
 #include "pipeline/retriangulate.hpp"
+#include "pipeline/shells.hpp"
 #include "spatial/kdtree.hpp"
 #include "spatial/spatial_order.hpp"
 
 #include <chrono>
 #include <ctime>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -256,6 +258,24 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   t0 = Clock::now();
   c0 = std::clock();
   ReconstructionResult rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
+  // A region whose normals came out reversed gives a closed piece inside the part (shells.hpp):
+  // its points' normals are turned round and stage 5 runs again.
+  InvertedShells reoriented;
+  std::size_t normals_reversed = 0;
+  if (params.untangle.reorient_inverted_shells) {
+    const std::vector<char> shell =
+        inverted_shell_faces(rec.mesh, self_intersections(ctx, rec.mesh, std::numeric_limits<std::size_t>::max()).examples, reoriented);
+    if (reoriented.shells > 0) {
+      std::vector<char> flip(points.size(), 0);
+      const std::vector<int>& point = rec.mesh.vertex_labels.at("point");
+      for (std::size_t f = 0; f < shell.size(); ++f)
+        if (shell[f])
+          for (int v : rec.mesh.faces[f]) flip[std::size_t(point[std::size_t(v)])] = 1;
+      for (std::size_t i = 0; i < flip.size(); ++i)
+        if (flip[i]) points.normals[i] = -points.normals[i], ++normals_reversed;
+      rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
+    }
+  }
   out.times.t5 = seconds_since(t0);
   out.cpu_times.t5 = cpu_seconds_since(c0);
   out.peak_memory_mb.t5 = peak_resident_memory_mb();
@@ -268,7 +288,9 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"seconds_rpd", rec.seconds_rpd},
                            {"edge_flips", {{"flips", rec.flips.flips}, {"needle_flips", rec.flips.needle_flips}, {"fold_flips", rec.flips.fold_flips}, {"passes", rec.flips.passes},
                                            {"dihedral_removed_rad", rec.flips.gain}}},
-                           {"seconds_flips", rec.seconds_flips}};
+                           {"seconds_flips", rec.seconds_flips},
+                           {"reoriented_shells", reoriented.shells},
+                           {"reoriented_normals", normals_reversed}};
 
   // Back to the input frame.
   invert(frame, points);

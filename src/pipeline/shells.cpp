@@ -30,12 +30,13 @@ double winding_number(const TriangleMesh& mesh, const std::vector<int>& comp, in
 
 }  // namespace
 
-InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs) {
-  InvertedShells res;
-  if (pairs.empty()) return res;
+std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs,
+                                       InvertedShells& res) {
+  std::vector<char> in_shell(mesh.faces.size(), 0);
+  if (pairs.empty()) return in_shell;
   std::size_t count = 0;
   const std::vector<int> comp = face_components(mesh, &count);
-  if (count < 2) return res;
+  if (count < 2) return in_shell;
   std::vector<std::size_t> faces(count, 0);
   std::vector<double> volume(count, 0.0);  // six times the signed volume
   std::vector<char> crossing(count, 0), open(count, 0);
@@ -75,13 +76,20 @@ InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std:
     ++res.shells;
     res.faces_removed += faces[c];
   }
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) in_shell[f] = drop[std::size_t(comp[f])];
+  return in_shell;
+}
+
+InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs) {
+  InvertedShells res;
+  const std::vector<char> drop = inverted_shell_faces(mesh, pairs, res);
   if (res.shells == 0) return res;
-  const auto kept = [&](std::size_t f) { return !drop[std::size_t(comp[f])]; };
+  const auto kept = [&](std::size_t f) { return !drop[f]; };
   std::size_t w = 0;
   for (std::size_t f = 0; f < mesh.faces.size(); ++f)
     if (kept(f)) mesh.faces[w++] = mesh.faces[f];
   for (auto& [name, values] : mesh.face_labels) {
-    if (values.size() != comp.size()) continue;
+    if (values.size() != drop.size()) continue;
     std::size_t k = 0;
     for (std::size_t f = 0; f < values.size(); ++f)
       if (kept(f)) values[k++] = values[f];

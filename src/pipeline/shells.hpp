@@ -28,4 +28,8 @@ struct InvertedShells {
 // face (see drop_unused_vertices); face labels are kept in step. Deterministic.
 InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs);
 
+// The faces of those components (1 per face), without removing them; `counts` adds them up.
+std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs,
+                                       InvertedShells& counts);
+
 }  // namespace primrecon

@@ -30,10 +30,14 @@ struct UntangleParams {
   // clear freeform's 19 pairs and stepped_shaft's 8, but thin_plate's 20,530 only fall to 18,220
   // while its F1 drops 0.547 -> 0.496 (the base surface is far from its two sheets): docs/method.md.
   int snap_rounds = 0;
-  // Last, when pairs still cross: remove the closed pieces inside which the winding number is 2 or
-  // -1 and that have a crossing face (shells.hpp; default true). anchor_dense at 1%: a
-  // reversed bore's wall, 4,454 faces crossing themselves in 326 of the 328 pairs left; removing it
-  // leaves 2 pairs (F1 0.8026 -> 0.7972, EF1 0.131 -> 0.145). Only meshes with crossings change.
+  // First, in stage 5's first mesh (before the untangling): a closed piece with a crossing face
+  // inside which the winding number is 2 or -1 (shells.hpp) is where the normals came out
+  // reversed; its points' normals are turned round and stage 5 runs again (default true; only
+  // meshes with such a piece change). anchor_dense at 1%: a bore's wall, 2,227 points, 4,454 faces
+  // crossing themselves; F1 0.8026 -> 0.8183, NC 0.846 -> 0.855, crossing pairs 328 -> 2.
+  bool reorient_inverted_shells = true;
+  // Last, when pairs still cross: remove such pieces (default true). On anchor_dense at 1% without
+  // the reorientation: 328 -> 2 pairs, F1 0.8026 -> 0.7972, EF1 0.131 -> 0.145.
   bool remove_inverted_shells = true;
 
   void visit(ParamVisitor& v) {
@@ -41,6 +45,7 @@ struct UntangleParams {
     v.field("snap_rounds", snap_rounds, "rounds moving the vertices of faces still intersecting onto the base surface (0 = off)");
     v.field("step", step, "fraction of the way to the 1-ring mean a vertex moves per round");
     v.field("retriangulate_rings", retriangulate_rings, "rings of faces cut out round a pair smoothing leaves, triangulated again (0 = off)");
+    v.field("reorient_inverted_shells", reorient_inverted_shells, "in stage 5's first mesh, turn round the normals of the points of closed pieces with a crossing face inside which the winding number is 2 or -1, and run stage 5 again");
     v.field("remove_inverted_shells", remove_inverted_shells, "remove closed pieces with a crossing face inside which the winding number is 2 or -1, when pairs are left");
   }
 };
