@@ -262,7 +262,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   // its points' normals are turned round and stage 5 runs again.
   InvertedShells reoriented;
   std::size_t normals_reversed = 0;
-  if (params.untangle.reorient_inverted_shells) {
+  std::size_t pieces = 0;  // the crossing pairs are only looked for when there is more than one piece
+  if (params.untangle.reorient_inverted_shells && (face_components(rec.mesh, &pieces), pieces > 1)) {
     const std::vector<char> shell =
         inverted_shell_faces(rec.mesh, self_intersections(ctx, rec.mesh, std::numeric_limits<std::size_t>::max()).examples, reoriented);
     if (reoriented.shells > 0) {
