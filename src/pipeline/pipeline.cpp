@@ -8,12 +8,14 @@
 #include "eval/mesh_validity.hpp"
 #include "pipeline/base_check.hpp"
 #include "pipeline/retriangulate.hpp"
+#include "pipeline/shells.hpp"
 #include "spatial/kdtree.hpp"
 #include "spatial/spatial_order.hpp"
 
 #include <chrono>
 #include <ctime>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -271,6 +273,25 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   t0 = Clock::now();
   c0 = std::clock();
   ReconstructionResult rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
+  // A region whose normals came out reversed gives a closed piece inside the part (shells.hpp):
+  // its points' normals are turned round and stage 5 runs again.
+  InvertedShells reoriented;
+  std::size_t normals_reversed = 0;
+  std::size_t pieces = 0;  // the crossing pairs are only looked for when there is more than one piece
+  if (params.untangle.reorient_inverted_shells && (face_components(rec.mesh, &pieces), pieces > 1)) {
+    const std::vector<char> shell =
+        inverted_shell_faces(rec.mesh, self_intersections(ctx, rec.mesh, std::numeric_limits<std::size_t>::max()).examples, reoriented);
+    if (reoriented.shells > 0) {
+      std::vector<char> flip(points.size(), 0);
+      const std::vector<int>& point = rec.mesh.vertex_labels.at("point");
+      for (std::size_t f = 0; f < shell.size(); ++f)
+        if (shell[f])
+          for (int v : rec.mesh.faces[f]) flip[std::size_t(point[std::size_t(v)])] = 1;
+      for (std::size_t i = 0; i < flip.size(); ++i)
+        if (flip[i]) points.normals[i] = -points.normals[i], ++normals_reversed;
+      rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
+    }
+  }
   out.times.t5 = seconds_since(t0);
   out.cpu_times.t5 = cpu_seconds_since(c0);
   out.peak_memory_mb.t5 = peak_resident_memory_mb();
@@ -283,7 +304,9 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"seconds_rpd", rec.seconds_rpd},
                            {"edge_flips", {{"flips", rec.flips.flips}, {"needle_flips", rec.flips.needle_flips}, {"fold_flips", rec.flips.fold_flips}, {"passes", rec.flips.passes},
                                            {"dihedral_removed_rad", rec.flips.gain}}},
-                           {"seconds_flips", rec.seconds_flips}};
+                           {"seconds_flips", rec.seconds_flips},
+                           {"reoriented_shells", reoriented.shells},
+                           {"reoriented_normals", normals_reversed}};
 
   // Back to the input frame.
   invert(frame, points);
@@ -319,6 +342,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        {"regions_retriangulated", crossings.retriangulated.regions},
                                        {"faces_removed", crossings.retriangulated.faces_removed},
                                        {"faces_added", crossings.retriangulated.faces_added},
+                                       {"inverted_shells_removed", crossings.inverted_shells.shells},
+                                       {"inverted_shell_faces_removed", crossings.inverted_shells.faces_removed},
                                        {"pillows_removed", pillows},
                                        {"vertices_dropped", dropped},
                                        {"pairs_not_retriangulated", crossings.retriangulated.pairs_failed}};
@@ -342,6 +367,10 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        "closed; {} crossing pairs are on them (t5.rpd.holes_closed_crossing, "
                                        "t5.untangle.pairs_on_crossing_fills)",
                                        rec.rpd.holes_closed_crossing, crossings.pairs_left_alone));
+  if (crossings.inverted_shells.shells > 0)
+    out.warnings.push_back(fmt::format("stage 5: {} closed pieces ({} faces) crossed faces and enclosed a winding number of 2 "
+                                       "or -1 (normals reversed there); they were removed (t5.untangle.inverted_shells_removed)",
+                                       crossings.inverted_shells.shells, crossings.inverted_shells.faces_removed));
   if (crossings.pairs_after > 0)
     out.warnings.push_back("stage 5: " + std::to_string(crossings.pairs_after) + " pairs of mesh faces intersect");
   if (valid.zero_area_faces > 0)
