@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <tuple>
 
 using namespace primrecon;
 using namespace primrecon::testparts;
@@ -65,6 +66,19 @@ seg::Chromosome labelled(const seg::Problem& pb, const std::vector<int>& label) 
   return ch;
 }
 
+// The patch holding most of the points of true face `face`: its label (-1 if none), that count, and
+// the face's size.
+std::tuple<int, int, int> majority_patch(const Shoulder& s, const seg::Chromosome& ch, int face) {
+  std::map<int, int> votes;
+  int n = 0;
+  for (std::size_t i = 0; i < s.part.points.size(); ++i)
+    if (s.part.patch[i] == face) ++n, ++votes[ch.label[i]];
+  int label = -1, count = 0;
+  for (const auto& [l, c] : votes)
+    if (c > count) label = l, count = c;
+  return {label, count, n};
+}
+
 }  // namespace
 
 // The shoulder's chamfer and annulus given one label, as the GA leaves stepped_shaft at 0.5 %:
@@ -83,13 +97,7 @@ TEST(Segmentation, ACreaseSplitSeparatesAChamferFromItsShoulderPlane) {
   seg::fine_tune_boundaries(pb, ch, 2);
   ASSERT_EQ(ch.patches.size(), 4u);
   for (int face : {1, 2}) {
-    std::map<int, int> votes;
-    int n = 0;
-    for (std::size_t i = 0; i < s.part.points.size(); ++i)
-      if (s.part.patch[i] == face) ++n, ++votes[ch.label[i]];
-    int label = -1, count = 0;
-    for (const auto& [l, c] : votes)
-      if (c > count) label = l, count = c;
+    const auto [label, count, n] = majority_patch(s, ch, face);
     EXPECT_GT(count, 0.7 * n) << "face " << face << ": " << count << " of " << n << " in one patch";
     ASSERT_GE(label, 0);
     const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
@@ -174,13 +182,7 @@ TEST(Segmentation, ACoaxialCreaseSplitGivesTheChamferItsHalfAngle) {
   EXPECT_EQ(seg::keep_coaxial(pb, ch, pieces), 2);
   ASSERT_EQ(ch.patches.size(), 4u);
   for (int face : {1, 2}) {
-    std::map<int, int> votes;
-    int n = 0;
-    for (std::size_t i = 0; i < s.part.points.size(); ++i)
-      if (s.part.patch[i] == face) ++n, ++votes[ch.label[i]];
-    int label = -1, count = 0;
-    for (const auto& [l, c] : votes)
-      if (c > count) label = l, count = c;
+    const auto [label, count, n] = majority_patch(s, ch, face);
     EXPECT_GT(count, 0.7 * n) << "face " << face;
     ASSERT_GE(label, 0);
     const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
