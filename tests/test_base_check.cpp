@@ -161,8 +161,11 @@ TEST(BaseCheck, PointsOnTheirPrimitiveKeepAUnfoundCreaseSharp) {
   for (const Vec3& x : c.positions) segment.push_back(x.z() > -1e-12 && x.x() < -1e-12 ? 0 : 1);
   m.crease_radius = 0.05;
   const BaseSurfaceCheckCounts sharp = move_onto_base_surface(ctx, c, base, {}, m, on_primitive);
-  for (std::size_t i = 0; i < c.size(); ++i)
-    if (!lifted[i]) EXPECT_EQ(c.positions[i], before[i]);  // the crease stays sharp
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!lifted[i]) {
+      EXPECT_EQ(c.positions[i], before[i]);  // the crease stays sharp
+    }
+  }
   EXPECT_EQ(sharp.moved, moved);
   EXPECT_GT(sharp.spared_crease, 0u);
 }
