@@ -263,6 +263,7 @@ DetectionParams ga_params = [] {  // --population, --generations, --offspring
   d.assign_leftovers = true;
   d.merge_equivalent = true;  // as `primrecon segment`
   d.band_rings = 4;
+  d.rim_normals = true;
   return d;
 }();
 

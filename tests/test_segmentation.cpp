@@ -661,7 +661,8 @@ TEST(Segmentation, ThinPlateRimsGetTheirPlanesWithRimNormals) {
   params.rim_normals = false;
   const Outcome off = run(part, ctx, params);
   EXPECT_LT(rim_share(off.result), 0.05) << "the mechanism: the sheets take the rims";
-  const Outcome on = run(part, ctx);  // the default
+  params.rim_normals = true;  // as `primrecon segment`
+  const Outcome on = run(part, ctx, params);
   EXPECT_GT(on.result.diagnostics.rim_normals, 0);
   EXPECT_GT(rim_share(on.result), 0.4);
   EXPECT_GT(on.scores.miou, off.scores.miou + 0.1);
@@ -684,8 +685,9 @@ TEST(Segmentation, RimNormalsLeaveABoxAlone) {
   LabeledCloud part = box_part(6000, 5);
   add_noise(part, 0.005, 6);
   DetectionParams params;
-  params.rim_normals = false;
-  const Outcome off = run(part, ctx, params), on = run(part, ctx);
+  const Outcome off = run(part, ctx, params);
+  params.rim_normals = true;
+  const Outcome on = run(part, ctx, params);
   EXPECT_EQ(on.result.diagnostics.rim_normals, 0);
   EXPECT_EQ(on.result.segment, off.result.segment);
 }

@@ -35,6 +35,7 @@ struct SegmentOptions {
     d.assign_leftovers = true;  // segmentation as the output: every point near a primitive labelled
     d.merge_equivalent = true;  // and one patch per surface where one primitive explains both parts
     d.band_rings = 4;           // and narrow bands (chamfers) two faces shared as patches of their own
+    d.rim_normals = true;       // and a thin wall's rims as faces of their own (off in reconstruct)
     return d;
   }();
   ConnectivityParams stage1;
