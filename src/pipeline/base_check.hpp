@@ -35,12 +35,12 @@ struct BaseSurfaceMove {
   // ... or unless the base surface's face normals within turn_radius of the foot point turn by
   // more than max_turn_deg from the foot's (the smooth surface rounds a crease there; 0 = no test).
   double max_turn_deg = 0;
+  double turn_radius = 0;
   // ... or unless a point of another patch within crease_radius (on its primitive, when the flags are
   // given) has a normal at an angle in [crease_min_angle, 180 - crease_min_angle] to the point's
   // (a crease between two primitives, found by stage 3 or not; 0 = no test). Needs label "segment".
   double crease_radius = 0;
   double crease_min_angle = 30;
-  double turn_radius = 0;
 };
 
 // A non-feature point farther than `m.max_offset` from `base` (stage 1's Poisson surface, same

@@ -240,11 +240,14 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   BaseSurfaceCheckCounts on_base;
   if (params.projection.base_max_offset > 0 && params.projection.max_rms_ratio > 0) {
     const ProjectionParams& pp = params.projection;
-    BaseSurfaceMove move{pp.base_max_offset * noise_scale, pp.base_feature_margin * delta,
-                         pp.base_trust_primitives,    pp.base_trust_max_angle,
-                         pp.base_max_turn,            pp.base_turn_radius * delta};
-    move.crease_radius = pp.base_crease_radius * delta;
-    move.normal_radius = pp.base_normal_radius * delta;
+    const BaseSurfaceMove move{.max_offset = pp.base_max_offset * noise_scale,
+                               .feature_margin = pp.base_feature_margin * delta,
+                               .trust_primitives = pp.base_trust_primitives,
+                               .trust_max_angle = pp.base_trust_max_angle,
+                               .normal_radius = pp.base_normal_radius * delta,
+                               .max_turn_deg = pp.base_max_turn,
+                               .turn_radius = pp.base_turn_radius * delta,
+                               .crease_radius = pp.base_crease_radius * delta};
     on_base = move_onto_base_surface(ctx, points, stage1.base_surface, feats.positions, move, on_primitive);
   }
   out.times.t4 = seconds_since(t0);
@@ -277,18 +280,13 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   // its points' normals are turned round and stage 5 runs again.
   InvertedShells reoriented;
   std::size_t normals_reversed = 0;
-  std::size_t pieces = 0;  // the crossing pairs are only looked for when there is more than one piece
-  if (params.untangle.reorient_inverted_shells && (face_components(rec.mesh, &pieces), pieces > 1)) {
+  std::size_t pieces = 0;
+  if (params.untangle.reorient_inverted_shells) face_components(rec.mesh, &pieces);
+  if (pieces > 1) {  // the crossing pairs, a costly search, are only looked for then
     const std::vector<char> shell =
         inverted_shell_faces(rec.mesh, self_intersections(ctx, rec.mesh, std::numeric_limits<std::size_t>::max()).examples, reoriented);
     if (reoriented.shells > 0) {
-      std::vector<char> flip(points.size(), 0);
-      const std::vector<int>& point = rec.mesh.vertex_labels.at("point");
-      for (std::size_t f = 0; f < shell.size(); ++f)
-        if (shell[f])
-          for (int v : rec.mesh.faces[f]) flip[std::size_t(point[std::size_t(v)])] = 1;
-      for (std::size_t i = 0; i < flip.size(); ++i)
-        if (flip[i]) points.normals[i] = -points.normals[i], ++normals_reversed;
+      normals_reversed = reverse_shell_normals(rec.mesh, shell, points.normals);
       rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
     }
   }

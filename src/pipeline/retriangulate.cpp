@@ -313,11 +313,14 @@ std::size_t remove_pillows(TriangleMesh& mesh) {
     drop[faces[0]] = drop[faces[1]] = 1;
     ++pairs;
   }
-  if (pairs == 0) return 0;
+  if (pairs > 0) remove_faces(mesh, drop);
+  return pairs;
+}
+
+void remove_faces(TriangleMesh& mesh, const std::vector<char>& drop) {
   auto keep = [&](auto& values) { keep_where(values, drop.size(), [&](std::size_t f) { return !drop[f]; }); };
   for (auto& [name, values] : mesh.face_labels) keep(values);
   keep(mesh.faces);
-  return pairs;
 }
 
 }  // namespace primrecon

@@ -32,6 +32,10 @@ RetriangulateResult retriangulate_crossings(Context& ctx, TriangleMesh& mesh,
 // Returns how many.
 std::size_t drop_unused_vertices(TriangleMesh& mesh);
 
+// Removes the faces with drop[f] != 0, with their face labels; their vertices stay, in no face
+// (see drop_unused_vertices). `drop` has one entry per face.
+void remove_faces(TriangleMesh& mesh, const std::vector<char>& drop);
+
 // Removes each pair of faces on the same three vertices, oppositely oriented, whose three edges
 // belong to these two faces only: a closed component of zero volume (a "pillow") that the flips
 // and the untangling can leave where a fill met itself (anchor_dense at 1%), and that makes an

@@ -2,6 +2,7 @@
 #include "pipeline/shells.hpp"
 
 #include "core/mesh_topology.hpp"
+#include "pipeline/retriangulate.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -80,22 +81,22 @@ std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vect
   return in_shell;
 }
 
+std::size_t reverse_shell_normals(const TriangleMesh& mesh, const std::vector<char>& shell, std::vector<Vec3>& normals) {
+  std::vector<char> flip(normals.size(), 0);
+  const std::vector<int>& point = mesh.vertex_labels.at("point");
+  for (std::size_t f = 0; f < shell.size(); ++f)
+    if (shell[f])
+      for (int v : mesh.faces[f]) flip[std::size_t(point[std::size_t(v)])] = 1;
+  std::size_t reversed = 0;
+  for (std::size_t i = 0; i < flip.size(); ++i)
+    if (flip[i]) normals[i] = -normals[i], ++reversed;
+  return reversed;
+}
+
 InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs) {
   InvertedShells res;
   const std::vector<char> drop = inverted_shell_faces(mesh, pairs, res);
-  if (res.shells == 0) return res;
-  const auto kept = [&](std::size_t f) { return !drop[f]; };
-  std::size_t w = 0;
-  for (std::size_t f = 0; f < mesh.faces.size(); ++f)
-    if (kept(f)) mesh.faces[w++] = mesh.faces[f];
-  for (auto& [name, values] : mesh.face_labels) {
-    if (values.size() != drop.size()) continue;
-    std::size_t k = 0;
-    for (std::size_t f = 0; f < values.size(); ++f)
-      if (kept(f)) values[k++] = values[f];
-    values.resize(k);
-  }
-  mesh.faces.resize(w);
+  if (res.shells > 0) remove_faces(mesh, drop);
   return res;
 }
 

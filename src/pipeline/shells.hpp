@@ -32,4 +32,8 @@ InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std:
 std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs,
                                        InvertedShells& counts);
 
+// Turns round the normals of the points (mesh.vertex_labels "point", indices into `normals`) of the
+// faces with shell[f] != 0, each point once; returns how many.
+std::size_t reverse_shell_normals(const TriangleMesh& mesh, const std::vector<char>& shell, std::vector<Vec3>& normals);
+
 }  // namespace primrecon
