@@ -13,11 +13,23 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <tuple>
 #include <utility>
 
 namespace primrecon::seg {
 
 namespace {
+
+// The total-least-squares line through 2-D points (a profile: height along an axis, distance from
+// it): their mean and the covariance's principal direction.
+std::pair<Eigen::Vector2d, Eigen::Vector2d> principal_line(const std::vector<Eigen::Vector2d>& q) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& x : q) mean += x;
+  mean /= double(q.size());
+  Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+  for (const auto& x : q) C += (x - mean) * (x - mean).transpose();
+  return {mean, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(C).eigenvectors().col(1)};
+}
 
 struct Split {
   double delta = 0;              // E_fit change without the new boundary's edges (noise points)
@@ -77,27 +89,18 @@ Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& 
   centroid /= double(members.size());
   // Total least squares line through the profile points with |distance| < limit (all when infinite).
   auto line = [&](const Eigen::Vector2d* c0, const Eigen::Vector2d* d0, Eigen::Vector2d& c, Eigen::Vector2d& d) {
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    std::size_t n = 0;
     const double limit = 3 * pb.sigma;
     auto keep = [&](std::size_t s) {
       if (!c0) return true;
       const Eigen::Vector2d q(h[s] - c0->x(), r[s] - c0->y());
       return std::abs(q.x() * d0->y() - q.y() * d0->x()) < limit;
     };
+    std::vector<Eigen::Vector2d> kept;
     for (std::size_t s = 0; s < h.size(); ++s)
-      if (keep(s)) mean += Eigen::Vector2d(h[s], r[s]), ++n;
-    if (n < 8) return false;
-    mean /= double(n);
-    Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
-    for (std::size_t s = 0; s < h.size(); ++s)
-      if (keep(s)) {
-        const Eigen::Vector2d q(h[s] - mean.x(), r[s] - mean.y());
-        C += q * q.transpose();
-      }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
-    c = mean;
-    d = es.eigenvectors().col(1).normalized();
+      if (keep(s)) kept.emplace_back(h[s], r[s]);
+    if (kept.size() < 8) return false;
+    std::tie(c, d) = principal_line(kept);
+    d.normalize();
     return d.allFinite();
   };
   Eigen::Vector2d c1, d1, c, d;
@@ -210,17 +213,12 @@ bool profile_breakpoint(const Problem& pb, const std::vector<int>& mem, const Pr
   if (n < 2 * m) return false;
   const Vec3 a = axis.axis.normalized();
   std::vector<Eigen::Vector2d> q(n);
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   for (std::size_t s = 0; s < n; ++s) {
     const Vec3 d = pb.points[std::size_t(mem[s])] - axis.origin;
     const double h = d.dot(a);
     q[s] = Eigen::Vector2d(h, (d - h * a).norm());
-    mean += q[s];
   }
-  mean /= double(n);
-  Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
-  for (const auto& x : q) C += (x - mean) * (x - mean).transpose();
-  const Eigen::Vector2d e = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(C).eigenvectors().col(1);
+  const auto [mean, e] = principal_line(q);
   std::vector<std::size_t> order(n);
   for (std::size_t s = 0; s < n; ++s) order[s] = s;
   std::sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) {
