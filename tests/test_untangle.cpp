@@ -277,6 +277,28 @@ TEST(Shells, PiecesEnclosingAWindingNumberOfTwoOrMinusOneAreRemoved) {
   EXPECT_EQ(clean.faces.size(), part.faces.size() + inner.faces.size());
 }
 
+// A flat closed piece that crosses faces goes with flat_thickness, whatever its winding number: an
+// inward one inside the part reads as a cavity (winding number 0), and stays without it. A round
+// cavity that crosses faces stays either way.
+TEST(Shells, FlatPiecesThatCrossFacesAreRemoved) {
+  Context ctx;
+  const TriangleMesh part = test::icosphere(3);
+  TriangleMesh flat = test::icosphere(2, 0.15, Vec3(0.1, 0, 0));
+  for (Vec3& v : flat.vertices) v.z() = 0.003 * v.z();  // 3|V|/A = 0.0009 = 0.0024 sqrt(A)
+  const TriangleMesh round = test::icosphere(2, 0.15, Vec3(0.1, 0, 0));
+  for (const bool is_flat : {true, false}) {
+    TriangleMesh m = with_piece(part, is_flat ? flat : round, true, true);
+    const auto pairs = self_intersections(ctx, m, std::numeric_limits<std::size_t>::max()).examples;
+    ASSERT_GT(pairs.size(), 4u) << is_flat;
+    TriangleMesh kept = m;
+    EXPECT_EQ(remove_inverted_shells(kept, pairs).shells, 0u) << is_flat;
+    const InvertedShells r = remove_inverted_shells(m, pairs, 0.02);
+    EXPECT_EQ(r.shells, is_flat ? 1u : 0u);
+    EXPECT_EQ(r.flat, r.shells);
+    EXPECT_EQ(m.faces.size(), part.faces.size() + (is_flat ? 0 : round.faces.size()));
+  }
+}
+
 // In the untangling, the shell goes last, only when pairs are left, and only when asked to.
 TEST(Untangle, RemovesAnOutwardShellInsideThePartWhenPairsAreLeft) {
   Context ctx;

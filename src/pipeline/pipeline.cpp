@@ -342,6 +342,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        {"faces_added", crossings.retriangulated.faces_added},
                                        {"inverted_shells_removed", crossings.inverted_shells.shells},
                                        {"inverted_shell_faces_removed", crossings.inverted_shells.faces_removed},
+                                       {"flat_shells_removed", crossings.inverted_shells.flat},
                                        {"pillows_removed", pillows},
                                        {"vertices_dropped", dropped},
                                        {"pairs_not_retriangulated", crossings.retriangulated.pairs_failed}};
@@ -367,8 +368,10 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        rec.rpd.holes_closed_crossing, crossings.pairs_left_alone));
   if (crossings.inverted_shells.shells > 0)
     out.warnings.push_back(fmt::format("stage 5: {} closed pieces ({} faces) crossed faces and enclosed a winding number of 2 "
-                                       "or -1 (normals reversed there); they were removed (t5.untangle.inverted_shells_removed)",
-                                       crossings.inverted_shells.shells, crossings.inverted_shells.faces_removed));
+                                       "or -1 (normals reversed there), or were flat ({} of them); they were removed "
+                                       "(t5.untangle.inverted_shells_removed, flat_shells_removed)",
+                                       crossings.inverted_shells.shells, crossings.inverted_shells.faces_removed,
+                                       crossings.inverted_shells.flat));
   if (crossings.pairs_after > 0)
     out.warnings.push_back("stage 5: " + std::to_string(crossings.pairs_after) + " pairs of mesh faces intersect");
   if (valid.zero_area_faces > 0)

@@ -32,7 +32,7 @@ double winding_number(const TriangleMesh& mesh, const std::vector<int>& comp, in
 }  // namespace
 
 std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs,
-                                       InvertedShells& res) {
+                                       InvertedShells& res, double flat_thickness) {
   std::vector<char> in_shell(mesh.faces.size(), 0);
   if (pairs.empty()) return in_shell;
   std::size_t count = 0;
@@ -40,13 +40,16 @@ std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vect
   if (count < 2) return in_shell;
   std::vector<std::size_t> faces(count, 0);
   std::vector<double> volume(count, 0.0);  // six times the signed volume
+  std::vector<double> area(count, 0.0);    // twice the area
   std::vector<char> crossing(count, 0), open(count, 0);
   std::unordered_map<std::uint64_t, int> edge_uses;
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const Triangle& t = mesh.faces[f];
     const auto c = std::size_t(comp[f]);
     ++faces[c];
-    volume[c] += mesh.vertices[std::size_t(t[0])].dot(mesh.vertices[std::size_t(t[1])].cross(mesh.vertices[std::size_t(t[2])]));
+    const Vec3 &a = mesh.vertices[std::size_t(t[0])], &b = mesh.vertices[std::size_t(t[1])], &d = mesh.vertices[std::size_t(t[2])];
+    volume[c] += a.dot(b.cross(d));
+    area[c] += (b - a).cross(d - a).norm();
     for (int e = 0; e < 3; ++e) ++edge_uses[undirected_edge_key(t[e], t[(e + 1) % 3])];
   }
   for (std::size_t f = 0; f < mesh.faces.size(); ++f)
@@ -56,7 +59,16 @@ std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vect
   const std::size_t largest = std::size_t(std::max_element(faces.begin(), faces.end()) - faces.begin());
   std::vector<char> drop(count, 0);
   for (std::size_t c = 0; c < count; ++c) {
-    if (c == largest || !crossing[c] || open[c] || volume[c] == 0) continue;
+    if (c == largest || !crossing[c] || open[c]) continue;
+    // 3|V|/A = |volume| / area in these units (six times V over twice A).
+    if (flat_thickness > 0 && std::abs(volume[c]) < flat_thickness * area[c] * std::sqrt(area[c] / 2)) {
+      drop[c] = 1;
+      ++res.shells;
+      ++res.flat;
+      res.faces_removed += faces[c];
+      continue;
+    }
+    if (volume[c] == 0) continue;
     // The winding number of the rest of the mesh round this piece, plus its own +-1, is the
     // winding number inside it: 0 (a cavity) or 1 (a separate solid) is a valid solid, 2 (an
     // outward piece inside the part: a reversed region's wall) or -1 (an inward piece outside
@@ -93,9 +105,10 @@ std::size_t reverse_shell_normals(const TriangleMesh& mesh, const std::vector<ch
   return reversed;
 }
 
-InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs) {
+InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs,
+                                      double flat_thickness) {
   InvertedShells res;
-  const std::vector<char> drop = inverted_shell_faces(mesh, pairs, res);
+  const std::vector<char> drop = inverted_shell_faces(mesh, pairs, res, flat_thickness);
   if (res.shells > 0) remove_faces(mesh, drop);
   return res;
 }

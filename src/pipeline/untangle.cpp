@@ -54,6 +54,8 @@ void validate(const UntangleParams& params) {
   if (params.snap_rounds < 0) throw UsageError("untangle: snap_rounds must be >= 0, got " + std::to_string(params.snap_rounds));
   if (params.retriangulate_rings < 0)
     throw UsageError("untangle: retriangulate_rings must be >= 0, got " + std::to_string(params.retriangulate_rings));
+  if (!(params.flat_shell_thickness >= 0 && params.flat_shell_thickness < 1))
+    throw UsageError("untangle: flat_shell_thickness must be in [0, 1), got " + std::to_string(params.flat_shell_thickness));
 }
 
 UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed,
@@ -86,7 +88,8 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
     }
   }
   if (params.remove_inverted_shells && (res.pairs_after > 0 || all.size() != initial.size())) {
-    res.inverted_shells = remove_inverted_shells(mesh, self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples);
+    res.inverted_shells = remove_inverted_shells(mesh, self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples,
+                                                 params.flat_shell_thickness);
     if (res.inverted_shells.shells > 0 && all.size() == initial.size()) res.pairs_after = self_intersections(ctx, mesh, 0).pairs;
   }
   if (all.size() != initial.size()) {

@@ -39,6 +39,12 @@ struct UntangleParams {
   // Last, when pairs still cross: remove such pieces (default true). On anchor_dense at 1% without
   // the reorientation: 328 -> 2 pairs, F1 0.8026 -> 0.7972, EF1 0.131 -> 0.145.
   bool remove_inverted_shells = true;
+  // With them, a closed crossing piece (not the largest) whose mean thickness 3|V|/A is below this
+  // fraction of sqrt(A) goes whatever its winding number (default 0.02: a disc 3% as thick as it is
+  // wide; a sphere scores 0.28; 0 = off). anchor_dense at 1%: a 274-face piece inside the part,
+  // 0.09 delta thick with a slightly negative volume (so it read as a cavity), held all 79 pairs
+  // left; without it F1 0.8072 -> 0.8055, pairs 79 -> 0.
+  double flat_shell_thickness = 0.02;
 
   void visit(ParamVisitor& v) {
     v.field("max_rounds", max_rounds, "rounds of smoothing the vertices of self-intersecting faces (0 = off)");
@@ -47,6 +53,7 @@ struct UntangleParams {
     v.field("retriangulate_rings", retriangulate_rings, "rings of faces cut out round a pair smoothing leaves, triangulated again (0 = off)");
     v.field("reorient_inverted_shells", reorient_inverted_shells, "in stage 5's first mesh, turn round the normals of the points of closed pieces with a crossing face inside which the winding number is 2 or -1, and run stage 5 again");
     v.field("remove_inverted_shells", remove_inverted_shells, "remove closed pieces with a crossing face inside which the winding number is 2 or -1, when pairs are left");
+    v.field("flat_shell_thickness", flat_shell_thickness, "with remove_inverted_shells, also remove closed crossing pieces thinner (3|V|/A) than this fraction of sqrt(area) (0 = off)");
   }
 };
 
