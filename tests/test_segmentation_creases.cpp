@@ -197,3 +197,50 @@ TEST(Segmentation, ACoaxialCreaseSplitGivesTheChamferItsHalfAngle) {
     }
   }
 }
+
+// The defaults (DetectionParams{}) on a turned part's end built in code: a cylinder, its 45°
+// chamfer and the end disc, the chamfer and the disc given one label (as the GA leaves
+// stepped_shaft's top at 50k, 0.5 %: one sphere). The coaxial split gives the chamfer back its
+// half-angle and the disc its plane.
+TEST(Segmentation, TheDefaultCreaseSplitRecoversAnEndChamferAndItsDisc) {
+  const DetectionParams defaults;
+  ASSERT_GT(defaults.crease_split, 0) << "crease splits are on by default";
+  ASSERT_TRUE(defaults.crease_coaxial);
+  Context ctx;
+  Shoulder s;
+  s.part = sample("end", {cylinder_z(0.2, -0.6, 0.0), frustum_z(0.2, 0.0, 0.17, 0.03), annulus(0.0, 0.17, 0.03)}, 8000, 43);
+  add_noise(s.part, 0.005, 44);
+  s.normals = pca_normals_k(ctx, s.part.points, 16);
+  s.graph = knn_graph(ctx, s.part.points, 8);
+  seg::Problem pb = problem(s, defaults.crease_split);
+  pb.crease_margin = defaults.crease_margin;
+  pb.crease_coaxial = defaults.crease_coaxial;
+  pb.crease_planes = defaults.crease_planes;
+  std::vector<int> merged = s.part.patch;
+  for (int& l : merged) l = l == 2 ? 1 : l;
+  seg::Chromosome ch;
+  ch.label = merged;
+  ch.patches.resize(2);
+  seg::refresh(pb, ch);
+  ASSERT_EQ(ch.patches.size(), 2u);
+  std::vector<seg::CoaxialPiece> pieces;
+  ASSERT_EQ(seg::split_creases(pb, ch, defaults.crease_rings, &pieces), 1);
+  seg::fine_tune_boundaries(pb, ch, 2);
+  seg::keep_coaxial(pb, ch, pieces);
+  ASSERT_EQ(ch.patches.size(), 3u);
+  for (int face : {1, 2}) {
+    const auto [label, count, n] = majority_patch(s, ch, face);
+    EXPECT_GT(count, 0.7 * n) << "face " << face;
+    ASSERT_GE(label, 0);
+    const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
+    if (face == 2) {
+      ASSERT_EQ(got.type, PrimitiveType::plane);
+      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
+      EXPECT_NEAR(got.origin.z(), 0.03, 0.005);
+    } else {
+      ASSERT_EQ(got.type, PrimitiveType::cone);
+      EXPECT_NEAR(got.angle * 180 / kPi, 45.0, 3.0);
+      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
+    }
+  }
+}

@@ -204,7 +204,8 @@ double crease_angle(const Problem& pb, const std::vector<int>& members, const st
 
 // The two-segment profile of the members about `axis`: points ordered along the profile's
 // principal direction, cut where two total-least-squares lines leave the least squared distance
-// (both sides ≥ m points). side[s] = 1 for the smaller side. A shoulder's annulus and chamfer are
+// (both sides ≥ m points); false where that cut is at either end of the range (the best cut wants
+// a side smaller than m). side[s] = 1 for the smaller side. A shoulder's annulus and chamfer are
 // two segments of the turned part's profile, and the order along it is what the noise (across the
 // profile) disturbs least; a band grown a few rings from a neighbour is not where their crease is.
 bool profile_breakpoint(const Problem& pb, const std::vector<int>& mem, const Primitive& axis, std::size_t m,
@@ -245,7 +246,7 @@ bool profile_breakpoint(const Problem& pb, const std::vector<int>& mem, const Pr
     const double r = residual(pre[t]) + residual(pre[n] - pre[t]);
     if (r < best) best = r, cut = t;
   }
-  if (!std::isfinite(best)) return false;
+  if (!std::isfinite(best) || cut == m || cut + m == n) return false;
   side.assign(n, 0);
   const bool first_small = 2 * cut <= n;
   for (std::size_t t = 0; t < n; ++t) side[order[t]] = (t < cut) == first_small;
@@ -283,6 +284,10 @@ bool try_split(const Problem& pb, const Chromosome& ch, int k, int seed, int rin
   // comparable (a chamfer and its annulus or disc), while the best cut of one face's profile is at
   // its end, the sliver where the stage-1 normals blend it with the next face, and a coaxial line
   // fits that as a cone steep enough for the crease test (cone_cylinder's cylinder at 50k: 2 %).
+  // A best cut at the tenth itself is that sliver widened to the limit, not a crease between two
+  // faces (anchor_dense at 1 %: a 45° cone split 267 : 2,412, a 75° cone at its end, and the
+  // mesh's self-intersecting pairs 79 -> 466); cone_cylinder's top disc and cone at 1 % cut
+  // 306 : 392 though the best cut of all is a sliver.
   if (axis && !profile_breakpoint(pb, mem, *axis, std::max(m, mem.size() / 10), side)) return false;
   std::vector<int> band, rest;
   Fit fb, fr;
@@ -379,6 +384,10 @@ int split_creases(const Problem& pb, Chromosome& ch, int rings, std::vector<Coax
           if (turned(ch.patches[std::size_t(seeds[k][s])].prim.primitive()))
             axes.push_back(ch.patches[std::size_t(seeds[k][s])].prim.primitive());
       }
+      // No free split where no axis is: ga7's free fits of a crease's two sides follow the blended
+      // normals, and on a part without one they split a face for a few noise points (screw at 1 %:
+      // its head's sphere into a tilted cylinder and a sphere, and the mesh then leaves a hole).
+      if (pb.crease_coaxial && axes.empty()) continue;
       Split best, best_coaxial;
       for (std::size_t s = 0; s < S; ++s) {
         Split t;

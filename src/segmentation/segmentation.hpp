@@ -96,9 +96,11 @@ struct DetectionParams {
   // charged, is split in two when the primitives meet along that boundary at a mean angle of at
   // least this (a crease, not an arbitrary cut): stepped_shaft's shoulder plane and chamfer fitted
   // as one wide cone. The split grows from a band of crease_rings graph rings along the border with
-  // a neighbour (degrees, default 0 = off: at 20 the 20k segmentation gains, mIoU 0.774 -> 0.783 at
-  // 0.5 %, but stepped_shaft's 50k mesh loses EF1 0.383 -> 0.337, its split faces mistyped).
-  double crease_split = 0.0;
+  // a neighbour (degrees, default 15; 0 = off. With crease_coaxial off, free splits: at 20 the 20k
+  // segmentation gains, mIoU 0.774 -> 0.783 at 0.5 %, but stepped_shaft's 50k mesh loses EF1
+  // 0.383 -> 0.337, its split faces mistyped; with crease_coaxial, docs/method.md "Coaxial crease
+  // splits by default").
+  double crease_split = 15.0;
   int crease_rings = 2;         // rings of the seed band of crease_split (default 2)
   bool crease_planes = false;   // crease_split also tries plane patches (default false)
   // A crease split's new boundary is not charged (E_edge); instead it must lower E_fit by this
@@ -108,9 +110,10 @@ struct DetectionParams {
   // neighbour instead of freely, wherever there is one (a turned part's chamfer is a cone about
   // its cylinder's axis, a shoulder or end disc a plane normal to it): the pieces are the two
   // sides of the profile's best two-line breakpoint, fitted on positions, and get their coaxial
-  // primitives back after the last refits (default false: at 50k, 0.5 %, stepped_shaft's EF1
-  // 0.383 -> 0.461, but at 20k it makes no split; docs/method.md "Coaxial crease splits").
-  bool crease_coaxial = false;
+  // primitives back after the last refits; where no such axis is, no split is tried (default true:
+  // at 50k, 0.5 %, stepped_shaft's F1 / EF1 0.9885 / 0.429 -> 0.9967 / 0.511, the other 15 parts
+  // identical; docs/method.md "Coaxial crease splits", "Coaxial crease splits by default").
+  bool crease_coaxial = true;
   // Before the GA (departure, docs/method.md "Thin-wall rims"): where a probe segmentation has two
   // near-parallel planes less than rim_max_wall σ apart (a thin wall's two sheets), the points on
   // the outline of their common footprint take the outline's outward direction as their normal for
