@@ -15,11 +15,13 @@
 
 #include "eval/point_metrics.hpp"
 #include "eval/surface_distance.hpp"
+#include "core/params.hpp"
 #include "io/io.hpp"
 #include "pipeline/projection.hpp"
 #include "pipeline/segment_points.hpp"
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <cstdlib>
@@ -291,6 +293,14 @@ inline std::map<std::string, std::map<double, FileRow>> bench_gt_folder(Context&
   return rows;
 }
 
+// BENCH_FEATURE_PARAMS='{"cut_margin": 0.25}' sets stage 3's parameters (default: FeatureParams{}).
+inline FeatureParams bench_feature_params() {
+  FeatureParams fp;
+  if (const char* j = std::getenv("BENCH_FEATURE_PARAMS"); j && *j)
+    params_from_json(nlohmann::json::parse(j), fp, "BENCH_FEATURE_PARAMS");
+  return fp;
+}
+
 // Features: method -> noise -> metrics, one part; empty when the GT has no sharp edges.
 // `methods`: VCM, EAR + VCM, ours (the settings of bench_features on the parts built in code).
 inline std::map<std::string, std::map<double, primrecon::FeatureMetrics>> bench_gt_features(
@@ -318,7 +328,7 @@ inline std::map<std::string, std::map<double, primrecon::FeatureMetrics>> bench_
         return cgal_vcm_feature_points(up, 6 * delta, 3 * delta, 0.16);
       });
     }
-    det[methods[2]] = run_ours(ctx, g.p).features.positions;
+    det[methods[2]] = run_ours(ctx, g.p, {}, bench_feature_params()).features.positions;
     for (const auto& m : methods) {
       if (!det.count(m)) continue;
       const primrecon::FeatureMetrics f = primrecon::feature_metrics(ctx, det[m], edges, sharp.positions, unit);

@@ -35,9 +35,7 @@ std::vector<std::pair<K, int>> top(const std::map<K, int>& m, std::size_t n) {
 int main(int argc, char** argv) {
   Context ctx;
   if (const char* t = std::getenv("BENCH_THREADS"); t && *t) ctx.set_threads(std::atoi(t));
-  FeatureParams fp;
-  if (const char* j = std::getenv("BENCH_FEATURE_PARAMS"); j && *j)
-    params_from_json(nlohmann::json::parse(j), fp, "BENCH_FEATURE_PARAMS");
+  const FeatureParams fp = bench_feature_params();
   for (int a = 1; a < argc; ++a) {
     const std::string dir = argv[a];
     const CurveNetwork edges = io::read_curves(dir + "/sharp_edges.ply");
@@ -55,8 +53,10 @@ int main(int argc, char** argv) {
       const double delta = average_spacing(ctx, pts);
       const FeatureResult f = run_ours(ctx, g.p, {}, fp).features;
       const auto m = primrecon::feature_metrics(ctx, f.positions, edges, sharp.positions, unit);
-      fmt::print("## {} {:.1f}%: {} feature points, P {:.4f} R {:.4f} F1 {:.4f}; delta {:.4g}, tau {:.4g}\n", g.name,
-                 100 * noise, f.size(), m.f1.precision, m.f1.recall, m.f1.f1, delta, tau);
+      fmt::print("## {} {:.1f}%: {} feature points, P {:.4f} R {:.4f} F1 {:.4f}; delta {:.4g}, tau {:.4g}; samples "
+                 "dropped: {} unsupported, {} cut by a third patch\n",
+                 g.name, 100 * noise, f.size(), m.f1.precision, m.f1.recall, m.f1.f1, delta, tau,
+                 f.diagnostics.unsupported_samples, f.diagnostics.cut_samples);
       // Recall per true curve.
       const KdTree ftree(f.positions.empty() ? std::vector<Vec3>{Vec3(1e9, 1e9, 1e9)} : f.positions);
       std::map<int, int> n_gt, n_hit;

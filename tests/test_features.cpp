@@ -246,6 +246,69 @@ TEST(Features, CornerOfPlanesAcrossAnAbsorbedChamferIsDropped) {
   (void)found_off, (void)found, (void)edge_corner_off, (void)edge_corner;
 }
 
+namespace {
+
+// The convex 90° edge of chamfer_features with a chamfer of leg c that the GA did fit as a patch of its own
+// (patch 2, the plane x + z = -c) but whose outer strips (t < edge_share, t > 1 - edge_share across the band)
+// went to the top and side faces: where the middle strip is narrower than the graph's reach, the two faces
+// touch across it and their corner (the virtual edge at x = z = 0, c / sqrt(2) off the chamfer) becomes a
+// curve. Returns the feature points found, and how many lie within c/2 of that corner.
+std::pair<std::size_t, std::size_t> chamfer_patch_features(double c, double edge_share, const FeatureParams& params) {
+  Context ctx;
+  Rng g = make_rng(6, 0);
+  std::vector<Vec3> pts;
+  std::vector<int> segment;
+  const double sigma = 0.002;
+  auto add = [&](const Vec3& p, int s) {
+    pts.push_back(p + sigma * Vec3(standard_normal(g), standard_normal(g), standard_normal(g)));
+    segment.push_back(s);
+  };
+  const double band = c * std::sqrt(2.0);
+  const double total = 2 * (0.5 - c) + band;
+  for (int i = 0; i < 12000; ++i) {
+    const double u = uniform01(g) * total, y = uniform01(g) - 0.5;
+    if (u < 0.5 - c) add(Vec3(-c - u, y, 0), 0);
+    else if (u < 0.5 - c + band) {
+      const double t = (u - (0.5 - c)) / band;
+      add(Vec3(-c + t * c, y, -t * c), t < edge_share ? 0 : (t > 1 - edge_share ? 1 : 2));
+    } else add(Vec3(0, y, -c - (u - (0.5 - c + band))), 1);
+  }
+  const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
+                                     ts::make_plane(Vec3::Zero(), Vec3::UnitX()),
+                                     ts::make_plane(Vec3(-c, 0, 0), Vec3(1, 0, 1).normalized())};
+  std::vector<double> rms(3, 0.0), count(3, 0.0);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double d = signed_distance(prims[std::size_t(segment[i])], pts[i]);
+    rms[std::size_t(segment[i])] += d * d, count[std::size_t(segment[i])] += 1;
+  }
+  for (int s = 0; s < 3; ++s) rms[s] = std::sqrt(rms[s] / count[s]);
+  std::vector<Vec3> normals;
+  for (int s : segment) normals.push_back(prims[std::size_t(s)].axis);
+  const auto edges = ts::knn_graph(ctx, pts);
+  FeatureInput in{pts, normals, segment, prims, rms, edges};
+  const FeatureResult res = detect_features(ctx, in, params);
+  std::size_t at_corner = 0;
+  for (const Vec3& y : res.positions) at_corner += std::hypot(y.x(), y.z()) < 0.5 * c + 1e-9;
+  return {res.size(), at_corner};
+}
+
+}  // namespace
+
+TEST(Features, CornerOfTwoFacesBeyondAThirdPatchIsCut) {
+  FeatureParams off;
+  off.support_rms = 0;  // the data support test alone, when the strips are wide enough, already drops it
+  off.cut_margin = 0;
+  FeatureParams on = off;
+  on.cut_margin = 0.25;
+  const auto [found_off, corner_off] = chamfer_patch_features(0.02, 0.25, off);
+  const auto [found_on, corner_on] = chamfer_patch_features(0.02, 0.25, on);
+  EXPECT_GT(corner_off, 50u);  // without the cut: a curve at the corner of the two faces, 0.014 off the part
+  EXPECT_LT(corner_on, corner_off / 10);
+  // The chamfer's own edges (patch 2 against each face) stay.
+  EXPECT_GT(found_off - corner_off, 300u);
+  EXPECT_GE(double(found_on - corner_on), 0.95 * double(found_off - corner_off));
+}
+
 TEST(Features, SameOutputWhateverTheThreadCount) {
   const ts::Shape s = ts::cone_on_cylinder();
   Context c1, c2;

@@ -36,6 +36,9 @@ void FeatureParams::visit(ParamVisitor& v) {
   v.field("support_min_run", support_min_run, "fewest consecutive unsupported curve samples that are dropped");
   v.field("support_window", support_window, "data support scores are averaged over this many curve samples on "
                                             "either side");
+  v.field("cut_margin", cut_margin, "drop feature samples lying this x delta beyond a third nearby patch's primitive "
+                                    "on the missing-material side (0 = off)");
+  v.field("cut_min_points", cut_min_points, "nearest points of a third patch that make it count for the cut");
   v.field("min_crossing_angle_deg", min_crossing_angle_deg, "drop curve samples where the two primitives cross at "
                                                             "a smaller angle (degrees; 0 = keep all)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
@@ -78,6 +81,7 @@ struct PairWork {
   double data_angle = 0;
   std::vector<Vec3> projected;  // side points moved onto the curve
   std::size_t unsupported = 0;  // curve samples dropped for lack of data support
+  std::size_t cut = 0;          // curve samples dropped by the third-patch cut
 };
 
 struct Sample {
@@ -203,6 +207,35 @@ double missing_support(const FeatureInput& in, const std::vector<double>& sign, 
   return sum / double(idx.size());
 }
 
+// How far y lies beyond the primitive of a third patch near it, on the missing-material side (length; <= 0 when
+// no third patch is near or y is on the part's side of every one). Near a true corner the a-b curve runs inside
+// the third face's solid up to the corner; across a band that the GA fitted as its own patch c but whose narrow
+// stretches it gave to a and b, the corner of a and b lies beyond c's surface by the band's depth.
+double third_patch_cut(const FeatureInput& in, const std::vector<double>& sign, const KdTree& tree, int a, int b,
+                       const Vec3& y, int k, int min_points, std::vector<int>& idx, std::vector<double>& d2) {
+  tree.knn(y, k, idx, d2);
+  std::map<int, int> third;  // patch -> points among the k nearest
+  Vec3 c = Vec3::Zero();
+  int own = 0;
+  for (int j : idx) {
+    const int s = in.segment[std::size_t(j)];
+    if (s == a || s == b) c += in.points[std::size_t(j)], ++own;
+    else if (s >= 0) ++third[s];
+  }
+  if (own == 0 || third.empty()) return 0.0;
+  c /= double(own);
+  const Primitive& pa = in.primitives[std::size_t(a)];
+  const Primitive& pb = in.primitives[std::size_t(b)];
+  const bool convex = sign[a] * signed_distance(pa, c) + sign[b] * signed_distance(pb, c) < 0;
+  double worst = 0.0;
+  for (const auto& [s, count] : third) {
+    if (count < min_points) continue;
+    const double d = sign[s] * signed_distance(in.primitives[std::size_t(s)], y);
+    worst = std::max(worst, convex ? d : -d);
+  }
+  return worst;
+}
+
 // Un-drops runs of fewer than min_run consecutive dropped samples (noise along a real edge; an
 // absorbed band runs along the whole edge); returns how many stay dropped.
 std::size_t keep_short_gaps(std::vector<char>& keep, bool closed, std::size_t min_run) {
@@ -259,6 +292,8 @@ void validate(const FeatureParams& params) {
   if (params.min_angle_deg <= 0 || params.max_angle_deg >= 180 || params.min_angle_deg >= params.max_angle_deg)
     throw UsageError("features: need 0 < min_angle_deg < max_angle_deg < 180");
   if (params.spacing <= 0 || params.max_gap <= 0) throw UsageError("features: spacing and max_gap must be > 0");
+  if (!(params.cut_margin >= 0)) throw UsageError("features: cut_margin must be >= 0 (0 = off)");
+  if (params.cut_min_points < 1) throw UsageError("features: cut_min_points must be >= 1");
   if (!(params.min_crossing_angle_deg >= 0 && params.min_crossing_angle_deg < 90))
     throw UsageError("features: min_crossing_angle_deg must be in [0, 90)");
 }
@@ -504,6 +539,32 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
       pairs[k].unsupported = dropped;
     });
     for (const PairWork& pw : pairs) res.diagnostics.unsupported_samples += pw.unsupported;
+  }
+
+  // Third-patch cut: drop the runs of samples that lie beyond a nearby third patch's surface.
+  if (params.cut_margin > 0) {
+    const std::size_t min_run = std::size_t(std::max(1, params.support_min_run));
+    const double margin = params.cut_margin * delta;
+    parallel_for(ctx, pairs.size(), [&](std::size_t k) {
+      if (pair_curves[k].empty()) return;
+      const auto [a, b] = pairs[k].seg;
+      std::vector<int> idx;
+      std::vector<double> d2;
+      std::vector<Curve> kept;
+      for (const Curve& cv : pair_curves[k]) {
+        const std::size_t ns = cv.samples.size();
+        std::vector<char> keep(ns, 1);
+        for (std::size_t i = 0; i < ns; ++i)
+          if (cv.samples[i].corner < 0 &&
+              third_patch_cut(in, sign, tree, a, b, cv.samples[i].pos, params.support_k, params.cut_min_points, idx,
+                              d2) > margin)
+            keep[i] = 0;
+        pairs[k].cut += keep_short_gaps(keep, cv.closed, min_run);
+        for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
+      }
+      pair_curves[k] = std::move(kept);
+    });
+    for (const PairWork& pw : pairs) res.diagnostics.cut_samples += pw.cut;
   }
 
   // Assemble: corners first, then the curves' own samples, in pair order (deterministic).

@@ -39,6 +39,14 @@ struct FeatureParams {
                                  // along a real edge and stay
   int support_window = 3;        // samples, default 3: the score is averaged over this many samples on
                                  // either side along the curve
+  // Third-patch cut (our addition, issue 6): where the GA did fit a chamfer or band as a patch c of its own but
+  // gave its narrowest stretches to the two faces a and b it separates, a and b meet across c's surface, on the
+  // missing-material side of it (outside c at a convex a-b edge, inside at a concave one). A curve sample whose
+  // support_k nearest input points hold at least cut_min_points of a third patch c, and that lies farther than
+  // cut_margin x δ on that side of c's primitive, is cut; runs of at least support_min_run cut samples are dropped
+  // (at a true corner the a-b curve leaves c's side within the neighbourhood's reach, fewer samples).
+  double cut_margin = 0.0;       // × δ, default 0 = off
+  int cut_min_points = 3;        // points, default 3: of the support_k nearest, that make a patch "near"
   double min_crossing_angle_deg = 0.0;  // degrees, default 0 = off (30 = min_angle_deg recommended): curve samples
                                         // where the two primitives themselves cross at a smaller angle are dropped
                                         // (primitives of a tangent junction, a fillet and its plane, still cross
@@ -80,6 +88,7 @@ struct FeatureResult {
     std::size_t curve_count = 0;
     std::size_t corner_count = 0;
     std::size_t unsupported_samples = 0;  // curve samples dropped by the data support test
+    std::size_t cut_samples = 0;          // curve samples dropped by the third-patch cut
   } diagnostics;
 
   std::size_t size() const { return positions.size(); }
