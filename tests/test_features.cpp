@@ -295,11 +295,11 @@ std::pair<std::size_t, std::size_t> chamfer_patch_features(double c, double edge
 }  // namespace
 
 TEST(Features, CornerOfTwoFacesBeyondAThirdPatchIsCut) {
-  FeatureParams off;
-  off.support_rms = 0;  // the data support test alone, when the strips are wide enough, already drops it
+  FeatureParams on;     // the default: the cut at 0.25 δ
+  on.support_rms = 0;   // the data support test alone, when the strips are wide enough, already drops it
+  FeatureParams off = on;
   off.cut_margin = 0;
-  FeatureParams on = off;
-  on.cut_margin = 0.25;
+  EXPECT_EQ(FeatureParams{}.cut_margin, 0.25);
   const auto [found_off, corner_off] = chamfer_patch_features(0.02, 0.25, off);
   const auto [found_on, corner_on] = chamfer_patch_features(0.02, 0.25, on);
   EXPECT_GT(corner_off, 50u);  // without the cut: a curve at the corner of the two faces, 0.014 off the part

@@ -45,7 +45,7 @@ struct FeatureParams {
   // support_k nearest input points hold at least cut_min_points of a third patch c, and that lies farther than
   // cut_margin x δ on that side of c's primitive, is cut; runs of at least support_min_run cut samples are dropped
   // (at a true corner the a-b curve leaves c's side within the neighbourhood's reach, fewer samples).
-  double cut_margin = 0.0;       // × δ, default 0 = off
+  double cut_margin = 0.25;      // × δ, default 0.25 (0 = off; off up to session 11): hex_nut's mesh EF1 0.728 -> 0.794
   int cut_min_points = 3;        // points, default 3: of the support_k nearest, that make a patch "near"
   double min_crossing_angle_deg = 0.0;  // degrees, default 0 = off (30 = min_angle_deg recommended): curve samples
                                         // where the two primitives themselves cross at a smaller angle are dropped
