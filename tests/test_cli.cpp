@@ -334,6 +334,8 @@ TEST_F(CliTest, FeaturesAndDenoiseRunTheEarlierStagesOnRawPoints) {
   const RunResult d = run("--threads 2 denoise '" + file("box.xyz") + "' -o '" + file("d.ply") + "'");
   ASSERT_EQ(d.code, 0) << d.err;
   EXPECT_NE(d.err.find("running stages 1"), std::string::npos) << d.err;
+  // Stage 1 ran here, so the pipeline's checks against its base surface run too (as in reconstruct).
+  EXPECT_NE(d.err.find("base surface: "), std::string::npos) << d.err;
   EXPECT_TRUE(fs::exists(file("d_curves.ply")));
   const PointCloud dout = io::read_point_cloud(file("d.ply"));
   ASSERT_TRUE(dout.has_normals() && dout.labels.count("is_feature"));
@@ -371,6 +373,7 @@ TEST_F(CliTest, FeaturesKeepAcceptingSegmentedInput) {
                           file("d.ply") + "'");
   ASSERT_EQ(d.code, 0) << d.err;
   EXPECT_EQ(d.err.find("running stages 1"), std::string::npos) << d.err;
+  EXPECT_EQ(d.err.find("base surface: "), std::string::npos) << d.err;  // no stage 1, no base surface
 }
 
 // Bad input: exit 3 (bad data) or 2 (bad arguments) with a message, and no output file at all.

@@ -2,16 +2,21 @@
 // already carries an "is_feature" property. Writes the denoised points (outliers removed) with
 // optimised normals and their labels, and the feature curves when stage 3 ran. The points are what
 // `reconstruct` hands to stage 5 (and what bench_denoise scores): equation (3.1), then the
-// pipeline's projection onto the primitives (--projection-max-rms-ratio 0 leaves it out).
+// pipeline's projection onto the primitives (--projection-max-rms-ratio 0 leaves it out) and, on
+// raw points (stage 1 ran here, so its Poisson base surface is at hand), the pipeline's checks
+// against that surface: feature points off it dropped before stage 4, surface points off it moved
+// onto it after the projection (pipeline/base_surface.hpp, the same calls as run_pipeline).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "cli.hpp"
 #include "cmd_features.hpp"
 #include "commands.hpp"
 
 #include "core/errors.hpp"
+#include "core/statistics.hpp"
 #include "denoise/denoise.hpp"
 #include "features/features.hpp"
 #include "io/io.hpp"
+#include "pipeline/base_surface.hpp"
 #include "pipeline/projection.hpp"
 #include "spatial/kdtree.hpp"
 
@@ -62,9 +67,12 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
   seg.segment_size = s.counts;
   const std::vector<double> patch_scale = robust_patch_scale(s.cloud.positions, seg);
   const double delta = average_spacing(ctx, s.cloud.positions);  // as the pipeline and bench_denoise
+  const BaseSurfaceScale base_scale{.noise_scale = patch_scale.empty() ? 0.0 : median(patch_scale), .delta = delta};
   std::optional<FeatureResult> f;
   if (!s.cloud.labels.count("is_feature") && !o.no_features) {
     f = run_features(ctx, s, o.features);
+    if (const std::size_t dropped = drop_features_off_base(ctx, *f, s.base_surface, o.projection, base_scale))
+      ctx.info("features: {} feature points off stage 1's base surface dropped", dropped);
     s.cloud = augment_with_features(s.cloud, *f);
   }
   const auto flag_it = s.cloud.labels.find("is_feature");
@@ -87,11 +95,18 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
     auto& flag = out.labels["is_feature"];
     flag.resize(out.size(), 0);
     out.labels["primitive_type"] = primitive_types(out.labels.at("segment"), s.primitives);
+    std::vector<char> on_primitive;
     const ProjectionCounts pc = project_onto_primitives(ctx, out, seg, patch_scale, f ? *f : FeatureResult{},
-                                                        delta, o.projection, r.bias);
+                                                        delta, o.projection, r.bias, &on_primitive);
     ctx.info("projection: {} points onto their primitives ({} onto a neighbour's, {} onto a bias-corrected one), {} "
              "clipped onto sharp edges",
              pc.moved, pc.relabelled, pc.shifted, pc.clipped);
+    if (!s.base_surface.empty()) {
+      const BaseSurfaceCheckCounts bc = move_points_onto_base(ctx, out, s.base_surface, f ? f->positions : std::vector<Vec3>{},
+                                                              on_primitive, o.projection, base_scale);
+      ctx.info("base surface: {} of {} points checked moved onto stage 1's surface ({} spared on their primitive)",
+               bc.moved, bc.checked, bc.spared_primitive);
+    }
   }
   io::WriteOptions wo;
   wo.ascii = o.ascii;

@@ -55,6 +55,7 @@ SegmentedInput segment_raw(Context& ctx, const std::string& in, PointCloud cloud
   s.rms = std::move(sp.segment_rms);
   s.counts = std::move(sp.segment_size);
   s.edges = std::move(sp.edges);
+  s.base_surface = std::move(sp.base_surface);
   return s;
 }
 

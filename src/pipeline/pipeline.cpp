@@ -6,7 +6,7 @@
 #include "core/normalize.hpp"
 #include "core/statistics.hpp"
 #include "eval/mesh_validity.hpp"
-#include "pipeline/base_check.hpp"
+#include "pipeline/base_surface.hpp"
 #include "pipeline/retriangulate.hpp"
 #include "pipeline/shells.hpp"
 #include "spatial/kdtree.hpp"
@@ -189,13 +189,9 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   // The noise scale the checks against stage 1's base surface use: the median robust patch scale.
   const std::vector<double> patch_scale = robust_patch_scale(cloud.positions, seg);
   const double noise_scale = patch_scale.empty() ? 0.0 : median(patch_scale);
+  const BaseSurfaceScale base_scale{.noise_scale = noise_scale, .delta = delta};
   const std::size_t features_off_base =
-      drop_features_off_base_surface(ctx, feats, stage1.base_surface,
-                                     params.projection.base_feature_max_offset > 0
-                                         ? std::max(params.projection.base_feature_max_offset * noise_scale,
-                                                    params.projection.base_feature_min_offset * delta)
-                                         : 0.0,
-                                     params.projection.base_feature_radius * delta);
+      drop_features_off_base(ctx, feats, stage1.base_surface, params.projection, base_scale);
   PointCloud segmented;
   segmented.positions = cloud.positions;
   segmented.normals = seg.normals;
@@ -237,19 +233,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   std::vector<char> on_primitive;
   const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, patch_scale, feats, delta,
                                                              params.projection, den.bias, &on_primitive);
-  BaseSurfaceCheckCounts on_base;
-  if (params.projection.base_max_offset > 0 && params.projection.max_rms_ratio > 0) {
-    const ProjectionParams& pp = params.projection;
-    const BaseSurfaceMove move{.max_offset = pp.base_max_offset * noise_scale,
-                               .feature_margin = pp.base_feature_margin * delta,
-                               .trust_primitives = pp.base_trust_primitives,
-                               .trust_max_angle = pp.base_trust_max_angle,
-                               .normal_radius = pp.base_normal_radius * delta,
-                               .max_turn_deg = pp.base_max_turn,
-                               .turn_radius = pp.base_turn_radius * delta,
-                               .crease_radius = pp.base_crease_radius * delta};
-    on_base = move_onto_base_surface(ctx, points, stage1.base_surface, feats.positions, move, on_primitive);
-  }
+  const BaseSurfaceCheckCounts on_base = move_points_onto_base(ctx, points, stage1.base_surface, feats.positions,
+                                                               on_primitive, params.projection, base_scale);
   out.times.t4 = seconds_since(t0);
   out.cpu_times.t4 = cpu_seconds_since(c0);
   out.peak_memory_mb.t4 = peak_resident_memory_mb();
@@ -258,6 +243,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"relabelled_onto_neighbour_primitive", projected.relabelled},
                            {"clipped_onto_sharp_edges", projected.clipped},
                            {"projected_onto_bias_corrected_primitive", projected.shifted},
+                           {"base_surface_noise_scale_delta", noise_scale / delta},
+                           {"base_surface_threshold_delta", base_move_threshold(params.projection, noise_scale, delta) / delta},
                            {"base_surface_checked", on_base.checked},
                            {"moved_onto_base_surface", on_base.moved},
                            {"base_surface_spared_on_primitive", on_base.spared_primitive},

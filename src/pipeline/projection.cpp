@@ -13,6 +13,11 @@
 
 namespace primrecon {
 
+double base_move_threshold(const ProjectionParams& p, double noise_scale, double delta) {
+  if (p.base_max_offset <= 0) return 0.0;
+  return std::max(p.base_max_offset * noise_scale, p.base_min_offset * delta);
+}
+
 void validate(const ProjectionParams& p) {
   auto check = [](const char* name, double v) {
     if (!(std::isfinite(v) && v >= 0))
@@ -22,6 +27,7 @@ void validate(const ProjectionParams& p) {
   check("max_distance_rms", p.max_distance_rms);
   check("snap_distance", p.snap_distance);
   check("base_max_offset", p.base_max_offset);
+  check("base_min_offset", p.base_min_offset);
   check("base_feature_margin", p.base_feature_margin);
   check("base_feature_max_offset", p.base_feature_max_offset);
   check("base_feature_radius", p.base_feature_radius);

@@ -41,6 +41,11 @@ struct ProjectionParams {
   // smooth surface does: thin_plate's rims, which no patch covers, and points carried past an
   // unfound edge.
   double base_max_offset = 1.0;
+  // That threshold is at least this × δ (default 0 = no floor, base9). The noise scale is a length
+  // of the noise, not of the sampling: on clean or sparse input it is tiny next to δ, while the base
+  // surface, whose resolution follows the point count, rounds edges and thin walls by a fraction of
+  // δ; points the primitives put right then moved onto the rounded surface.
+  double base_min_offset = 0.0;
   // Points this close to a feature point (× δ) keep their primitive: the smooth base surface
   // rounds the crease there (default 1.5).
   double base_feature_margin = 1.5;
@@ -89,6 +94,7 @@ struct ProjectionParams {
                                               "edge (negative = never)");
     v.field("base_max_offset", base_max_offset, "points farther than this x the noise scale from stage 1's Poisson "
                                                 "surface, away from feature points, move onto it (0 = never)");
+    v.field("base_min_offset", base_min_offset, "that threshold is at least this x delta (0 = no floor)");
     v.field("base_feature_margin", base_feature_margin, "points within this x delta of a feature point keep their "
                                                         "primitive in that test");
     v.field("base_trust_primitives", base_trust_primitives, "in that test, points the projection put onto a "
@@ -109,6 +115,10 @@ struct ProjectionParams {
     v.field("base_feature_min_offset", base_feature_min_offset, "that threshold is at least this x delta");
   }
 };
+
+// The distance from stage 1's base surface beyond which move_onto_base_surface() moves a point:
+// max(base_max_offset × noise_scale, base_min_offset × delta), or 0 (no move) when base_max_offset is 0.
+double base_move_threshold(const ProjectionParams& params, double noise_scale, double delta);
 
 struct ProjectionCounts {
   std::size_t moved = 0;       // points now on a primitive

@@ -28,7 +28,7 @@ SegmentedPoints segment_points(Context& ctx, const PointCloud& raw, const Connec
 
   SegmentedPoints out;
   auto t0 = Clock::now();
-  const ConnectivityResult s1 = build_connectivity(ctx, cloud, stage1);
+  ConnectivityResult s1 = build_connectivity(ctx, cloud, stage1);
   out.seconds_t1 = since(t0);
   out.hidden_points = s1.hidden_points.size();
   t0 = Clock::now();
@@ -44,6 +44,8 @@ SegmentedPoints segment_points(Context& ctx, const PointCloud& raw, const Connec
   for (const Primitive& p : seg.primitives) out.primitives.push_back(inverse_transform(p, frame.center, frame.scale));
   out.segment_size = std::move(seg.segment_size);
   for (double r : seg.segment_rms) out.segment_rms.push_back(r / frame.scale);
+  out.base_surface = std::move(s1.base_surface);
+  invert(frame, out.base_surface);
   out.spacing = average_spacing(ctx, cloud.positions) / frame.scale;
   return out;
 }

@@ -21,6 +21,7 @@ struct SegmentedPoints {
   std::vector<double> segment_rms;    // per segment: RMS distance (input length units)
   std::vector<Edge> edges;            // the point graph (stage 1's restricted Delaunay edges), i < j
   double spacing = 0;                 // average spacing δ, input length units
+  TriangleMesh base_surface;          // stage 1's screened Poisson surface, for the base-surface checks
   std::size_t hidden_points = 0;      // points in no face of stage 1's graph
   double seconds_t1 = 0, seconds_t2 = 0;
 };
