@@ -16,6 +16,8 @@
 #include "eval/point_metrics.hpp"
 #include "eval/surface_distance.hpp"
 #include "io/io.hpp"
+#include "core/statistics.hpp"
+#include "pipeline/base_surface.hpp"
 #include "pipeline/projection.hpp"
 #include "pipeline/segment_points.hpp"
 
@@ -83,7 +85,8 @@ inline SegmentedPoints segmented(Context& ctx, const std::string& file, const Po
   if (!d.empty()) {
     std::ifstream f(d + "/" + file, std::ios::binary);
     if (f && get(f, sp.normals) && get(f, sp.segment) && get(f, sp.primitives) && get(f, sp.segment_size) &&
-        get(f, sp.segment_rms) && get(f, sp.edges) && sp.normals.size() == raw.size())
+        get(f, sp.segment_rms) && get(f, sp.edges) && get(f, sp.base_surface.vertices) &&
+        get(f, sp.base_surface.faces) && sp.normals.size() == raw.size())
       return sp;
   }
   sp = segment_points(ctx, raw, {}, {});
@@ -91,7 +94,7 @@ inline SegmentedPoints segmented(Context& ctx, const std::string& file, const Po
     std::filesystem::create_directories(d);
     std::ofstream f(d + "/" + file + ".tmp", std::ios::binary);
     put(f, sp.normals), put(f, sp.segment), put(f, sp.primitives), put(f, sp.segment_size);
-    put(f, sp.segment_rms), put(f, sp.edges);
+    put(f, sp.segment_rms), put(f, sp.edges), put(f, sp.base_surface.vertices), put(f, sp.base_surface.faces);
     f.close();
     std::filesystem::rename(d + "/" + file + ".tmp", d + "/" + file);
   }
@@ -133,6 +136,7 @@ inline GtInput load_gt_input(Context& ctx, const std::string& dir, double noise,
   g.p.rms = sp.segment_rms;
   g.p.normals = sp.normals;
   g.p.edges = sp.edges;
+  g.p.base = sp.base_surface;
   return g;
 }
 
@@ -177,11 +181,8 @@ inline void print_far_points(Context& ctx, const GtInput& g, const Ours& o, cons
                  double(far[c][e]) / n, double(farb[c][e]) / n);
 }
 
-// What the pipeline's T4 hands to stage 5 and `primrecon denoise` writes: our stage 4, then its
-// projection of the points of well-fitted patches onto their primitives (src/pipeline/projection.*,
-// as in run_pipeline). Returns every point, feature points included, as `primrecon eval` scores the
-// file.
-inline std::vector<Vec3> with_pipeline_projection(Context& ctx, const Prepared& p, const Ours& o) {
+// The segmentation of a prepared input as the projection takes it.
+inline SegmentationResult prepared_segmentation(const Prepared& p) {
   SegmentationResult seg;
   seg.segment = p.data.segment;
   seg.primitives = p.prims;
@@ -190,6 +191,29 @@ inline std::vector<Vec3> with_pipeline_projection(Context& ctx, const Prepared& 
   seg.segment_size.assign(p.prims.size(), 0);
   for (int s : p.data.segment)
     if (s >= 0) ++seg.segment_size[std::size_t(s)];
+  return seg;
+}
+
+// The scale of the checks against stage 1's base surface, as run_pipeline and `primrecon denoise`.
+inline BaseSurfaceScale prepared_base_scale(Context& ctx, const Prepared& p) {
+  const std::vector<double> patch_scale = robust_patch_scale(p.data.points, prepared_segmentation(p));
+  return {.noise_scale = patch_scale.empty() ? 0.0 : median(patch_scale), .delta = average_spacing(ctx, p.data.points)};
+}
+
+// Stage 4 as `primrecon denoise` runs it on raw points: stage 3's feature points off the base
+// surface dropped first (pipeline/base_surface.hpp; nothing when p.base is empty).
+inline Ours run_ours_pipeline(Context& ctx, const Prepared& p, const DenoiseParams& dp = {}) {
+  const BaseSurfaceScale scale = prepared_base_scale(ctx, p);
+  return run_ours(ctx, p, dp, {}, [&](FeatureResult& f) { drop_features_off_base(ctx, f, p.base, ProjectionParams{}, scale); });
+}
+
+// What the pipeline's T4 hands to stage 5 and `primrecon denoise` writes: our stage 4 (run by
+// run_ours_pipeline), then its projection of the points of well-fitted patches onto their
+// primitives and the move of surface points off stage 1's base surface onto it
+// (src/pipeline/projection.*, base_surface.*, as in run_pipeline). Returns every point, feature
+// points included, as `primrecon eval` scores the file.
+inline std::vector<Vec3> with_pipeline_projection(Context& ctx, const Prepared& p, const Ours& o) {
+  const SegmentationResult seg = prepared_segmentation(p);
   const std::size_t n = p.data.points.size();
   PointCloud pts;
   pts.positions = o.denoised.points;
@@ -204,8 +228,11 @@ inline std::vector<Vec3> with_pipeline_projection(Context& ctx, const Prepared& 
     flag.push_back(feat);
     type.push_back(s >= 0 ? int(p.prims[std::size_t(s)].type) : -1);
   }
-  project_onto_primitives(ctx, pts, seg, robust_patch_scale(p.data.points, seg), o.features,
-                          average_spacing(ctx, p.data.points), ProjectionParams{}, o.denoised.bias);
+  std::vector<char> on_primitive;
+  const BaseSurfaceScale scale = prepared_base_scale(ctx, p);
+  project_onto_primitives(ctx, pts, seg, robust_patch_scale(p.data.points, seg), o.features, scale.delta,
+                          ProjectionParams{}, o.denoised.bias, &on_primitive);
+  move_points_onto_base(ctx, pts, p.base, o.features.positions, on_primitive, ProjectionParams{}, scale);
   return pts.positions;
 }
 
@@ -273,9 +300,11 @@ inline std::map<std::string, std::map<double, FileRow>> bench_gt_folder(Context&
     }
     const Ours o = run_ours(ctx, g.p, dp);
     outs[methods[3]] = o.points;
-    if (methods.size() > 4) outs[methods[4]] = with_pipeline_projection(ctx, g.p, o);
-    if (const char* d = std::getenv("BENCH_DENOISE_FAR"); d && *d == '1' && methods.size() > 4)
-      print_far_projected(ctx, g, o, outs[methods[4]], gt);
+    if (methods.size() > 4) {
+      const Ours op = run_ours_pipeline(ctx, g.p, dp);
+      outs[methods[4]] = with_pipeline_projection(ctx, g.p, op);
+      if (const char* d = std::getenv("BENCH_DENOISE_FAR"); d && *d == '1') print_far_projected(ctx, g, op, outs[methods[4]], gt);
+    }
     if (const char* d = std::getenv("BENCH_DENOISE_DIAG"); d && *d == '1') print_far_points(ctx, g, o, surf, dir);
     PointMetricsParams mp;
     mp.samples = 20000;

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <ctime>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -24,10 +25,11 @@ struct Prepared {
   std::vector<double> rms;
   std::vector<Vec3> normals;  // primitive normals of the noisy points
   std::vector<Edge> edges;
+  TriangleMesh base;  // stage 1's Poisson base surface (GT folders, real stages 1-2; else empty)
 };
 
 inline Prepared prepare(Context& ctx, const ts::Shape& s, std::size_t n, double noise, std::uint64_t seed = 1) {
-  Prepared p{s, ts::sample(s, n, noise, seed), {}, {}, {}, {}};
+  Prepared p{s, ts::sample(s, n, noise, seed), {}, {}, {}, {}, {}};
   p.prims = ts::refit_all(s, p.data, p.rms);
   p.normals = ts::primitive_normals(p.data, p.prims);
   p.edges = ts::knn_graph(ctx, p.data.points);
@@ -47,11 +49,15 @@ struct Ours {
   double cpu_features = 0, cpu_denoise = 0;  // process CPU seconds (user + sys of all threads, std::clock)
 };
 
-inline Ours run_ours(Context& ctx, const Prepared& p, const DenoiseParams& dp = {}, const FeatureParams& fp = {}) {
+// `after_features` (optional) edits stage 3's result before stage 4 sees it (the pipeline's drop of
+// feature points off the base surface).
+inline Ours run_ours(Context& ctx, const Prepared& p, const DenoiseParams& dp = {}, const FeatureParams& fp = {},
+                     const std::function<void(FeatureResult&)>& after_features = nullptr) {
   Ours o;
   auto t0 = std::chrono::steady_clock::now();
   std::clock_t c0 = std::clock();
   o.features = detect_features(ctx, {p.data.points, p.normals, p.data.segment, p.prims, p.rms, p.edges}, fp);
+  if (after_features) after_features(o.features);
   o.t_features = seconds_since(t0);
   o.cpu_features = double(std::clock() - c0) / CLOCKS_PER_SEC;
   std::vector<Vec3> pts = p.data.points, nrm = p.normals;
