@@ -61,13 +61,17 @@ endif()
 add_executable(bench_mesh_errors bench_mesh_errors.cpp)
 target_link_libraries(bench_mesh_errors PRIVATE primrecon::eval primrecon::io)
 primrecon_warnings(bench_mesh_errors)
+# Issue 6 diagnosis: per-point distances to meshes (GT, base surface) for a numpy script.
+add_executable(bench_point_distances bench_point_distances.cpp)
+target_link_libraries(bench_point_distances PRIVATE primrecon::eval primrecon::io)
+primrecon_warnings(bench_point_distances)
 # Issues 4 and 5: the ceiling the noise sets (nearest-true-face orientation and labels).
 add_executable(bench_oracle bench_oracle.cpp)
 target_link_libraries(bench_oracle PRIVATE primrecon::eval primrecon::io primrecon::spatial nlohmann_json::nlohmann_json)
 primrecon_warnings(bench_oracle)
 # `cmake --build build --target benchmarks` builds every benchmark above.
 add_custom_target(benchmarks)
-foreach(b bench_normals bench_poisson bench_rpd bench_denoise bench_features bench_io bench_segmentation bench_mesh_errors bench_oracle
+foreach(b bench_normals bench_poisson bench_rpd bench_denoise bench_features bench_io bench_segmentation bench_mesh_errors bench_point_distances bench_oracle
           baseline_cgal)
   if(TARGET ${b})
     add_dependencies(benchmarks ${b})

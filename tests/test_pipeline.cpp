@@ -136,6 +136,8 @@ TEST(Pipeline, NoisyBox) {
   EXPECT_EQ(r.diagnostics["t3"]["dropped_off_base_surface"].get<std::size_t>(), 0u);
   EXPECT_GT(r.diagnostics["t4"]["base_surface_checked"].get<std::size_t>(), 1000u);
   EXPECT_GT(r.diagnostics["t4"]["base_surface_spared_on_primitive"].get<std::size_t>(), 0u);
+  // The free-form fallback (on by default) finds no approximating patch among the six planes.
+  EXPECT_EQ(r.diagnostics["t4"]["freeform_patches"].get<std::size_t>(), 0u);
   expect_box_creases(r);
 
   // The same seed gives the same mesh on one thread.
@@ -144,6 +146,57 @@ TEST(Pipeline, NoisyBox) {
   const PipelineResult again = run_pipeline(one, cloud, defaults);
   EXPECT_EQ(again.mesh.faces, r.mesh.faces);
   EXPECT_EQ(again.mesh.vertices, r.mesh.vertices);
+}
+
+// The ellipsoid x²/a² + y²/b² + z²/c² = 1 with semi-axes kAxes: no plane, sphere, cylinder or cone
+// fits it, so every patch only approximates it (a free-form part).
+const Vec3 kAxes(0.5, 0.35, 0.25);
+
+// Samples on the ellipsoid (uniform directions, stretched) with Gaussian noise of std `sigma`.
+PointCloud noisy_ellipsoid(int n, double sigma, std::uint64_t seed) {
+  Rng rng = make_rng(seed);
+  PointCloud c;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 u = Vec3(standard_normal(rng), standard_normal(rng), standard_normal(rng)).normalized();
+    c.positions.push_back(u.cwiseProduct(kAxes) + sigma * Vec3(standard_normal(rng), standard_normal(rng), standard_normal(rng)));
+  }
+  return c;
+}
+
+// RMS over the non-feature points of their distance to the ellipsoid (first order: (F - 1) / |∇F|).
+double rms_off_ellipsoid(const PipelineResult& r) {
+  double s = 0;
+  std::size_t n = 0;
+  const std::vector<int>& feature = r.points.labels.at("is_feature");
+  for (std::size_t i = 0; i < r.points.size(); ++i) {
+    if (feature[i]) continue;
+    const Vec3 q = r.points.positions[i].cwiseQuotient(kAxes);
+    const double d = (q.squaredNorm() - 1) / (2 * q.cwiseQuotient(kAxes).norm());
+    s += d * d, ++n;
+  }
+  return std::sqrt(s / double(n));
+}
+
+TEST(Pipeline, FreeFormPointsEndOnTheirLocalFitsSmoothed) {
+  // The free-form fallback and the smoothing of its points are on in the pipeline by default.
+  const PointCloud cloud = noisy_ellipsoid(8000, 0.004, 5);
+  Context ctx;
+  ctx.set_threads(2);
+  const PipelineParams defaults;
+  const PipelineResult on = run_pipeline(ctx, cloud, defaults);
+  PipelineParams off = defaults;
+  off.denoise.freeform_radius = 0;
+  const PipelineResult without = run_pipeline(ctx, cloud, off);
+  EXPECT_GT(on.diagnostics["t4"]["freeform_patches"].get<std::size_t>(), 0u);
+  EXPECT_GT(on.diagnostics["t4"]["freeform_points_smoothed"].get<std::size_t>(), 1000u);
+  EXPECT_EQ(without.diagnostics["t4"]["freeform_points_smoothed"].get<std::size_t>(), 0u);
+  const double rms_on = rms_off_ellipsoid(on), rms_off = rms_off_ellipsoid(without);
+  RecordProperty("rms_on", std::to_string(rms_on));
+  RecordProperty("rms_off", std::to_string(rms_off));
+  EXPECT_LT(rms_on, 1.0);
+  EXPECT_LT(rms_on, 1.0 * rms_off);
+  EXPECT_TRUE(mesh_topology(on.mesh).closed_manifold());
+  EXPECT_EQ(on.diagnostics["t5"]["self_intersecting_pairs"].get<std::size_t>(), 0u);
 }
 
 TEST(Pipeline, RejectsUnusableInput) {

@@ -7,6 +7,7 @@
 #include "core/statistics.hpp"
 #include "eval/mesh_validity.hpp"
 #include "pipeline/base_check.hpp"
+#include "pipeline/freeform_smooth.hpp"
 #include "pipeline/retriangulate.hpp"
 #include "pipeline/shells.hpp"
 #include "spatial/kdtree.hpp"
@@ -250,6 +251,10 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                .crease_radius = pp.base_crease_radius * delta};
     on_base = move_onto_base_surface(ctx, points, stage1.base_surface, feats.positions, move, on_primitive);
   }
+  const std::size_t fitted_smoothed =
+      smooth_fitted_points(ctx, points, on_primitive, seg.primitives, params.projection.freeform_smooth_radius * delta,
+                           params.projection.freeform_smooth_max_angle, params.projection.freeform_smooth_passes,
+                           params.projection.freeform_smooth_spread);
   out.times.t4 = seconds_since(t0);
   out.cpu_times.t4 = cpu_seconds_since(c0);
   out.peak_memory_mb.t4 = peak_resident_memory_mb();
@@ -270,7 +275,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"mean_abs_displacement", den.diagnostics.mean_abs_displacement},
                            {"normals_updated", den.diagnostics.normals_updated},
                            {"freeform_points", den.diagnostics.freeform_points},
-                           {"freeform_patches", den.diagnostics.freeform_patches}};
+                           {"freeform_patches", den.diagnostics.freeform_patches},
+                           {"freeform_points_smoothed", fitted_smoothed}};
 
   // T5: second Poisson surface, weighted restricted power diagram, dual mesh on the points.
   t0 = Clock::now();

@@ -20,11 +20,20 @@
 
 namespace primrecon {
 
+// Stage 4's defaults in the pipeline: DenoiseParams' with the free-form fallback on (R = 10δ).
+inline DenoiseParams pipeline_denoise_defaults() {
+  DenoiseParams d;
+  d.freeform_radius = 10.0;
+  return d;
+}
+
 struct PipelineParams {
   ConnectivityParams connectivity;   // T1
   DetectionParams detection;         // T2
   FeatureParams features;            // T3
-  DenoiseParams denoise;             // T4
+  // T4. The free-form fallback (denoise freeform_radius) is on in the pipeline, where the projection
+  // smooths its points (ProjectionParams::freeform_smooth_radius); `primrecon denoise` keeps it off.
+  DenoiseParams denoise = pipeline_denoise_defaults();
   ProjectionParams projection;       // T4, last step
   ReconstructionParams reconstruction;  // T5
   UntangleParams untangle;           // T5, last step

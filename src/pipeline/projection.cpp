@@ -29,6 +29,12 @@ void validate(const ProjectionParams& p) {
   check("base_turn_radius", p.base_turn_radius);
   check("base_crease_radius", p.base_crease_radius);
   check("base_normal_radius", p.base_normal_radius);
+  check("freeform_smooth_radius", p.freeform_smooth_radius);
+  if (p.freeform_smooth_passes < 0)
+    throw UsageError("projection: freeform_smooth_passes must be >= 0, got " + std::to_string(p.freeform_smooth_passes));
+  if (!(std::isfinite(p.freeform_smooth_max_angle) && p.freeform_smooth_max_angle >= 0 && p.freeform_smooth_max_angle <= 180))
+    throw UsageError("projection: freeform_smooth_max_angle must be an angle in [0, 180] degrees, got " +
+                     std::to_string(p.freeform_smooth_max_angle));
   if (!(std::isfinite(p.base_trust_max_angle) && p.base_trust_max_angle >= 0 && p.base_trust_max_angle <= 180))
     throw UsageError("projection: base_trust_max_angle must be an angle in [0, 180] degrees, got " +
                      std::to_string(p.base_trust_max_angle));

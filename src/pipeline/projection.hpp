@@ -76,6 +76,18 @@ struct ProjectionParams {
   // crease by an amount that grows with the spacing (Poisson's depth follows the point count),
   // while the noise-scale threshold does not.
   double base_feature_min_offset = 1.5;
+  // After the base-surface test (run_pipeline only), points stage 4 put on a local fit of a
+  // free-form face (denoise freeform_radius; projection flag 2) move along their normal to the mean
+  // height of their non-feature neighbours within this × δ on their side of any sharp edge
+  // (Gaussian, σ = half the radius; default 2, free9; 0 = off): the fits of neighbouring points,
+  // and the primitives next to them, differ by ~0.2 τ, which on the δ-spaced mesh makes false
+  // sharp edges (fandisk at 0.5%: EF1 0.474 with the fallback off, 0.337 on, 0.490 on and smoothed).
+  double freeform_smooth_radius = 2.0;
+  int freeform_smooth_passes = 6;             // Jacobi passes of that smoothing (default 6)
+  bool freeform_smooth_spread = true;         // default true: also the other non-feature points within
+                                              // the radius of a fitted point (a step has two sides)
+  double freeform_smooth_max_angle = 30.0;    // degrees (default 30, the sharp-feature angle): neighbours
+                                              // whose normals differ more are across an edge
 
   void visit(ParamVisitor& v) {
     v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
@@ -107,6 +119,14 @@ struct ProjectionParams {
                                                                 "neighbours) are dropped (0 = never)");
     v.field("base_feature_radius", base_feature_radius, "neighbourhood of that mean, x delta");
     v.field("base_feature_min_offset", base_feature_min_offset, "that threshold is at least this x delta");
+    v.field("freeform_smooth_radius", freeform_smooth_radius, "points on stage 4's local free-form fits move to the "
+                                                              "mean height of their neighbours within this x delta "
+                                                              "(0 = off)");
+    v.field("freeform_smooth_passes", freeform_smooth_passes, "passes of that smoothing");
+    v.field("freeform_smooth_spread", freeform_smooth_spread, "... and so do the other points within that radius "
+                                                              "of such a point");
+    v.field("freeform_smooth_max_angle", freeform_smooth_max_angle, "... over neighbours whose normals are within "
+                                                                    "this of theirs (degrees)");
   }
 };
 
