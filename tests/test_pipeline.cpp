@@ -193,8 +193,9 @@ TEST(Pipeline, FreeFormPointsEndOnTheirLocalFitsSmoothed) {
   const double rms_on = rms_off_ellipsoid(on), rms_off = rms_off_ellipsoid(without);
   RecordProperty("rms_on", std::to_string(rms_on));
   RecordProperty("rms_off", std::to_string(rms_off));
-  EXPECT_LT(rms_on, 1.0);
-  EXPECT_LT(rms_on, 1.0 * rms_off);
+  // Noise σ = 0.004: the points end 0.0016 RMS off the ellipsoid, against 0.0024 on its primitives.
+  EXPECT_LT(rms_on, 0.002);
+  EXPECT_LT(rms_on, 0.8 * rms_off);
   EXPECT_TRUE(mesh_topology(on.mesh).closed_manifold());
   EXPECT_EQ(on.diagnostics["t5"]["self_intersecting_pairs"].get<std::size_t>(), 0u);
 }
