@@ -5,7 +5,8 @@
 // pipeline's projection onto the primitives (--projection-max-rms-ratio 0 leaves it out) and, on
 // raw points (stage 1 ran here, so its Poisson base surface is at hand), the pipeline's checks
 // against that surface: feature points off it dropped before stage 4, surface points off it moved
-// onto it after the projection (pipeline/base_surface.hpp, the same calls as run_pipeline).
+// onto it after the projection (pipeline/base_surface.hpp, the same calls as run_pipeline). Stage 4's
+// free-form fallback is on as in the pipeline (pipeline_denoise_defaults), its points smoothed the same way.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "cli.hpp"
 #include "cmd_features.hpp"
@@ -17,6 +18,8 @@
 #include "features/features.hpp"
 #include "io/io.hpp"
 #include "pipeline/base_surface.hpp"
+#include "pipeline/freeform_smooth.hpp"
+#include "pipeline/pipeline.hpp"
 #include "pipeline/projection.hpp"
 #include "spatial/kdtree.hpp"
 
@@ -35,7 +38,7 @@ struct DenoiseOptions {
   bool ascii = false;
   bool no_features = false;
   FeatureParams features;
-  DenoiseParams params;
+  DenoiseParams params = pipeline_denoise_defaults();
   ProjectionParams projection;
   EarlierStages earlier;
 };
@@ -107,6 +110,10 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
       ctx.info("base surface: {} of {} points checked moved onto stage 1's surface ({} spared on their primitive)",
                bc.moved, bc.checked, bc.spared_primitive);
     }
+    const std::size_t smoothed = smooth_fitted_points(ctx, out, on_primitive, s.primitives, o.projection.freeform_smooth_radius * delta,
+                                                      o.projection.freeform_smooth_max_angle, o.projection.freeform_smooth_passes,
+                                                      o.projection.freeform_smooth_spread);
+    if (smoothed > 0) ctx.info("free-form fits: {} points smoothed", smoothed);
   }
   io::WriteOptions wo;
   wo.ascii = o.ascii;

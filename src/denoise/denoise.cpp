@@ -51,6 +51,7 @@ void DenoiseParams::visit(ParamVisitor& v) {
   v.field("freeform_min_fraction", freeform_min_fraction, "... in patches with at least this fraction of their "
                                                           "points off ...");
   v.field("freeform_min_offset", freeform_min_offset, "... by at least this multiple of the local noise");
+  v.field("freeform_min_offset_delta", freeform_min_offset_delta, "... and by at least this multiple of delta (a floor for clean input)");
   v.field("freeform_feature_margin", freeform_feature_margin, "points this close to a feature point of a patch "
                                                               "on its primitive are not moved (x delta)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
@@ -180,8 +181,8 @@ void validate(const DenoiseParams& prm) {
     throw UsageError("denoise: freeform_radius must be >= 0 (0 = off) and freeform_threshold > 0");
   if (!(prm.freeform_min_fraction >= 0 && prm.freeform_min_fraction <= 1))
     throw UsageError("denoise: freeform_min_fraction must be in [0, 1]");
-  if (!(prm.freeform_min_offset >= 0) || !(prm.freeform_feature_margin >= 0))
-    throw UsageError("denoise: freeform_min_offset and freeform_feature_margin must be >= 0");
+  if (!(prm.freeform_min_offset >= 0) || !(prm.freeform_feature_margin >= 0) || !(prm.freeform_min_offset_delta >= 0))
+    throw UsageError("denoise: freeform_min_offset, freeform_min_offset_delta and freeform_feature_margin must be >= 0");
 }
 
 DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& prm) {

@@ -70,6 +70,9 @@ struct DenoiseParams {
                                        // primitives: under 1.5%, thin_plate's sheets 6%)
   double freeform_min_offset = 0.5;  // × the fit's local noise σ, default 0.5: how far off a point must be to count
                                      // for freeform_min_fraction (true primitives: 0.10-0.20 σ RMS)
+  double freeform_min_offset_delta = 0.05;  // × δ, default 0.05: a floor under freeform_min_offset × σ. On clean
+                                            // input σ is next to nothing, and without it every patch of clean flange
+                                            // and anchor_dense at 10k points read as off its primitive (EF1 0.99 -> 0.90)
   double freeform_feature_margin = 3.0;  // × δ, default 3: points this close to a feature point do not count and
                                          // are not moved, unless that feature's patch is itself off its primitive
   double delta = 0.0;             // length, default 0 = computed: average spacing δ

@@ -186,7 +186,9 @@ LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<V
     fit[k] = fit_point(tree, pts, nrm, feature, prims[std::size_t(seg[i])], i, R, cos_max);
   });
   auto is_off = [&](const PointFit& f) { return f.ok && std::abs(f.offset) > prm.freeform_threshold * f.se; };
-  auto is_far_off = [&](const PointFit& f) { return is_off(f) && std::abs(f.offset) > prm.freeform_min_offset * f.sigma; };
+  auto is_far_off = [&](const PointFit& f) {
+    return is_off(f) && std::abs(f.offset) > std::max(prm.freeform_min_offset * f.sigma, prm.freeform_min_offset_delta * delta);
+  };
   std::vector<double> n_fit(np, 0.0), n_off(np, 0.0);
   for (std::size_t k = 0; k < fitted_at.size(); ++k)
     if (fit[k].ok) {
