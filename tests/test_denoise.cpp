@@ -416,6 +416,27 @@ TEST(Denoise, FreeFormFallbackLeavesAnExactPlaneAlone) {
   EXPECT_GT(old.diagnostics.freeform_points, 100u);
 }
 
+TEST(Denoise, FreeFormFallbackLeavesAPrimitiveFittedToCleanPointsAlone) {
+  // Clean points, their plane fitted 0.01 delta off (a fit's error): the local fits' scatter is
+  // next to nothing, so without the delta floor under 0.5 sigma every point reads as off its plane.
+  Context ctx;
+  Sheet s = noisy_sheet(4000, 0.0, [](double, double) { return 0.0; });
+  const double delta = std::sqrt(1.0 / 4000.0);
+  s.plane[0].origin = Vec3(0, 0, -0.01 * delta);
+  DenoiseParams on;
+  on.freeform_radius = 10;
+  DenoiseParams no_floor = on;
+  no_floor.freeform_min_offset_delta = 0;
+  const DenoiseInput in{s.points, s.normals, s.segment, s.rms, {}, {}, s.plane};
+  const DenoiseResult floored = denoise(ctx, in, on), bare = denoise(ctx, in, no_floor);
+  EXPECT_EQ(on.freeform_min_offset_delta, 0.05);
+  EXPECT_EQ(floored.diagnostics.freeform_patches, 0u);
+  EXPECT_EQ(floored.diagnostics.freeform_points, 0u);
+  EXPECT_EQ(bare.diagnostics.freeform_patches, 1u);
+  no_floor.freeform_min_offset_delta = -1;
+  EXPECT_THROW(denoise(ctx, in, no_floor), UsageError);
+}
+
 TEST(Denoise, FreeFormFallbackMovesNoPointNextToAFeature) {
   // A bump 3σ high under a plane (the plane approximates it), with a line of feature points across
   // its top on the border with another patch: points of the bump are put on their local fits,
