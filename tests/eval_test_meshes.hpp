@@ -1,4 +1,4 @@
-// Meshes and brute-force distances built in code for the eval tests.
+// Meshes and brute-force distances built in code for the tests (eval, base-surface checks).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <utility>
+#include <vector>
 
 namespace primrecon::test {
 
@@ -49,6 +50,31 @@ inline TriangleMesh icosphere(int levels, double radius = 0.5, Vec3 centre = Vec
   TriangleMesh m;
   for (const Vec3& p : v) m.vertices.push_back(centre + radius * p);
   m.faces = f;
+  return m;
+}
+
+// A right-angled crease along y, as a smooth surface rounds it: the plane z = 0 for x <= -r, a
+// quarter circle of radius r about (-r, ., -r), the plane x = 0 for z <= -r; over y in [-1, 1],
+// wound outward (+z on top, +x on the side). The sharp part it stands for is x <= 0, z <= 0.
+inline TriangleMesh rounded_crease(double r) {
+  std::vector<std::pair<double, double>> profile;  // (x, z)
+  const int line = 40, arc = 24;
+  for (int k = 0; k < line; ++k) profile.emplace_back(-1.0 + (1.0 - r) * k / line, 0.0);
+  for (int k = 0; k < arc; ++k) {
+    const double a = M_PI / 2 * (1.0 - double(k) / arc);
+    profile.emplace_back(-r + r * std::cos(a), -r + r * std::sin(a));
+  }
+  for (int k = 0; k <= line; ++k) profile.emplace_back(0.0, -r - (1.0 - r) * k / line);
+  TriangleMesh m;
+  const int ny = 40, np = int(profile.size());
+  for (int j = 0; j <= ny; ++j)
+    for (const auto& [x, z] : profile) m.vertices.emplace_back(x, -1.0 + 2.0 * j / ny, z);
+  auto v = [&](int k, int j) { return j * np + k; };
+  for (int j = 0; j < ny; ++j)
+    for (int k = 0; k + 1 < np; ++k) {
+      m.faces.push_back({v(k, j), v(k + 1, j), v(k + 1, j + 1)});
+      m.faces.push_back({v(k, j), v(k + 1, j + 1), v(k, j + 1)});
+    }
   return m;
 }
 

@@ -5,6 +5,7 @@
 // base surface's rounding of a crease, while points a band away from the part still do.
 #include "core/random.hpp"
 #include "pipeline/base_surface.hpp"
+#include "eval_test_meshes.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,29 +15,7 @@ using namespace primrecon;
 
 namespace {
 
-// A right-angled crease along y as screened Poisson rounds it: the plane z = 0 for x <= -r, a
-// quarter circle of radius r about (-r, ., -r), the plane x = 0 for z <= -r; y in [-1, 1].
-TriangleMesh rounded_crease(double r) {
-  std::vector<std::pair<double, double>> profile;  // (x, z)
-  const int line = 40, arc = 24;
-  for (int k = 0; k < line; ++k) profile.emplace_back(-1.0 + (1.0 - r) * k / line, 0.0);
-  for (int k = 0; k < arc; ++k) {
-    const double a = M_PI / 2 * (1.0 - double(k) / arc);
-    profile.emplace_back(-r + r * std::cos(a), -r + r * std::sin(a));
-  }
-  for (int k = 0; k <= line; ++k) profile.emplace_back(0.0, -r - (1.0 - r) * k / line);
-  TriangleMesh m;
-  const int ny = 40, np = int(profile.size());
-  for (int j = 0; j <= ny; ++j)
-    for (const auto& [x, z] : profile) m.vertices.emplace_back(x, -1.0 + 2.0 * j / ny, z);
-  auto v = [&](int k, int j) { return j * np + k; };
-  for (int j = 0; j < ny; ++j)
-    for (int k = 0; k + 1 < np; ++k) {
-      m.faces.push_back({v(k, j), v(k + 1, j), v(k + 1, j + 1)});
-      m.faces.push_back({v(k, j), v(k + 1, j + 1), v(k, j + 1)});
-    }
-  return m;
-}
+using test::rounded_crease;
 
 }  // namespace
 
