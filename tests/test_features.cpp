@@ -185,6 +185,27 @@ TEST(Features, SmoothSurfaceSplitIntoPlanesIsNotAFeature) {
 
 namespace {
 
+// Stage 3 on `pts` labelled `segment` with the exact primitives `prims` (their normals as the
+// points' normals, their RMS as the patches'): the feature points found with `params`, and how many
+// lie within c/2 of the y axis (the corner of the planes x = 0 and z = 0).
+std::pair<std::size_t, std::size_t> features_near_corner(Context& ctx, const std::vector<Vec3>& pts, const std::vector<int>& segment,
+                                                         const std::vector<Primitive>& prims, const FeatureParams& params, double c) {
+  std::vector<double> rms(prims.size(), 0.0), count(prims.size(), 0.0);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double d = signed_distance(prims[std::size_t(segment[i])], pts[i]);
+    rms[std::size_t(segment[i])] += d * d, count[std::size_t(segment[i])] += 1;
+  }
+  for (std::size_t s = 0; s < prims.size(); ++s) rms[s] = std::sqrt(rms[s] / count[s]);
+  std::vector<Vec3> normals;
+  for (int s : segment) normals.push_back(prims[std::size_t(s)].axis);
+  const auto edges = ts::knn_graph(ctx, pts);
+  FeatureInput in{pts, normals, segment, prims, rms, edges};
+  const FeatureResult res = detect_features(ctx, in, params);
+  std::size_t at_corner = 0;
+  for (const Vec3& y : res.positions) at_corner += std::hypot(y.x(), y.z()) < 0.5 * c + 1e-9;
+  return {res.size(), at_corner};
+}
+
 // A convex 90° edge along y (material at x <= 0, z <= 0) whose corner is cut by a 45° chamfer of
 // leg c, at noise sigma: the top face z = 0 and the side face x = 0 are patches 0 and 1, and the
 // chamfer's points go to the nearer of the two, as the GA does with a band 2–5δ wide. Returns the
@@ -211,20 +232,7 @@ std::pair<std::size_t, std::size_t> chamfer_features(double c, const FeaturePara
   }
   const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
                                      ts::make_plane(Vec3::Zero(), Vec3::UnitX())};
-  std::vector<double> rms(2, 0.0), count(2, 0.0);
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const double d = signed_distance(prims[std::size_t(segment[i])], pts[i]);
-    rms[std::size_t(segment[i])] += d * d, count[std::size_t(segment[i])] += 1;
-  }
-  for (int s = 0; s < 2; ++s) rms[s] = std::sqrt(rms[s] / count[s]);
-  std::vector<Vec3> normals;
-  for (int s : segment) normals.push_back(prims[std::size_t(s)].axis);
-  const auto edges = ts::knn_graph(ctx, pts);
-  FeatureInput in{pts, normals, segment, prims, rms, edges};
-  const FeatureResult res = detect_features(ctx, in, params);
-  std::size_t at_corner = 0;
-  for (const Vec3& y : res.positions) at_corner += std::hypot(y.x(), y.z()) < 0.5 * c + 1e-9;
-  return {res.size(), at_corner};
+  return features_near_corner(ctx, pts, segment, prims, params, c);
 }
 
 }  // namespace
@@ -276,20 +284,7 @@ std::pair<std::size_t, std::size_t> chamfer_patch_features(double c, double edge
   const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
                                      ts::make_plane(Vec3::Zero(), Vec3::UnitX()),
                                      ts::make_plane(Vec3(-c, 0, 0), Vec3(1, 0, 1).normalized())};
-  std::vector<double> rms(3, 0.0), count(3, 0.0);
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const double d = signed_distance(prims[std::size_t(segment[i])], pts[i]);
-    rms[std::size_t(segment[i])] += d * d, count[std::size_t(segment[i])] += 1;
-  }
-  for (int s = 0; s < 3; ++s) rms[s] = std::sqrt(rms[s] / count[s]);
-  std::vector<Vec3> normals;
-  for (int s : segment) normals.push_back(prims[std::size_t(s)].axis);
-  const auto edges = ts::knn_graph(ctx, pts);
-  FeatureInput in{pts, normals, segment, prims, rms, edges};
-  const FeatureResult res = detect_features(ctx, in, params);
-  std::size_t at_corner = 0;
-  for (const Vec3& y : res.positions) at_corner += std::hypot(y.x(), y.z()) < 0.5 * c + 1e-9;
-  return {res.size(), at_corner};
+  return features_near_corner(ctx, pts, segment, prims, params, c);
 }
 
 }  // namespace
