@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <tuple>
 
@@ -61,7 +63,7 @@ seg::Problem problem(const Shoulder& s, double crease_deg) {
 seg::Chromosome labelled(const seg::Problem& pb, const std::vector<int>& label) {
   seg::Chromosome ch;
   ch.label = label;
-  ch.patches.resize(4);
+  ch.patches.resize(std::size_t(*std::max_element(label.begin(), label.end()) + 1));
   seg::refresh(pb, ch);
   return ch;
 }
@@ -164,6 +166,26 @@ TEST(Segmentation, ACoaxialFitRecoversTheShouldersFaces) {
   }
 }
 
+// Faces 1 and 2 of `s` (a 45° chamfer about z and the plane z = plane_z) are each mostly one patch
+// of `ch`, a cone of 45 ± 3° and a plane, both within 1° of the z axis.
+static void expect_chamfer_cone_and_plane(const Shoulder& s, const seg::Chromosome& ch, double plane_z) {
+  for (int face : {1, 2}) {
+    const auto [label, count, n] = majority_patch(s, ch, face);
+    EXPECT_GT(count, 0.7 * n) << "face " << face;
+    ASSERT_GE(label, 0);
+    const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
+    if (face == 2) {
+      ASSERT_EQ(got.type, PrimitiveType::plane);
+      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
+      EXPECT_NEAR(got.origin.z(), plane_z, 0.005);
+    } else {
+      ASSERT_EQ(got.type, PrimitiveType::cone);
+      EXPECT_NEAR(got.angle * 180 / kPi, 45.0, 3.0);
+      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
+    }
+  }
+}
+
 // With crease_coaxial the split's two parts are the chamfer's 45° cone and the annulus's plane, and
 // keep_coaxial keeps them so after the boundary sweeps' free refits.
 TEST(Segmentation, ACoaxialCreaseSplitGivesTheChamferItsHalfAngle) {
@@ -181,21 +203,7 @@ TEST(Segmentation, ACoaxialCreaseSplitGivesTheChamferItsHalfAngle) {
   seg::fine_tune_boundaries(pb, ch, 2);
   EXPECT_EQ(seg::keep_coaxial(pb, ch, pieces), 2);
   ASSERT_EQ(ch.patches.size(), 4u);
-  for (int face : {1, 2}) {
-    const auto [label, count, n] = majority_patch(s, ch, face);
-    EXPECT_GT(count, 0.7 * n) << "face " << face;
-    ASSERT_GE(label, 0);
-    const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
-    if (face == 2) {
-      ASSERT_EQ(got.type, PrimitiveType::plane);
-      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
-      EXPECT_NEAR(got.origin.z(), 0.04, 0.005);
-    } else {
-      ASSERT_EQ(got.type, PrimitiveType::cone);
-      EXPECT_NEAR(got.angle * 180 / kPi, 45.0, 3.0);
-      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
-    }
-  }
+  expect_chamfer_cone_and_plane(s, ch, 0.04);
 }
 
 // The defaults (DetectionParams{}) on a turned part's end built in code: a cylinder, its 45°
@@ -218,29 +226,12 @@ TEST(Segmentation, TheDefaultCreaseSplitRecoversAnEndChamferAndItsDisc) {
   pb.crease_planes = defaults.crease_planes;
   std::vector<int> merged = s.part.patch;
   for (int& l : merged) l = l == 2 ? 1 : l;
-  seg::Chromosome ch;
-  ch.label = merged;
-  ch.patches.resize(2);
-  seg::refresh(pb, ch);
+  seg::Chromosome ch = labelled(pb, merged);
   ASSERT_EQ(ch.patches.size(), 2u);
   std::vector<seg::CoaxialPiece> pieces;
   ASSERT_EQ(seg::split_creases(pb, ch, defaults.crease_rings, &pieces), 1);
   seg::fine_tune_boundaries(pb, ch, 2);
   seg::keep_coaxial(pb, ch, pieces);
   ASSERT_EQ(ch.patches.size(), 3u);
-  for (int face : {1, 2}) {
-    const auto [label, count, n] = majority_patch(s, ch, face);
-    EXPECT_GT(count, 0.7 * n) << "face " << face;
-    ASSERT_GE(label, 0);
-    const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
-    if (face == 2) {
-      ASSERT_EQ(got.type, PrimitiveType::plane);
-      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
-      EXPECT_NEAR(got.origin.z(), 0.03, 0.005);
-    } else {
-      ASSERT_EQ(got.type, PrimitiveType::cone);
-      EXPECT_NEAR(got.angle * 180 / kPi, 45.0, 3.0);
-      EXPECT_GT(std::abs(got.axis.z()), std::cos(1 * kPi / 180));
-    }
-  }
+  expect_chamfer_cone_and_plane(s, ch, 0.03);
 }

@@ -45,6 +45,10 @@ std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::ve
     for (std::size_t i = 0; i < n; ++i)
       if (near[i]) fitted.push_back(i);
   }
+  const auto primitive_of = [&](std::size_t i) -> const Primitive* {
+    const int s = segment[i];
+    return s >= 0 && std::size_t(s) < primitives.size() ? &primitives[std::size_t(s)] : nullptr;
+  };
   const double min_cos = std::cos(max_angle_deg * M_PI / 180.0);
   const double inv = 2.0 / (radius * radius);  // exp(-|d|² / (2 (radius / 2)²))
   std::vector<double> shift(fitted.size(), 0.0);
@@ -53,8 +57,7 @@ std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::ve
       const std::size_t i = fitted[k];
       const Vec3& x = points.positions[i];
       const Vec3& nrm = points.normals[i];
-      const Primitive* prim = segment[i] >= 0 && std::size_t(segment[i]) < primitives.size()
-                                  ? &primitives[std::size_t(segment[i])] : nullptr;
+      const Primitive* prim = primitive_of(i);
       const double own = prim ? signed_distance(*prim, x) : 0.0;
       thread_local std::vector<int> near;
       tree.radius_unsorted(x, radius, near);
@@ -70,10 +73,8 @@ std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::ve
     });
     for (std::size_t k = 0; k < fitted.size(); ++k) {
       const std::size_t i = fitted[k];
-      const int s = segment[i];
-      Vec3 up = points.normals[i];
-      if (s >= 0 && std::size_t(s) < primitives.size()) up = normal_at(primitives[std::size_t(s)], points.positions[i]);
-      points.positions[i] += shift[k] * up;
+      const Primitive* prim = primitive_of(i);
+      points.positions[i] += shift[k] * (prim ? normal_at(*prim, points.positions[i]) : points.normals[i]);
     }
   }
   return fitted.size();

@@ -38,14 +38,13 @@ void validate(const ProjectionParams& p) {
   check("freeform_smooth_radius", p.freeform_smooth_radius);
   if (p.freeform_smooth_passes < 0)
     throw UsageError("projection: freeform_smooth_passes must be >= 0, got " + std::to_string(p.freeform_smooth_passes));
-  if (!(std::isfinite(p.freeform_smooth_max_angle) && p.freeform_smooth_max_angle >= 0 && p.freeform_smooth_max_angle <= 180))
-    throw UsageError("projection: freeform_smooth_max_angle must be an angle in [0, 180] degrees, got " +
-                     std::to_string(p.freeform_smooth_max_angle));
-  if (!(std::isfinite(p.base_trust_max_angle) && p.base_trust_max_angle >= 0 && p.base_trust_max_angle <= 180))
-    throw UsageError("projection: base_trust_max_angle must be an angle in [0, 180] degrees, got " +
-                     std::to_string(p.base_trust_max_angle));
-  if (!(std::isfinite(p.base_max_turn) && p.base_max_turn >= 0 && p.base_max_turn <= 180))
-    throw UsageError("projection: base_max_turn must be an angle in [0, 180] degrees, got " + std::to_string(p.base_max_turn));
+  auto check_angle = [](const char* name, double v) {
+    if (!(std::isfinite(v) && v >= 0 && v <= 180))
+      throw UsageError(std::string("projection: ") + name + " must be an angle in [0, 180] degrees, got " + std::to_string(v));
+  };
+  check_angle("freeform_smooth_max_angle", p.freeform_smooth_max_angle);
+  check_angle("base_trust_max_angle", p.base_trust_max_angle);
+  check_angle("base_max_turn", p.base_max_turn);
   if (p.base_trust_primitives < 0 || p.base_trust_primitives > 2)
     throw UsageError("projection: base_trust_primitives must be 0, 1 or 2, got " + std::to_string(p.base_trust_primitives));
   if (p.neighbours < 0) throw UsageError("projection: neighbours must be >= 0, got " + std::to_string(p.neighbours));
