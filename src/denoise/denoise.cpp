@@ -211,7 +211,9 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
 
   const double delta = prm.delta > 0 ? prm.delta : average_spacing(ctx, pts);
   res.diagnostics.delta = delta;
-  if (!(delta > 0)) throw InputError("denoise: all points coincide");
+  if (!(delta > 0))
+    throw InputError("denoise: the points' average spacing is 0: every point has exact duplicates among its "
+                     "nearest neighbours (or all points coincide); remove the duplicate points and run again");
 
   // Filtered neighbourhoods (radius r, normals within the angle), as a CSR.
   const KdTree tree(pts);
