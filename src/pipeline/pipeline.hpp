@@ -32,7 +32,7 @@ struct PipelineParams {
   DetectionParams detection;         // T2
   FeatureParams features;            // T3
   // T4. The free-form fallback (denoise freeform_radius) is on in the pipeline, where the projection
-  // smooths its points (ProjectionParams::freeform_smooth_radius); `primrecon denoise` keeps it off.
+  // smooths its points (ProjectionParams::freeform_smooth_radius); `primrecon denoise` starts from the same defaults.
   DenoiseParams denoise = pipeline_denoise_defaults();
   ProjectionParams projection;       // T4, last step
   ReconstructionParams reconstruction;  // T5
