@@ -24,7 +24,7 @@ if(CGAL_FOUND)
   add_library(bench_segmentation_cgal STATIC bench_segmentation_cgal.cpp)
   target_link_libraries(bench_segmentation_cgal PUBLIC primrecon::primitives CGAL::CGAL)
   add_executable(bench_segmentation bench_segmentation.cpp)
-  target_link_libraries(bench_segmentation PRIVATE primrecon::segmentation primrecon::connectivity primrecon::eval primrecon::io
+  target_link_libraries(bench_segmentation PRIVATE primrecon::pipeline primrecon::segmentation primrecon::connectivity primrecon::eval primrecon::io
                                                    bench_segmentation_cgal)
   primrecon_warnings(bench_segmentation)
 endif()

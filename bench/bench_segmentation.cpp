@@ -26,6 +26,7 @@
 #include "core/random.hpp"
 #include "eval/segmentation_metrics.hpp"
 #include "io/io.hpp"
+#include "pipeline/segment_points.hpp"
 #include "segmentation/segmentation.hpp"
 #include "segmentation/standin.hpp"
 #include "spatial/kdtree.hpp"
@@ -288,39 +289,44 @@ int run_synth(Context& ctx, const std::vector<std::string>& folders, const std::
       const std::string dir = out_dir + "/" + part + "/" + tag;
       std::filesystem::create_directories(dir);
       const auto t1 = std::chrono::steady_clock::now();
+      // Stages 1 and 2 in the pipeline's frame (normalised, Morton order: pipeline/segment_points.hpp),
+      // as `primrecon reconstruct` and `segment` run them; the cache holds stage 1 in that frame.
+      const PipelineFrame frame = pipeline_frame(ctx, raw);
       std::vector<Vec3> normals;
       PointGraph graph;
       const std::string cached =
-          stage1_cache.empty() ? "" : stage1_cache + "/" + part + "/" + tag + (real_stage1 ? ".real" : ".standin") + ".bin";
-      const bool hit = !cached.empty() && load_stage1(cached, raw.positions, normals, graph);
+          stage1_cache.empty() ? "" : stage1_cache + "/" + part + "/" + tag + (real_stage1 ? ".real" : ".standin") + ".frame.bin";
+      const bool hit = !cached.empty() && load_stage1(cached, frame.cloud.positions, normals, graph);
       if (hit) {
       } else if (real_stage1) {
-        const ConnectivityResult s1 = build_connectivity(ctx, raw, {});
+        const ConnectivityResult s1 = build_connectivity(ctx, frame.cloud, {});
         normals = s1.normals;
-        graph = connect_isolated(ctx, raw.positions, graph_from_mesh(s1.graph), 8);
+        graph = graph_from_mesh(s1.graph);
       } else {
-        normals = pca_normals_standin(ctx, raw.positions, 16);
-        graph = knn_graph(ctx, raw.positions, 8);
+        normals = pca_normals_standin(ctx, frame.cloud.positions, 16);
+        graph = knn_graph(ctx, frame.cloud.positions, 8);
       }
-      if (!hit && !cached.empty()) save_stage1(cached, raw.positions, normals, graph);
+      if (!hit && !cached.empty()) save_stage1(cached, frame.cloud.positions, normals, graph);
       const double stage1_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
       const std::vector<Vec3>& pts = raw.positions;
       const double spacing = average_spacing(ctx, pts);
+      // The baselines see stage 1's normals in the input's order.
+      std::vector<Vec3> input_normals(pts.size());
+      for (std::size_t k = 0; k < pts.size(); ++k) input_normals[std::size_t(frame.order[k])] = normals[k];
       const bench::BaselineSettings bs = baseline_settings(noise, diag, spacing, pts.size(), seed);
       for (const std::string& method : methods) {
         std::vector<int> segment;
         std::vector<Primitive> prims;
         double sec = 0;
         if (method == "ga") {
-          const auto t0 = std::chrono::steady_clock::now();
-          SegmentationResult s = detect_primitives(ctx, pts, normals, graph, ga_params);
-          sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          SegmentedPoints s = segment_framed(ctx, frame, normals, graph, ga_params);
+          sec = s.seconds_t2;
           print_diagnostics(part, s.diagnostics);
           segment = std::move(s.segment);
           prims = std::move(s.primitives);
         } else if (method == "ransac" || method == "rg") {
-          bench::BaselineResult b = method == "ransac" ? bench::cgal_efficient_ransac(pts, normals, bs)
-                                                       : bench::cgal_region_growing_planes(pts, normals, bs);
+          bench::BaselineResult b = method == "ransac" ? bench::cgal_efficient_ransac(pts, input_normals, bs)
+                                                       : bench::cgal_region_growing_planes(pts, input_normals, bs);
           sec = b.seconds;
           segment = std::move(b.segment);
           prims = std::move(b.primitives);

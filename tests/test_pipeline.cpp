@@ -4,9 +4,11 @@
 #include "core/mesh_topology.hpp"
 #include "core/random.hpp"
 #include "pipeline/pipeline.hpp"
+#include "pipeline/segment_points.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -222,4 +224,49 @@ TEST(Pipeline, RejectsABadFeatureParameterBeforeAnyWork) {
   params.features.min_crossing_angle_deg = 100;
   EXPECT_THROW(run_pipeline(ctx, noisy_box(2000, 0.005, 1), params), UsageError);
   EXPECT_FALSE(progressed);
+}
+
+// Stages 1-2 for `primrecon segment` / `features` / `denoise` and bench_segmentation run in the
+// pipeline's frame (normalised, Morton order), so the input's order and frame do not change the
+// segmentation: a shuffled, scaled and shifted copy gets the same labels point for point, and the
+// primitives and RMS come back in the copy's own frame.
+TEST(Pipeline, SegmentPointsIsIndependentOfTheInputOrderAndFrame) {
+  const PointCloud cloud = noisy_box(4000, 0.003, 3);
+  const double scale = 20.0;
+  const Vec3 shift(5, -3, 100);
+  std::vector<int> perm(cloud.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = int(i);
+  Rng rng = make_rng(11);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  PointCloud moved;
+  for (int i : perm) moved.positions.push_back(cloud.positions[std::size_t(i)] * scale + shift);
+
+  Context ctx;
+  ctx.set_threads(2);
+  const SegmentedPoints a = segment_points(ctx, cloud, {}, {});
+  const SegmentedPoints b = segment_points(ctx, moved, {}, {});
+  ASSERT_EQ(a.segment.size(), cloud.size());
+  ASSERT_EQ(b.segment.size(), cloud.size());
+  EXPECT_EQ(a.primitives.size(), 6u);
+  ASSERT_EQ(b.primitives.size(), a.primitives.size());
+  std::size_t same = 0;
+  for (std::size_t k = 0; k < perm.size(); ++k) same += b.segment[k] == a.segment[std::size_t(perm[k])];
+  // The normalised copies agree to rounding, so only points on a tie between two patches may differ.
+  EXPECT_GT(double(same), 0.995 * double(perm.size()));
+  EXPECT_NEAR(b.spacing, scale * a.spacing, 1e-6 * b.spacing);
+  for (std::size_t s = 0; s < b.primitives.size(); ++s) {
+    // The RMS is measured in the copy's frame against its primitive there ...
+    double sum = 0;
+    int n = 0;
+    for (std::size_t k = 0; k < perm.size(); ++k)
+      if (b.segment[k] == int(s)) {
+        const double d = signed_distance(b.primitives[s], moved.positions[k]);
+        sum += d * d, ++n;
+      }
+    ASSERT_GT(n, 0);
+    EXPECT_NEAR(std::sqrt(sum / n), b.segment_rms[s], 0.05 * b.segment_rms[s]) << "segment " << s;
+    // ... and is the box's noise, scaled (σ = 0.003, a plane's points within ~1.2σ RMS).
+    EXPECT_LT(b.segment_rms[s], 1.5 * 0.003 * scale) << "segment " << s;
+    EXPECT_EQ(b.primitives[s].type, PrimitiveType::plane);
+  }
 }

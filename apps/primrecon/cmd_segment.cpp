@@ -11,6 +11,7 @@
 #include "core/errors.hpp"
 #include "core/random.hpp"
 #include "io/io.hpp"
+#include "pipeline/segment_points.hpp"
 #include "segmentation/segmentation.hpp"
 #include "segmentation/standin.hpp"
 
@@ -63,7 +64,7 @@ Rgb segment_colour(int id) {
   return {std::uint8_t((rgb[0] + m) * 255), std::uint8_t((rgb[1] + m) * 255), std::uint8_t((rgb[2] + m) * 255)};
 }
 
-nlohmann::json primitives_json(const SegmentationResult& r) {
+nlohmann::json primitives_json(const SegmentedPoints& r) {
   nlohmann::json list = nlohmann::json::array();
   for (std::size_t k = 0; k < r.primitives.size(); ++k) {
     const Primitive& p = r.primitives[k];
@@ -98,31 +99,30 @@ void run_segment(SegmentOptions& o, const std::vector<std::shared_ptr<ParamGroup
   TriangleMesh m = io::read_mesh(o.in);
   PointCloud cloud = io::to_point_cloud(m);
   // The point graph and normals: a mesh's faces (plus kNN edges for isolated vertices) and its
-  // normals (PCA normals when it has none); raw points go through the real stage 1, or with
-  // --knn-standin through the quick stand-in (PCA normals, symmetric kNN graph).
-  PointGraph graph;
-  std::vector<Vec3> normals = cloud.normals;
-  if (!m.faces.empty()) {
-    graph = connect_isolated(ctx, cloud.positions, graph_from_mesh(m), o.graph_k);
-    if (normals.empty()) {
-      ctx.warn("{}: no normals; using PCA normals of 16 neighbours", o.in);
-      normals = pca_normals_standin(ctx, cloud.positions, 16);
+  // normals (PCA normals when it has none); raw points go through stages 1 and 2 as `reconstruct`
+  // runs them (segment_points), or with --knn-standin through the quick stand-in (PCA normals,
+  // symmetric kNN graph). Stage 2 always runs in the pipeline's frame (normalised, Morton order).
+  SegmentedPoints r;
+  if (!m.faces.empty() || o.knn_standin) {
+    PointGraph graph;
+    std::vector<Vec3> normals = cloud.normals;
+    if (!m.faces.empty()) {
+      graph = connect_isolated(ctx, cloud.positions, graph_from_mesh(m), o.graph_k);
+      if (normals.empty()) {
+        ctx.warn("{}: no normals; using PCA normals of 16 neighbours", o.in);
+        normals = pca_normals_standin(ctx, cloud.positions, 16);
+      }
+    } else {
+      graph = knn_graph(ctx, cloud.positions, o.graph_k);
+      if (normals.empty()) normals = pca_normals_standin(ctx, cloud.positions, 16);
     }
-  } else if (o.knn_standin) {
-    graph = knn_graph(ctx, cloud.positions, o.graph_k);
-    if (normals.empty()) normals = pca_normals_standin(ctx, cloud.positions, 16);
+    r = segment_on_graph(ctx, cloud, normals, graph, o.params);
   } else {
     if (cloud.size() < 10)
       throw InputError(o.in + ": primitive detection needs at least 10 points (got " + std::to_string(cloud.size()) + ")");
-    const ConnectivityResult s1 = build_connectivity(ctx, cloud, o.stage1);
-    const auto& d1 = s1.diagnostics;
-    ctx.info("stage 1: normals {:.2f} s, poisson {:.2f} s, rvd {:.2f} s; graph {} faces, {} points in no face",
-             d1.seconds_normals, d1.seconds_poisson, d1.seconds_rvd, s1.graph.faces.size(), s1.hidden_points.size());
-    graph = connect_isolated(ctx, cloud.positions, graph_from_mesh(s1.graph), o.graph_k);
-    normals = s1.normals;
+    r = segment_points(ctx, cloud, o.stage1, o.params);
+    ctx.info("stage 1: {:.2f} s; {} points in no face of the point graph", r.seconds_t1, r.hidden_points);
   }
-
-  const SegmentationResult r = detect_primitives(ctx, cloud.positions, normals, graph, o.params);
 
   cloud.normals = r.normals;
   cloud.labels["segment"] = r.segment;
@@ -150,7 +150,7 @@ void run_segment(SegmentOptions& o, const std::vector<std::shared_ptr<ParamGroup
   for (int s : r.segment) unassigned += s < 0;
   const auto& d = r.diagnostics;
   ctx.info("segment: {} patches ({} planes, {} spheres, {} cylinders, {} cones), {} of {} points unassigned; "
-           "noise {:.3g} ({:.2f} spacing), normal noise {:.1f} deg; E_fit {:.4f} -> {:.4f} in {} generations; "
+           "noise {:.3g} ({:.2f} spacing; normalised frame), normal noise {:.1f} deg; E_fit {:.4f} -> {:.4f} in {} generations; "
            "{:.2f} s", r.primitives.size(), by_type[0], by_type[1], by_type[2], by_type[3], unassigned, cloud.size(),
            d.noise, d.noise / d.spacing, d.normal_noise, d.initial_energy, d.final_energy, d.generations,
            d.total_seconds);

@@ -9,9 +9,9 @@
 #include "pipeline/base_surface.hpp"
 #include "pipeline/freeform_smooth.hpp"
 #include "pipeline/retriangulate.hpp"
+#include "pipeline/segment_points.hpp"
 #include "pipeline/shells.hpp"
 #include "spatial/kdtree.hpp"
-#include "spatial/spatial_order.hpp"
 
 #include <chrono>
 #include <ctime>
@@ -122,28 +122,23 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
     out.warnings.push_back(std::to_string(dup) + " input points duplicate an earlier point; they share its mesh vertex");
 
   // Every stage runs in the paper's frame (bbox centred, longest side 1), so that defaults
-  // expressed as fractions of the bounding box mean the same on every part.
-  const Normalization frame = normalization_for(bounding_box(raw.positions));
-  PointCloud cloud;
-  cloud.positions = raw.positions;
-  cloud.normals = raw.normals;
-  apply(frame, cloud);
-  // Every stage revisits each point's neighbours many times; along a Morton curve they sit close
-  // in memory (300k points: 1.5x less CPU than in a sampler's random order). source_index maps back.
-  const std::vector<int> order = morton_order(cloud.positions);
-  cloud.positions = gather(cloud.positions, order);
-  if (cloud.has_normals()) cloud.normals = gather(cloud.normals, order);
-  const double delta = average_spacing(ctx, cloud.positions);
+  // expressed as fractions of the bounding box mean the same on every part, on the points in Morton
+  // order (segment_points.hpp: the frame `primrecon segment` and bench_segmentation share).
+  // source_index maps back.
+  const PipelineFrame pframe = pipeline_frame(ctx, raw);
+  const Normalization& frame = pframe.normalization;
+  const std::vector<int>& order = pframe.order;
+  const PointCloud& cloud = pframe.cloud;
+  const double delta = pframe.spacing;
   out.spacing = delta / frame.scale;
   ctx.info("{} points, spacing δ = {:.4g} (normalised frame)", cloud.size(), delta);
 
-  // T1: oriented normals, Poisson base surface, RVD dual = point graph.
-  auto t0 = Clock::now();
-  std::clock_t c0 = std::clock();
-  ConnectivityResult stage1 = build_connectivity(ctx, cloud, params.connectivity);
-  out.times.t1 = seconds_since(t0);
-  out.cpu_times.t1 = cpu_seconds_since(c0);
-  out.peak_memory_mb.t1 = peak_resident_memory_mb();
+  // T1: oriented normals, Poisson base surface, RVD dual = point graph; T2: primitives.
+  Stages12 s12 = run_stages_1_2(ctx, cloud, params.connectivity, params.detection);
+  ConnectivityResult& stage1 = s12.stage1;
+  out.times.t1 = s12.seconds_t1;
+  out.cpu_times.t1 = s12.cpu_t1;
+  out.peak_memory_mb.t1 = s12.peak_mb_t1;
   out.diagnostics["t1"] = {{"graph", topology_json(stage1.diagnostics.graph_topology)},
                            {"hidden_points", stage1.hidden_points.size()},
                            {"rvd", rpd_json(stage1.diagnostics.rvd)},
@@ -159,14 +154,11 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   if (!stage1.diagnostics.graph_topology.closed_manifold())
     out.warnings.push_back("stage 1: the point graph is not a closed 2-manifold after repair");
 
-  // T2: primitives.
-  t0 = Clock::now();
-  c0 = std::clock();
-  const PointGraph graph = graph_from_mesh(stage1.graph);
-  SegmentationResult seg = detect_primitives(ctx, cloud.positions, stage1.normals, graph, params.detection);
-  out.times.t2 = seconds_since(t0);
-  out.cpu_times.t2 = cpu_seconds_since(c0);
-  out.peak_memory_mb.t2 = peak_resident_memory_mb();
+  const PointGraph& graph = s12.graph;
+  SegmentationResult& seg = s12.segmentation;
+  out.times.t2 = s12.seconds_t2;
+  out.cpu_times.t2 = s12.cpu_t2;
+  out.peak_memory_mb.t2 = s12.peak_mb_t2;
   std::size_t unassigned = 0;
   for (int s : seg.segment) unassigned += s < 0;
   out.diagnostics["t2"] = {{"segments", seg.primitives.size()},
@@ -180,8 +172,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"normal_noise_deg", seg.diagnostics.normal_noise}};
 
   // T3: feature points on the intersections of neighbouring primitives.
-  t0 = Clock::now();
-  c0 = std::clock();
+  auto t0 = Clock::now();
+  std::clock_t c0 = std::clock();
   const std::vector<Edge> edges = graph_edges(graph);
   FeatureInput fin{cloud.positions, seg.normals, seg.segment, seg.primitives, seg.segment_rms, edges};
   FeatureParams fparams = params.features;
