@@ -235,3 +235,51 @@ TEST(Segmentation, TheDefaultCreaseSplitRecoversAnEndChamferAndItsDisc) {
   ASSERT_EQ(ch.patches.size(), 3u);
   expect_chamfer_cone_and_plane(s, ch, 0.03);
 }
+
+// A chamfer whose primitive tilted off its cylinder's axis (hex_nut's cones at 0.5 %: 2-4°, their
+// apex 0.03 off the bore's axis) is refitted about that axis by snap_coaxial; nothing moves when no
+// two axes are within max_angle.
+TEST(Segmentation, ACoaxialSnapPutsATiltedChamferBackOnItsCylindersAxis) {
+  Context ctx;
+  const Shoulder s = shoulder(ctx);
+  const seg::Problem pb = problem(s, 0);
+  seg::Chromosome ch = labelled(pb, s.part.patch);
+  ASSERT_EQ(ch.patches.size(), 4u);
+  const auto [chamfer, in_chamfer, chamfer_size] = majority_patch(s, ch, 1);
+  ASSERT_GE(chamfer, 0);
+  ASSERT_EQ(ch.patches[std::size_t(chamfer)].prim.primitive().type, PrimitiveType::cone);
+  // Tilt the chamfer's cone 4° about the x axis and move its apex 0.01 off the axis.
+  Primitive tilted = ch.patches[std::size_t(chamfer)].prim.primitive();
+  const double t = 4 * kPi / 180;
+  tilted.axis = Vec3(tilted.axis.x(), std::cos(t) * tilted.axis.y() - std::sin(t) * tilted.axis.z(),
+                     std::sin(t) * tilted.axis.y() + std::cos(t) * tilted.axis.z());
+  tilted.origin += Vec3(0.01, 0, 0);
+  auto tilt = [&](seg::Chromosome& c) {
+    seg::Patch& p = c.patches[std::size_t(chamfer)];
+    p.prim = PreparedPrimitive(tilted);
+    p.cost = 0;
+    for (int i : p.members) p.cost += pb.rho(i, p.prim);
+    c.energy = seg::energy(pb, c);
+  };
+  seg::Chromosome off = ch;
+  tilt(off);
+  EXPECT_EQ(seg::snap_coaxial(pb, off, 1e-4, 0.5), 0) << "no axis within 1e-4 rad of another";
+  EXPECT_EQ(off.label, ch.label);
+  EXPECT_EQ(off.patches[std::size_t(chamfer)].prim.primitive().axis, tilted.axis);
+
+  tilt(ch);
+  const double tilted_energy = ch.energy;
+  // The chamfer, and the small cylinder when its coaxial fit settles lower too.
+  ASSERT_GE(seg::snap_coaxial(pb, ch, 10 * kPi / 180, 0.5), 1);
+  EXPECT_LT(ch.energy, tilted_energy);
+  const auto [label, count, n] = majority_patch(s, ch, 1);
+  EXPECT_GT(count, 0.7 * n) << count << " of " << n << " chamfer points in one patch";
+  ASSERT_GE(label, 0);
+  const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
+  ASSERT_EQ(got.type, PrimitiveType::cone);
+  // The frustum from r 0.5 at z 0 to 0.46 at z 0.04: half-angle 45° about z.
+  EXPECT_GT(std::abs(got.axis.z()), std::cos(0.5 * kPi / 180));
+  // Fitted on positions across a band 4σ wide: within 6° (0.5 %: 49.6°), the apex on the axis to σ/2.
+  EXPECT_NEAR(got.angle, kPi / 4, 6 * kPi / 180);
+  EXPECT_LT(std::hypot(got.origin.x(), got.origin.y()), 0.5 * pb.sigma);
+}

@@ -64,6 +64,12 @@ void refresh(const Problem& pb, Chromosome& ch) {
     bool dissolved = false;
     for (Patch& p : ch.patches) {
       if (!p.dirty || p.members.empty()) continue;
+      if (p.fixed && p.members.size() >= 3) {  // snap_coaxial's trial: the primitive stays, the cost follows the members
+        p.cost = patch_cost_of(pb, p.members, p.prim.primitive());
+        p.dirty = false;
+        p.cost_valid = true;
+        continue;
+      }
       Fit f;
       if (p.members.size() >= 3) {
         // Small changes keep the type and warm-start from the current primitive; large ones

@@ -69,6 +69,7 @@ struct Patch {
   std::size_t fitted_size = 0;  // member count at the last full type selection
   bool dirty = true;            // needs a refit
   bool cost_valid = false;      // `cost` matches the current primitive and members
+  bool fixed = false;           // refresh() keeps the primitive (snap_coaxial's trials only)
 };
 
 struct Chromosome {
@@ -188,6 +189,14 @@ Fit fit_coaxial(const Problem& pb, const std::vector<int>& members, const Vec3& 
 // costs more than a patch's prior each in Σ min((d/σ)², T), each point on the nearer of the two.
 // Labels do not change. Returns the number of patches changed.
 int keep_coaxial(const Problem& pb, Chromosome& ch, const std::vector<CoaxialPiece>& pieces);
+// After the last refits: each cylinder or cone patch whose axis is within max_angle (radians) of
+// a larger cylinder's or cone's, and whose axis passes that one's within max_offset × its members'
+// mean distance from its own axis, is refitted about the larger one's axis (fit_coaxial: plane,
+// cylinder or cone), its boundaries settled with that primitive held, refitted about the axis on
+// its new members, twice more; kept when E_fit drops. A turned part's chamfer, a narrow band whose
+// free fit tilts with the stage-1 normals that rotate across it (hex_nut: 2°, its apex 0.03 off the
+// bore's axis), is coaxial with the part's bore or shaft. Returns the patches snapped.
+int snap_coaxial(const Problem& pb, Chromosome& ch, double max_angle, double max_offset);
 void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
 void contract_patch(const Problem& pb, Chromosome& ch, int patch);
 void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps);

@@ -65,6 +65,11 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("rim_neighbours", rim_neighbours, "rim_normals: neighbourhood size in the wall's mid-plane (points)");
   v.field("rim_outline_offset", rim_outline_offset,
           "rim_normals: centroid offset marking the outline, x the mean neighbour distance");
+  v.field("coaxial_snap", coaxial_snap,
+          "after the last refits: curved patches within this angle of a larger one's axis are refitted about it (degrees; 0 = off)");
+  v.field("coaxial_snap_offset", coaxial_snap_offset,
+          "coaxial_snap: largest distance between the two axes, x the patch's mean distance from its axis");
+  v.field("final_sweeps", final_sweeps, "boundary fine-tuning sweeps before the output (each moves a boundary by one graph ring)");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -92,6 +97,10 @@ void validate(const DetectionParams& p) {
   if (p.rim_neighbours < 8) throw UsageError("segmentation: rim_neighbours must be >= 8");
   if (!(p.rim_outline_offset > 0 && p.rim_outline_offset < 1))
     throw UsageError("segmentation: rim_outline_offset must be in (0, 1)");
+  if (!(p.coaxial_snap >= 0 && p.coaxial_snap < 90))
+    throw UsageError("segmentation: coaxial_snap must be in [0, 90) degrees (0 turns it off)");
+  if (!(p.coaxial_snap_offset > 0)) throw UsageError("segmentation: coaxial_snap_offset must be positive");
+  if (p.final_sweeps < 0) throw UsageError("segmentation: final_sweeps must be >= 0");
   if (p.band_rings < 0) throw UsageError("segmentation: band_rings must be >= 0 (0 turns the band search off)");
   if (p.population < 1 || p.offspring < 1 || p.generations < 0 || p.stagnation < 1 || p.average_individuals < 0)
     throw UsageError("segmentation: population and offspring >= 1, generations >= 0, stagnation >= 1");
@@ -333,10 +342,12 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   std::vector<seg::CoaxialPiece> pieces;
   diag.crease_splits = seg::split_creases(pb, best, params.crease_rings, &pieces);
   if (diag.crease_splits > 0) seg::fine_tune_boundaries(pb, best, 2);
-  seg::fine_tune_boundaries(pb, best, 2);
+  seg::fine_tune_boundaries(pb, best, params.final_sweeps);
   // After the last refresh: the boundary sweeps refit on the GA's sample again.
   if (params.refit_all_points) seg::refit_on_all_points(pb, best, 0);
   if (!pieces.empty()) seg::keep_coaxial(pb, best, pieces);
+  if (params.coaxial_snap > 0)
+    diag.coaxial_snaps = seg::snap_coaxial(pb, best, params.coaxial_snap * std::numbers::pi / 180, params.coaxial_snap_offset);
   diag.final_energy = best.energy;
   if (params.assign_leftovers) seg::assign_leftovers(pb, best);
 

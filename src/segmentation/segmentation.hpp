@@ -128,6 +128,19 @@ struct DetectionParams {
   // Centroid offset of that neighbourhood that marks the outline, × its mean distance (default 0.4;
   // ~0.15 inside, 0.64 at a straight outline).
   double rim_outline_offset = 0.4;
+  // After the last refits (departure, docs/method.md "Coaxial snap"): a cylinder or cone patch whose
+  // axis is within this angle of a larger cylinder's or cone's, passing it within
+  // coaxial_snap_offset × its points' mean distance from its axis, is refitted about that axis
+  // (plane, cylinder or cone) with its boundaries settled on that fit, kept when E_fit drops:
+  // hex_nut's chamfer cones, whose free fits tilt 2-4° off the bore's axis (degrees, default 0 = off;
+  // `primrecon segment` and bench_segmentation set 10, with offset 0.5: 20k mIoU at 0.5 % 0.7869 ->
+  // 0.7890, with final_sweeps 8 0.7902; docs/method.md "Coaxial snap").
+  double coaxial_snap = 0.0;
+  double coaxial_snap_offset = 0.1;  // (dimensionless, default 0.1)
+  // The last boundary fine-tuning before the output, in sweeps (each moves a boundary by one graph
+  // ring; it stops early when nothing moves) (default 2; `primrecon segment` and bench_segmentation
+  // set 8).
+  int final_sweeps = 2;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
@@ -153,6 +166,7 @@ struct SegmentationDiagnostics {
   int crease_splits = 0;         // patches split by crease_split
   int rim_normals = 0;           // normals replaced by rim_normals
   int rims = 0;                  // rim patches inserted after the GA (rim_normals)
+  int coaxial_snaps = 0;         // patches refitted about a larger one's axis (coaxial_snap)
   std::vector<double> best_energy;  // best E_fit of the initial population, then per generation
   double initial_energy = 0;     // best of the initial population
   double final_energy = 0;
