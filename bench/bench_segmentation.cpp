@@ -13,7 +13,7 @@
 // (build_connectivity; "standin": PCA normals + kNN graph), then each method on the same normals,
 // and writes DIR/<part>/<noise>/<method>.ply (int "segment", "primitive_type") and
 // <method>.primitives.json, plus one line per run in DIR/times.tsv (seconds of stage 2 alone).
-// --stage1-cache keeps each input's stage-1 normals and graph (DIR/<part>/<noise>.<stage1>.bin,
+// --stage1-cache keeps each input's stage-1 normals and graph in the pipeline's frame (DIR/<part>/<noise>.<stage1>.frame.bin,
 // checked against the positions), so that repeated stage-2 runs skip stage 1.
 // bench/segmentation_synth.sh runs it, `primrecon eval --primitives` on every output, and the tables.
 // SPDX-License-Identifier: GPL-3.0-or-later
@@ -423,7 +423,9 @@ int main(int argc, char** argv) {
         if (method == "ga") {
           const auto t0 = std::chrono::steady_clock::now();
           const PointGraph graph = knn_graph(ctx, pts, 8);
-          const SegmentationResult s = detect_primitives(ctx, pts, normals, graph, ga_params);
+          PointCloud input;
+          input.positions = pts;
+          const SegmentedPoints s = segment_on_graph(ctx, input, normals, graph, ga_params);  // the pipeline's frame
           const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           print_diagnostics(d.name, s.diagnostics);
           r = evaluate(ctx, d, pts, "GA (ours)", noise, s.segment, s.primitives, sec);
