@@ -166,6 +166,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"generations", seg.diagnostics.generations},
                            {"crease_splits", seg.diagnostics.crease_splits},
                            {"rim_normals", seg.diagnostics.rim_normals},
+                           {"coaxial_snaps", seg.diagnostics.coaxial_snaps},
                            {"initial_energy", seg.diagnostics.initial_energy},
                            {"final_energy", seg.diagnostics.final_energy},
                            {"noise", seg.diagnostics.noise},
