@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 using namespace primrecon;
@@ -403,6 +404,67 @@ TEST(Features, PrimitivesCrossingAtASmallAngleAtATangentJunctionGiveNoFeature) {
   const auto edges2 = ts::knn_graph(ctx, pts2);
   FeatureInput in2{pts2, normals2, segment2, prims2, rms, edges2};
   EXPECT_GT(detect_features(ctx, in2, params).size(), 100u);
+}
+
+namespace {
+
+// The convex 90° edge along y of chamfer_features (top face z = 0 = patch 0, side face x = 0 = patch 1, σ = 0.005)
+// without a chamfer, with a strip of the top face (|x + 0.25| < 0.02) given to a third patch whose primitive is
+// the plane x = -0.25, as the GA leaves stray points of a face's plane across a neighbouring face (l_bracket's
+// plane x = -0.35 across its outer fillet). Returns the feature points found with `params`, how many lie within
+// 0.01 of the true edge (x = z = 0), and how many within 0.01 of the stray strip's line (x = -0.25, z = 0).
+std::array<std::size_t, 3> stray_strip_features(const FeatureParams& params) {
+  Context ctx;
+  Rng g = make_rng(8, 0);
+  std::vector<Vec3> pts;
+  std::vector<int> segment;
+  const double sigma = 0.005;
+  for (int i = 0; i < 12000; ++i) {
+    const double u = uniform01(g), y = uniform01(g) - 0.5;
+    const Vec3 p = u < 0.5 ? Vec3(-u, y, 0) : Vec3(0, y, -(u - 0.5));
+    pts.push_back(p + sigma * Vec3(standard_normal(g), standard_normal(g), standard_normal(g)));
+    segment.push_back(u >= 0.5 ? 1 : (std::abs(p.x() + 0.25) < 0.02 ? 2 : 0));
+  }
+  const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
+                                     ts::make_plane(Vec3::Zero(), Vec3::UnitX()),
+                                     ts::make_plane(Vec3(-0.25, 0, 0), Vec3::UnitX())};
+  std::vector<double> rms(prims.size(), 0.0), count(prims.size(), 0.0);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double d = signed_distance(prims[std::size_t(segment[i])], pts[i]);
+    rms[std::size_t(segment[i])] += d * d, count[std::size_t(segment[i])] += 1;
+  }
+  for (std::size_t s = 0; s < prims.size(); ++s) rms[s] = std::sqrt(rms[s] / count[s]);
+  std::vector<Vec3> normals;
+  for (int s : segment) normals.push_back(prims[std::size_t(s)].axis);
+  const auto edges = ts::knn_graph(ctx, pts);
+  FeatureInput in{pts, normals, segment, prims, rms, edges};
+  const FeatureResult res = detect_features(ctx, in, params);
+  std::size_t at_edge = 0, at_strip = 0;
+  for (const Vec3& y : res.positions) {
+    at_edge += std::hypot(y.x(), y.z()) < 0.01;
+    at_strip += std::hypot(y.x() + 0.25, y.z()) < 0.01;
+  }
+  return {res.size(), at_edge, at_strip};
+}
+
+}  // namespace
+
+TEST(Features, CurveThroughTheMiddleOfAFaceIsDroppedByTheFaceSideTest) {
+  // The strip is flat, so the data dihedral test alone would reject its pair; stray points on a curved
+  // strip pass it (l_bracket at 0.5%), so it is relaxed here to test the face-side test alone.
+  FeatureParams off;
+  off.min_data_angle_deg = 0;
+  FeatureParams on = off;
+  on.side_fraction = 0.25;
+  on.side_k = 96;
+  EXPECT_EQ(FeatureParams{}.side_fraction, 0.0);
+  const auto [found_off, edge_off, strip_off] = stray_strip_features(off);
+  const auto [found_on, edge_on, strip_on] = stray_strip_features(on);
+  EXPECT_GT(strip_off, 100u);  // without the test: curves of the strip's plane with the top face, across it
+  EXPECT_LT(strip_on, strip_off / 10 + 1);
+  EXPECT_GT(edge_off, 150u);  // the true edge keeps its curve
+  EXPECT_GE(double(edge_on), 0.95 * double(edge_off));
+  (void)found_off, (void)found_on;
 }
 
 // keep_features removes points with their curve edges and corners, and renumbers the rest.

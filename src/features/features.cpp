@@ -39,6 +39,11 @@ void FeatureParams::visit(ParamVisitor& v) {
   v.field("cut_margin", cut_margin, "drop feature samples lying this x delta beyond a third nearby patch's primitive "
                                     "on the missing-material side (0 = off)");
   v.field("cut_min_points", cut_min_points, "nearest points of a third patch that make it count for the cut");
+  v.field("side_fraction", side_fraction, "drop feature samples where one patch's points lie on both sides of the "
+                                          "other patch's primitive in more than this fraction (0 = off)");
+  v.field("side_k", side_k, "nearest points of the two patches that the face-side test uses");
+  v.field("side_margin", side_margin, "distance beyond the other primitive that counts as a side in the face-side "
+                                      "test (x the patches' noise)");
   v.field("min_crossing_angle_deg", min_crossing_angle_deg, "drop curve samples where the two primitives cross at "
                                                             "a smaller angle (degrees; 0 = keep all)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
@@ -82,6 +87,7 @@ struct PairWork {
   std::vector<Vec3> projected;  // side points moved onto the curve
   std::size_t unsupported = 0;  // curve samples dropped for lack of data support
   std::size_t cut = 0;          // curve samples dropped by the third-patch cut
+  std::size_t side = 0;         // curve samples dropped by the face-side test
 };
 
 struct Sample {
@@ -236,6 +242,34 @@ double third_patch_cut(const FeatureInput& in, const std::vector<double>& sign, 
   return worst;
 }
 
+// How far a curve sample of the pair (a, b) runs through the middle of a face instead of along its border: for each
+// of the two patches, the smaller of the fractions of its nearby points (on their own primitive within 2 × noise)
+// that lie more than `margin` on either side of the other patch's primitive; the larger of the two (0 on a true
+// edge, where each face lies on one side of the other's surface; up to 0.5 across a face).
+double two_sided_fraction(const FeatureInput& in, const KdTree& tree, int a, int b, const Vec3& y, int k, double noise,
+                          double margin, std::vector<int>& idx, std::vector<double>& d2) {
+  tree.knn(y, 2 * k, idx, d2);
+  std::erase_if(idx, [&](int j) { return in.segment[std::size_t(j)] != a && in.segment[std::size_t(j)] != b; });
+  if (idx.size() > std::size_t(k)) idx.resize(std::size_t(k));
+  double worst = 0.0;
+  for (const auto [own, other] : {Pair{a, b}, Pair{b, a}}) {
+    const Primitive& po = in.primitives[std::size_t(own)];
+    const Primitive& pt = in.primitives[std::size_t(other)];
+    int on = 0, above = 0, below = 0;
+    for (int j : idx) {
+      if (in.segment[std::size_t(j)] != own) continue;
+      const Vec3& x = in.points[std::size_t(j)];
+      if (std::abs(signed_distance(po, x)) > 2 * noise) continue;
+      ++on;
+      const double d = signed_distance(pt, x);
+      above += d > margin;
+      below += d < -margin;
+    }
+    if (on > 0) worst = std::max(worst, double(std::min(above, below)) / on);
+  }
+  return worst;
+}
+
 // Un-drops runs of fewer than min_run consecutive dropped samples (noise along a real edge; an
 // absorbed band runs along the whole edge); returns how many stay dropped.
 std::size_t keep_short_gaps(std::vector<char>& keep, bool closed, std::size_t min_run) {
@@ -294,6 +328,10 @@ void validate(const FeatureParams& params) {
   if (params.spacing <= 0 || params.max_gap <= 0) throw UsageError("features: spacing and max_gap must be > 0");
   if (!(params.cut_margin >= 0)) throw UsageError("features: cut_margin must be >= 0 (0 = off)");
   if (params.cut_min_points < 1) throw UsageError("features: cut_min_points must be >= 1");
+  if (!(params.side_fraction >= 0 && params.side_fraction < 0.5))
+    throw UsageError("features: side_fraction must be in [0, 0.5) (0 = off)");
+  if (params.side_k < 4) throw UsageError("features: side_k must be >= 4");
+  if (!(params.side_margin > 0)) throw UsageError("features: side_margin must be > 0");
   if (!(params.min_crossing_angle_deg >= 0 && params.min_crossing_angle_deg < 90))
     throw UsageError("features: min_crossing_angle_deg must be in [0, 90)");
 }
@@ -565,6 +603,47 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
       pair_curves[k] = std::move(kept);
     });
     for (const PairWork& pw : pairs) res.diagnostics.cut_samples += pw.cut;
+  }
+
+  // Face-side test: drop the runs of samples where one patch's points lie on both sides of the other's primitive.
+  if (params.side_fraction > 0) {
+    const std::size_t min_run = std::size_t(std::max(1, params.support_min_run));
+    parallel_for(ctx, pairs.size(), [&](std::size_t k) {
+      if (pair_curves[k].empty()) return;
+      const auto [a, b] = pairs[k].seg;
+      const double rms = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
+      const double noise = std::max(rms, params.support_min_noise * delta);
+      std::vector<int> idx;
+      std::vector<double> d2;
+      std::vector<Curve> kept;
+      for (const Curve& cv : pair_curves[k]) {
+        const std::size_t ns = cv.samples.size();
+        std::vector<double> score(ns, 0.0);
+        std::vector<char> own(ns, 0);
+        for (std::size_t i = 0; i < ns; ++i)
+          if (cv.samples[i].corner < 0)
+            own[i] = 1, score[i] = two_sided_fraction(in, tree, a, b, cv.samples[i].pos, params.side_k, noise,
+                                                      params.side_margin * noise, idx, d2);
+        std::vector<char> keep(ns, 1);
+        const auto w = std::ptrdiff_t(std::max(0, params.support_window));
+        for (std::size_t i = 0; i < ns; ++i) {
+          if (!own[i]) continue;
+          double sum = 0;
+          int count = 0;
+          for (std::ptrdiff_t o = -w; o <= w; ++o) {
+            std::ptrdiff_t j = std::ptrdiff_t(i) + o;
+            if (cv.closed) j = (j % std::ptrdiff_t(ns) + std::ptrdiff_t(ns)) % std::ptrdiff_t(ns);
+            if (j < 0 || j >= std::ptrdiff_t(ns) || !own[std::size_t(j)]) continue;
+            sum += score[std::size_t(j)], ++count;
+          }
+          if (sum / count > params.side_fraction) keep[i] = 0;
+        }
+        pairs[k].side += keep_short_gaps(keep, cv.closed, min_run);
+        for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
+      }
+      pair_curves[k] = std::move(kept);
+    });
+    for (const PairWork& pw : pairs) res.diagnostics.side_samples += pw.side;
   }
 
   // Assemble: corners first, then the curves' own samples, in pair order (deterministic).

@@ -47,6 +47,17 @@ struct FeatureParams {
   // (at a true corner the a-b curve leaves c's side within the neighbourhood's reach, fewer samples).
   double cut_margin = 0.25;      // × δ, default 0.25 (0 = off; off up to session 11): hex_nut's mesh EF1 0.728 -> 0.794
   int cut_min_points = 3;        // points, default 3: of the support_k nearest, that make a patch "near"
+  // Face-side test (our addition, issue 6, feat10): along a true edge each face lies on one side of the other face's
+  // primitive (a face cannot continue through the solid). Where the GA left a few stray points of patch b inside
+  // face a, or extended b's primitive past the end of its face, the a-b curve runs through the middle of a: a's
+  // points near it lie on both sides of b's primitive. A curve sample is scored by, for each of its two patches,
+  // the smaller of the fractions of that patch's nearby points (side_k nearest of the two patches, those within
+  // 2 × noise of their own primitive) lying more than side_margin × noise on either side of the other primitive
+  // (noise = the patches' RMS, at least support_min_noise × δ); the larger of the two scores, averaged over
+  // support_window samples, above side_fraction drops the sample; runs of at least support_min_run are dropped.
+  double side_fraction = 0.0;    // default 0 = off: largest two-sided fraction a true edge shows
+  int side_k = 32;               // points, default 32: nearest points of the two patches the face-side test uses
+  double side_margin = 1.0;      // × noise, default 1: distance beyond the other primitive that counts as a side
   double min_crossing_angle_deg = 0.0;  // degrees, default 0 = off (30 = min_angle_deg recommended): curve samples
                                         // where the two primitives themselves cross at a smaller angle are dropped
                                         // (primitives of a tangent junction, a fillet and its plane, still cross
@@ -89,6 +100,7 @@ struct FeatureResult {
     std::size_t corner_count = 0;
     std::size_t unsupported_samples = 0;  // curve samples dropped by the data support test
     std::size_t cut_samples = 0;          // curve samples dropped by the third-patch cut
+    std::size_t side_samples = 0;         // curve samples dropped by the face-side test
   } diagnostics;
 
   std::size_t size() const { return positions.size(); }
