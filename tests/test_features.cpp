@@ -467,6 +467,53 @@ TEST(Features, CurveThroughTheMiddleOfAFaceIsDroppedByTheFaceSideTest) {
   (void)found_off, (void)found_on;
 }
 
+namespace {
+
+// A convex 90° edge along y (top face z = 0 = patch 0, side face x = 0 = patch 1, σ = 0.005, 12000 points). With
+// `unlabelled_half`, the side face's points within 0.1 of the edge at y > 0 have no patch (as the GA labels only
+// part of a narrow face); with `face_ends`, the side face stops at y = 0 and the top face runs on to x = 0.5 there
+// (the edge ends). Returns the feature points within 0.01 of the edge line with y > 0.05.
+std::size_t edge_features_beyond_half(bool unlabelled_half, bool face_ends, const FeatureParams& params) {
+  Context ctx;
+  Rng g = make_rng(9, 0);
+  std::vector<Vec3> pts;
+  std::vector<int> segment;
+  const double sigma = 0.005;
+  for (int i = 0; i < 12000; ++i) {
+    const double u = uniform01(g), y = uniform01(g) - 0.5;
+    Vec3 p = u < 0.5 ? Vec3(-u, y, 0) : Vec3(0, y, -(u - 0.5));
+    if (face_ends && y > 0 && u >= 0.5) p = Vec3(u - 0.5, y, 0);  // the top face beyond x = 0 instead
+    pts.push_back(p + sigma * Vec3(standard_normal(g), standard_normal(g), standard_normal(g)));
+    segment.push_back(std::abs(p.z()) < 1e-12 ? 0 : (unlabelled_half && y > 0 && p.z() > -0.1 ? -1 : 1));
+  }
+  const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
+                                     ts::make_plane(Vec3::Zero(), Vec3::UnitX())};
+  const std::vector<double> rms{sigma, sigma};
+  std::vector<Vec3> normals;
+  for (int s : segment) normals.push_back(s >= 0 ? prims[std::size_t(s)].axis : Vec3::UnitX());
+  const auto edges = ts::knn_graph(ctx, pts);
+  FeatureInput in{pts, normals, segment, prims, rms, edges};
+  const FeatureResult res = detect_features(ctx, in, params);
+  std::size_t beyond = 0;
+  for (const Vec3& y : res.positions) beyond += y.y() > 0.05 && std::hypot(y.x(), y.z()) < 0.01;
+  return beyond;
+}
+
+}  // namespace
+
+TEST(Features, DataExtensionMarchesAlongAnEdgeWhoseFaceIsPartlyUnlabelled) {
+  FeatureParams off;
+  FeatureParams on;
+  on.extend_min_side = 5;
+  EXPECT_EQ(FeatureParams{}.extend_min_side, 0);
+  const std::size_t full = edge_features_beyond_half(false, false, off);
+  EXPECT_GT(full, 80u);  // the edge labelled all along: ~0.45 / (0.5 δ) samples beyond y = 0.05
+  EXPECT_LT(edge_features_beyond_half(true, false, off), full / 10);  // without the extension the curve stops at y = 0
+  EXPECT_GE(double(edge_features_beyond_half(true, false, on)), 0.9 * double(full));
+  // Where the side face really ends, the data shows no edge: the extension stops.
+  EXPECT_LT(edge_features_beyond_half(false, true, on), full / 10);
+}
+
 // keep_features removes points with their curve edges and corners, and renumbers the rest.
 TEST(Features, KeepFeaturesRenumbersCurvesAndCorners) {
   FeatureResult f;

@@ -44,6 +44,9 @@ void FeatureParams::visit(ParamVisitor& v) {
   v.field("side_k", side_k, "nearest points of the two patches that the face-side test uses");
   v.field("side_margin", side_margin, "distance beyond the other primitive that counts as a side in the face-side "
                                       "test (x the patches' noise)");
+  v.field("extend_min_side", extend_min_side, "march feature curves beyond their projected points while this many of "
+                                              "the nearest points lie on each primitive only (0 = off)");
+  v.field("extend_k", extend_k, "nearest input points the data extension of feature curves looks at");
   v.field("min_crossing_angle_deg", min_crossing_angle_deg, "drop curve samples where the two primitives cross at "
                                                             "a smaller angle (degrees; 0 = keep all)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
@@ -88,6 +91,7 @@ struct PairWork {
   std::size_t unsupported = 0;  // curve samples dropped for lack of data support
   std::size_t cut = 0;          // curve samples dropped by the third-patch cut
   std::size_t side = 0;         // curve samples dropped by the face-side test
+  std::size_t extended = 0;     // curve samples marched on the data beyond the projected points
 };
 
 struct Sample {
@@ -116,6 +120,23 @@ double segment_distance(const Vec3& c, const Vec3& a, const Vec3& b) {
   return (a + t * ab - c).norm();
 }
 
+// Whether the data near y shows the edge of primitives pa and pb: of the k nearest input points (any label), at
+// least min_side within 2 × noise of each primitive and not of the other, and at most a quarter near neither.
+bool data_shows_edge(const KdTree& tree, const Primitive& pa, const Primitive& pb, const Vec3& y, int k, double noise,
+                     int min_side, std::vector<int>& idx, std::vector<double>& d2) {
+  tree.knn(y, k, idx, d2);
+  if (idx.empty() || std::sqrt(d2.front()) > 2 * noise) return false;
+  int only_a = 0, only_b = 0, neither = 0;
+  for (int j : idx) {
+    const Vec3& x = tree.points()[std::size_t(j)];
+    const bool na = std::abs(signed_distance(pa, x)) <= 2 * noise, nb = std::abs(signed_distance(pb, x)) <= 2 * noise;
+    only_a += na && !nb;
+    only_b += nb && !na;
+    neither += !na && !nb;
+  }
+  return only_a >= min_side && only_b >= min_side && 4 * neither <= int(idx.size());
+}
+
 struct Marcher {
   const Primitive& pa;
   const Primitive& pb;
@@ -127,6 +148,11 @@ struct Marcher {
   std::size_t max_steps;
   std::vector<int> scratch;
   std::size_t newly_visited = 0;
+  const KdTree* data = nullptr;  // the input points, for the data extension (nullptr = off)
+  int extend_k = 0, extend_min_side = 0;
+  double noise = 0;
+  std::size_t extended = 0;
+  std::vector<double> scratch_d2;
 
   void mark(const Vec3& y) {
     support.radius(y, h, scratch);
@@ -141,6 +167,7 @@ struct Marcher {
     if (t_prev.isZero()) return out;
     Vec3 y = y0;
     double length = 0;
+    int misses = 0;  // consecutive samples beyond the projected points where the data shows no edge
     for (std::size_t step = 0; step < max_steps; ++step) {
       Vec3 t = intersection_tangent(pa, pb, y);
       if (t.isZero()) break;
@@ -161,14 +188,22 @@ struct Marcher {
       double d2 = 0;
       support.nearest(*yn, &d2);
       const double ds = std::sqrt(d2);
-      if (ds > max_gap) break;
+      bool on_data = false;
+      if (ds > max_gap) {
+        if (!data) break;
+        // On the data: gaps up to max_gap where it shows no edge are bridged, as between projected points; the
+        // unsupported end is trimmed afterwards.
+        if (data_shows_edge(*data, pa, pb, *yn, extend_k, noise, extend_min_side, scratch, scratch_d2)) on_data = true, misses = 0;
+        else if (++misses * h > max_gap) break;
+      }
       length += moved;
       if (length > 3 * h && (*yn - y0).norm() < 0.75 * h) {
         closed = true;
         return out;
       }
       mark(*yn);
-      out.push_back({*yn, ds <= end_support, -1});
+      extended += on_data;
+      out.push_back({*yn, ds <= end_support || on_data, -1});
       t_prev = (*yn - y) / moved;
       y = *yn;
     }
@@ -331,6 +366,8 @@ void validate(const FeatureParams& params) {
   if (!(params.side_fraction >= 0 && params.side_fraction < 0.5))
     throw UsageError("features: side_fraction must be in [0, 0.5) (0 = off)");
   if (params.side_k < 4) throw UsageError("features: side_k must be >= 4");
+  if (params.extend_min_side < 0) throw UsageError("features: extend_min_side must be >= 0 (0 = off)");
+  if (params.extend_k < 4) throw UsageError("features: extend_k must be >= 4");
   if (!(params.side_margin > 0)) throw UsageError("features: side_margin must be > 0");
   if (!(params.min_crossing_angle_deg >= 0 && params.min_crossing_angle_deg < 90))
     throw UsageError("features: min_crossing_angle_deg must be in [0, 90)");
@@ -511,6 +548,12 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
     Marcher m{in.primitives[a], in.primitives[b], support, visited, my_corners, h, params.max_gap * delta + 3 * noise,
               params.end_support * delta, cos_min, std::size_t(8 * diag / h) + 16, {}, 0};
+    if (params.extend_min_side > 0) {
+      m.data = &tree;
+      m.extend_k = params.extend_k;
+      m.extend_min_side = params.extend_min_side;
+      m.noise = std::max(noise, params.support_min_noise * delta);
+    }
     for (std::size_t s = 0; s < pw.projected.size(); ++s) {
       if (visited[s]) continue;
       m.newly_visited = 0;
@@ -530,8 +573,11 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
       if (m.newly_visited < std::size_t(params.min_support) || own < 2) continue;
       pair_curves[k].push_back(std::move(cv));
     }
+    pw.extended = m.extended;
   });
   ctx.report("features", 0.9);
+
+  for (const PairWork& pw : pairs) res.diagnostics.extended_samples += pw.extended;
 
   // Data support: drop the samples of curves that run where the data does not (the corner of two
   // extended primitives across a band the GA absorbed into them).

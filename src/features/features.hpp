@@ -58,6 +58,13 @@ struct FeatureParams {
   double side_fraction = 0.0;    // default 0 = off: largest two-sided fraction a true edge shows
   int side_k = 32;               // points, default 32: nearest points of the two patches the face-side test uses
   double side_margin = 1.0;      // × noise, default 1: distance beyond the other primitive that counts as a side
+  // Data extension (our addition, issue 6, feat10): the marcher stops where no projected point of the pair is within
+  // max_gap, but the GA may have labelled only part of a face near its edge (pipe_tee's branch-end annulus: 334 of
+  // ~1900 points), so the curve stops too. With extend_min_side > 0 the marcher goes on while the extend_k nearest
+  // input points of the next sample (any label) hold at least extend_min_side points within 2 × noise of one
+  // primitive only, for each of the two, and at most a quarter near neither (noise as in the face-side test).
+  int extend_min_side = 0;       // points, default 0 = off
+  int extend_k = 96;             // points, default 96: nearest input points the data extension looks at
   double min_crossing_angle_deg = 0.0;  // degrees, default 0 = off (30 = min_angle_deg recommended): curve samples
                                         // where the two primitives themselves cross at a smaller angle are dropped
                                         // (primitives of a tangent junction, a fillet and its plane, still cross
@@ -101,6 +108,7 @@ struct FeatureResult {
     std::size_t unsupported_samples = 0;  // curve samples dropped by the data support test
     std::size_t cut_samples = 0;          // curve samples dropped by the third-patch cut
     std::size_t side_samples = 0;         // curve samples dropped by the face-side test
+    std::size_t extended_samples = 0;     // curve samples marched beyond the projected points on the data
   } diagnostics;
 
   std::size_t size() const { return positions.size(); }

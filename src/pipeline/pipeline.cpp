@@ -217,6 +217,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"unsupported_samples", feats.diagnostics.unsupported_samples},
                            {"cut_samples", feats.diagnostics.cut_samples},
                            {"side_samples", feats.diagnostics.side_samples},
+                           {"extended_samples", feats.diagnostics.extended_samples},
                            {"dropped_off_base_surface", features_off_base}};
 
   // T4: denoising and normal optimisation (feature points stay on their curves).
