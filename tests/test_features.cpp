@@ -379,7 +379,7 @@ TEST(Features, PrimitivesCrossingAtASmallAngleAtATangentJunctionGiveNoFeature) {
   FeatureParams params;
   params.min_data_angle_deg = 5;
   params.support_rms = 0;  // the data support test would drop this curve too; this tests the angle alone
-  params.min_crossing_angle_deg = 30;
+  EXPECT_EQ(FeatureParams{}.min_crossing_angle_deg, 30.0);  // the default since session 12
   const FeatureResult res = detect_features(ctx, in, params);
   EXPECT_GT(res.diagnostics.candidate_edges, 100u);
   EXPECT_EQ(res.diagnostics.pairs_rejected, 0u);  // the data test lets the pair through ...
@@ -452,12 +452,12 @@ std::array<std::size_t, 3> stray_strip_features(const FeatureParams& params) {
 TEST(Features, CurveThroughTheMiddleOfAFaceIsDroppedByTheFaceSideTest) {
   // The strip is flat, so the data dihedral test alone would reject its pair; stray points on a curved
   // strip pass it (l_bracket at 0.5%), so it is relaxed here to test the face-side test alone.
-  FeatureParams off;
-  off.min_data_angle_deg = 0;
-  FeatureParams on = off;
-  on.side_fraction = 0.25;
-  on.side_k = 96;
-  EXPECT_EQ(FeatureParams{}.side_fraction, 0.0);
+  FeatureParams on;  // the default: the test at 0.25 with 96 points
+  on.min_data_angle_deg = 0;
+  FeatureParams off = on;
+  off.side_fraction = 0;
+  EXPECT_EQ(FeatureParams{}.side_fraction, 0.25);
+  EXPECT_EQ(FeatureParams{}.side_k, 96);
   const auto [found_off, edge_off, strip_off] = stray_strip_features(off);
   const auto [found_on, edge_on, strip_on] = stray_strip_features(on);
   EXPECT_GT(strip_off, 100u);  // without the test: curves of the strip's plane with the top face, across it

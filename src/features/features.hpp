@@ -55,8 +55,11 @@ struct FeatureParams {
   // 2 × noise of their own primitive) lying more than side_margin × noise on either side of the other primitive
   // (noise = the patches' RMS, at least support_min_noise × δ); the larger of the two scores, averaged over
   // support_window samples, above side_fraction drops the sample; runs of at least support_min_run are dropped.
-  double side_fraction = 0.0;    // default 0 = off: largest two-sided fraction a true edge shows
-  int side_k = 32;               // points, default 32: nearest points of the two patches the face-side test uses
+  double side_fraction = 0.25;   // default 0.25 (0 = off; off up to session 11): largest two-sided fraction a true
+                                 // edge shows; l_bracket's features.ply F1 0.893 -> 0.933 at 0.5% (0.2: 0.941, but
+                                 // hex_nut, flange, pipe_tee lose samples of true edges)
+  int side_k = 96;               // points, default 96 (≈ 5.5δ): nearest points of the two patches the face-side test
+                                 // uses; with 32 (≈ 3δ, below 2σ at 0.5%) the two sides are not told from the noise
   double side_margin = 1.0;      // × noise, default 1: distance beyond the other primitive that counts as a side
   // Data extension (our addition, issue 6, feat10): the marcher stops where no projected point of the pair is within
   // max_gap, but the GA may have labelled only part of a face near its edge (pipe_tee's branch-end annulus: 334 of
@@ -65,10 +68,10 @@ struct FeatureParams {
   // primitive only, for each of the two, and at most a quarter near neither (noise as in the face-side test).
   int extend_min_side = 0;       // points, default 0 = off
   int extend_k = 96;             // points, default 96: nearest input points the data extension looks at
-  double min_crossing_angle_deg = 0.0;  // degrees, default 0 = off (30 = min_angle_deg recommended): curve samples
-                                        // where the two primitives themselves cross at a smaller angle are dropped
-                                        // (primitives of a tangent junction, a fillet and its plane, still cross
-                                        // near it); off by default: l_bracket's mesh EF1 0.684 -> 0.672
+  double min_crossing_angle_deg = 30.0;  // degrees, default 30 = min_angle_deg (0 = off; off up to session 11): curve
+                                         // samples where the two primitives themselves cross at a smaller angle are
+                                         // dropped (primitives of a tangent junction, a fillet and its plane, still
+                                         // cross near it); with the face-side test l_bracket's mesh EF1 0.746 -> 0.770
   double delta = 0.0;            // length, default 0 = computed: average spacing δ (spatial/kdtree.hpp)
 
   void visit(ParamVisitor& v);
