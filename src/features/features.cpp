@@ -152,7 +152,7 @@ struct Marcher {
   int extend_k = 0, extend_min_side = 0;
   double noise = 0;
   std::size_t extended = 0;
-  std::vector<double> scratch_d2;
+  std::vector<double> scratch_d2 = {};
 
   void mark(const Vec3& y) {
     support.radius(y, h, scratch);
