@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 using namespace primrecon;
@@ -378,7 +379,7 @@ TEST(Features, PrimitivesCrossingAtASmallAngleAtATangentJunctionGiveNoFeature) {
   FeatureParams params;
   params.min_data_angle_deg = 5;
   params.support_rms = 0;  // the data support test would drop this curve too; this tests the angle alone
-  params.min_crossing_angle_deg = 30;
+  EXPECT_EQ(FeatureParams{}.min_crossing_angle_deg, 30.0);  // the default since session 12
   const FeatureResult res = detect_features(ctx, in, params);
   EXPECT_GT(res.diagnostics.candidate_edges, 100u);
   EXPECT_EQ(res.diagnostics.pairs_rejected, 0u);  // the data test lets the pair through ...
@@ -403,6 +404,114 @@ TEST(Features, PrimitivesCrossingAtASmallAngleAtATangentJunctionGiveNoFeature) {
   const auto edges2 = ts::knn_graph(ctx, pts2);
   FeatureInput in2{pts2, normals2, segment2, prims2, rms, edges2};
   EXPECT_GT(detect_features(ctx, in2, params).size(), 100u);
+}
+
+namespace {
+
+// The convex 90° edge along y of chamfer_features (top face z = 0 = patch 0, side face x = 0 = patch 1, σ = 0.005)
+// without a chamfer, with a strip of the top face (|x + 0.25| < 0.02) given to a third patch whose primitive is
+// the plane x = -0.25, as the GA leaves stray points of a face's plane across a neighbouring face (l_bracket's
+// plane x = -0.35 across its outer fillet). Returns the feature points found with `params`, how many lie within
+// 0.01 of the true edge (x = z = 0), and how many within 0.01 of the stray strip's line (x = -0.25, z = 0).
+std::array<std::size_t, 3> stray_strip_features(const FeatureParams& params) {
+  Context ctx;
+  Rng g = make_rng(8, 0);
+  std::vector<Vec3> pts;
+  std::vector<int> segment;
+  const double sigma = 0.005;
+  for (int i = 0; i < 12000; ++i) {
+    const double u = uniform01(g), y = uniform01(g) - 0.5;
+    const Vec3 p = u < 0.5 ? Vec3(-u, y, 0) : Vec3(0, y, -(u - 0.5));
+    pts.push_back(p + sigma * Vec3(standard_normal(g), standard_normal(g), standard_normal(g)));
+    segment.push_back(u >= 0.5 ? 1 : (std::abs(p.x() + 0.25) < 0.02 ? 2 : 0));
+  }
+  const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
+                                     ts::make_plane(Vec3::Zero(), Vec3::UnitX()),
+                                     ts::make_plane(Vec3(-0.25, 0, 0), Vec3::UnitX())};
+  std::vector<double> rms(prims.size(), 0.0), count(prims.size(), 0.0);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double d = signed_distance(prims[std::size_t(segment[i])], pts[i]);
+    rms[std::size_t(segment[i])] += d * d, count[std::size_t(segment[i])] += 1;
+  }
+  for (std::size_t s = 0; s < prims.size(); ++s) rms[s] = std::sqrt(rms[s] / count[s]);
+  std::vector<Vec3> normals;
+  for (int s : segment) normals.push_back(prims[std::size_t(s)].axis);
+  const auto edges = ts::knn_graph(ctx, pts);
+  FeatureInput in{pts, normals, segment, prims, rms, edges};
+  const FeatureResult res = detect_features(ctx, in, params);
+  std::size_t at_edge = 0, at_strip = 0;
+  for (const Vec3& y : res.positions) {
+    at_edge += std::hypot(y.x(), y.z()) < 0.01;
+    at_strip += std::hypot(y.x() + 0.25, y.z()) < 0.01;
+  }
+  return {res.size(), at_edge, at_strip};
+}
+
+}  // namespace
+
+TEST(Features, CurveThroughTheMiddleOfAFaceIsDroppedByTheFaceSideTest) {
+  // The strip is flat, so the data dihedral test alone would reject its pair; stray points on a curved
+  // strip pass it (l_bracket at 0.5%), so it is relaxed here to test the face-side test alone.
+  FeatureParams on;  // the default: the test at 0.25 with 96 points
+  on.min_data_angle_deg = 0;
+  FeatureParams off = on;
+  off.side_fraction = 0;
+  EXPECT_EQ(FeatureParams{}.side_fraction, 0.25);
+  EXPECT_EQ(FeatureParams{}.side_k, 96);
+  const auto [found_off, edge_off, strip_off] = stray_strip_features(off);
+  const auto [found_on, edge_on, strip_on] = stray_strip_features(on);
+  EXPECT_GT(strip_off, 100u);  // without the test: curves of the strip's plane with the top face, across it
+  EXPECT_LT(strip_on, strip_off / 10 + 1);
+  EXPECT_GT(edge_off, 150u);  // the true edge keeps its curve
+  EXPECT_GE(double(edge_on), 0.95 * double(edge_off));
+  (void)found_off, (void)found_on;
+}
+
+namespace {
+
+// A convex 90° edge along y (top face z = 0 = patch 0, side face x = 0 = patch 1, σ = 0.005, 12000 points). With
+// `unlabelled_half`, the side face's points within 0.1 of the edge at y > 0 have no patch (as the GA labels only
+// part of a narrow face); with `face_ends`, the side face stops at y = 0 and the top face runs on to x = 0.5 there
+// (the edge ends). Returns the feature points within 0.01 of the edge line with y > 0.05.
+std::size_t edge_features_beyond_half(bool unlabelled_half, bool face_ends, const FeatureParams& params) {
+  Context ctx;
+  Rng g = make_rng(9, 0);
+  std::vector<Vec3> pts;
+  std::vector<int> segment;
+  const double sigma = 0.005;
+  for (int i = 0; i < 12000; ++i) {
+    const double u = uniform01(g), y = uniform01(g) - 0.5;
+    Vec3 p = u < 0.5 ? Vec3(-u, y, 0) : Vec3(0, y, -(u - 0.5));
+    if (face_ends && y > 0 && u >= 0.5) p = Vec3(u - 0.5, y, 0);  // the top face beyond x = 0 instead
+    pts.push_back(p + sigma * Vec3(standard_normal(g), standard_normal(g), standard_normal(g)));
+    segment.push_back(std::abs(p.z()) < 1e-12 ? 0 : (unlabelled_half && y > 0 && p.z() > -0.1 ? -1 : 1));
+  }
+  const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
+                                     ts::make_plane(Vec3::Zero(), Vec3::UnitX())};
+  const std::vector<double> rms{sigma, sigma};
+  std::vector<Vec3> normals;
+  for (int s : segment) normals.push_back(s >= 0 ? prims[std::size_t(s)].axis : Vec3::UnitX());
+  const auto edges = ts::knn_graph(ctx, pts);
+  FeatureInput in{pts, normals, segment, prims, rms, edges};
+  const FeatureResult res = detect_features(ctx, in, params);
+  std::size_t beyond = 0;
+  for (const Vec3& y : res.positions) beyond += y.y() > 0.05 && std::hypot(y.x(), y.z()) < 0.01;
+  return beyond;
+}
+
+}  // namespace
+
+TEST(Features, DataExtensionMarchesAlongAnEdgeWhoseFaceIsPartlyUnlabelled) {
+  FeatureParams off;
+  FeatureParams on;
+  on.extend_min_side = 5;
+  EXPECT_EQ(FeatureParams{}.extend_min_side, 0);
+  const std::size_t full = edge_features_beyond_half(false, false, off);
+  EXPECT_GT(full, 80u);  // the edge labelled all along: ~0.45 / (0.5 δ) samples beyond y = 0.05
+  EXPECT_LT(edge_features_beyond_half(true, false, off), full / 10);  // without the extension the curve stops at y = 0
+  EXPECT_GE(double(edge_features_beyond_half(true, false, on)), 0.9 * double(full));
+  // Where the side face really ends, the data shows no edge: the extension stops.
+  EXPECT_LT(edge_features_beyond_half(false, true, on), full / 10);
 }
 
 // keep_features removes points with their curve edges and corners, and renumbers the rest.

@@ -47,10 +47,31 @@ struct FeatureParams {
   // (at a true corner the a-b curve leaves c's side within the neighbourhood's reach, fewer samples).
   double cut_margin = 0.25;      // × δ, default 0.25 (0 = off; off up to session 11): hex_nut's mesh EF1 0.728 -> 0.794
   int cut_min_points = 3;        // points, default 3: of the support_k nearest, that make a patch "near"
-  double min_crossing_angle_deg = 0.0;  // degrees, default 0 = off (30 = min_angle_deg recommended): curve samples
-                                        // where the two primitives themselves cross at a smaller angle are dropped
-                                        // (primitives of a tangent junction, a fillet and its plane, still cross
-                                        // near it); off by default: l_bracket's mesh EF1 0.684 -> 0.672
+  // Face-side test (our addition, issue 6, feat10): along a true edge each face lies on one side of the other face's
+  // primitive (a face cannot continue through the solid). Where the GA left a few stray points of patch b inside
+  // face a, or extended b's primitive past the end of its face, the a-b curve runs through the middle of a: a's
+  // points near it lie on both sides of b's primitive. A curve sample is scored by, for each of its two patches,
+  // the smaller of the fractions of that patch's nearby points (side_k nearest of the two patches, those within
+  // 2 × noise of their own primitive) lying more than side_margin × noise on either side of the other primitive
+  // (noise = the patches' RMS, at least support_min_noise × δ); the larger of the two scores, averaged over
+  // support_window samples, above side_fraction drops the sample; runs of at least support_min_run are dropped.
+  double side_fraction = 0.25;   // default 0.25 (0 = off; off up to session 11): largest two-sided fraction a true
+                                 // edge shows; l_bracket's features.ply F1 0.893 -> 0.933 at 0.5% (0.2: 0.941, but
+                                 // hex_nut, flange, pipe_tee lose samples of true edges)
+  int side_k = 96;               // points, default 96 (≈ 5.5δ): nearest points of the two patches the face-side test
+                                 // uses; with 32 (≈ 3δ, below 2σ at 0.5%) the two sides are not told from the noise
+  double side_margin = 1.0;      // × noise, default 1: distance beyond the other primitive that counts as a side
+  // Data extension (our addition, issue 6, feat10): the marcher stops where no projected point of the pair is within
+  // max_gap, but the GA may have labelled only part of a face near its edge (pipe_tee's branch-end annulus: 334 of
+  // ~1900 points), so the curve stops too. With extend_min_side > 0 the marcher goes on while the extend_k nearest
+  // input points of the next sample (any label) hold at least extend_min_side points within 2 × noise of one
+  // primitive only, for each of the two, and at most a quarter near neither (noise as in the face-side test).
+  int extend_min_side = 0;       // points, default 0 = off
+  int extend_k = 96;             // points, default 96: nearest input points the data extension looks at
+  double min_crossing_angle_deg = 30.0;  // degrees, default 30 = min_angle_deg (0 = off; off up to session 11): curve
+                                         // samples where the two primitives themselves cross at a smaller angle are
+                                         // dropped (primitives of a tangent junction, a fillet and its plane, still
+                                         // cross near it); with the face-side test l_bracket's mesh EF1 0.746 -> 0.770
   double delta = 0.0;            // length, default 0 = computed: average spacing δ (spatial/kdtree.hpp)
 
   void visit(ParamVisitor& v);
@@ -89,6 +110,8 @@ struct FeatureResult {
     std::size_t corner_count = 0;
     std::size_t unsupported_samples = 0;  // curve samples dropped by the data support test
     std::size_t cut_samples = 0;          // curve samples dropped by the third-patch cut
+    std::size_t side_samples = 0;         // curve samples dropped by the face-side test
+    std::size_t extended_samples = 0;     // curve samples marched beyond the projected points on the data
   } diagnostics;
 
   std::size_t size() const { return positions.size(); }
