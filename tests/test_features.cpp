@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 using namespace primrecon;
 namespace ts = primrecon::testshapes;
@@ -242,6 +243,7 @@ TEST(Features, CornerOfPlanesAcrossAnAbsorbedChamferIsDropped) {
   // at a sharp angle in the data, but their corner lies 0.021 (4σ) off the part.
   FeatureParams off;
   off.support_rms = 0;
+  off.fillet_min_samples = 0;  // the fillet test (the pair's median score) drops this curve as well
   const auto [found_off, corner_off] = chamfer_features(0.03, off);
   EXPECT_GT(corner_off, 100u);  // without the test: a feature curve at the corner of the planes
   const auto [found, corner] = chamfer_features(0.03, FeatureParams{});
@@ -302,6 +304,63 @@ TEST(Features, CornerOfTwoFacesBeyondAThirdPatchIsCut) {
   // The chamfer's own edges (patch 2 against each face) stay.
   EXPECT_GT(found_off - corner_off, 300u);
   EXPECT_GE(double(found_on - corner_on), 0.95 * double(found_off - corner_off));
+}
+
+namespace {
+
+// The convex 90° edge of chamfer_features rounded by a fillet of radius r (a quarter cylinder about the line
+// x = z = -r) at noise sigma (default 0.005; δ ≈ 0.009): the fillet's points go to the nearer of the two planes, as the GA
+// splits a torus fillet between the plane and the cylinder it blends (Pump_Nut). The corner of the planes lies
+// r (√2 - 1) off the fillet. Returns the feature points found, and how many lie within r/2 of that corner.
+std::pair<std::size_t, std::size_t> fillet_features(double r, const FeatureParams& params, double sigma = 0.005) {
+  Context ctx;
+  Rng g = make_rng(8, 0);
+  std::vector<Vec3> pts;
+  std::vector<int> segment;
+  auto add = [&](const Vec3& p, int s) {
+    pts.push_back(p + sigma * Vec3(standard_normal(g), standard_normal(g), standard_normal(g)));
+    segment.push_back(s);
+  };
+  const double arc = r * std::numbers::pi / 2;
+  const double total = 2 * (0.5 - r) + arc;
+  for (int i = 0; i < 12000; ++i) {
+    const double u = uniform01(g) * total, y = uniform01(g) - 0.5;
+    if (u < 0.5 - r) add(Vec3(-r - u, y, 0), 0);  // top face
+    else if (u < 0.5 - r + arc) {
+      const double t = (u - (0.5 - r)) / arc;  // 0 at the top face, 1 at the side face
+      const double phi = t * std::numbers::pi / 2;
+      add(Vec3(-r + r * std::sin(phi), y, -r + r * std::cos(phi)), t < 0.5 ? 0 : 1);
+    } else add(Vec3(0, y, -r - (u - (0.5 - r + arc))), 1);  // side face
+  }
+  const std::vector<Primitive> prims{ts::make_plane(Vec3::Zero(), Vec3::UnitZ()),
+                                     ts::make_plane(Vec3::Zero(), Vec3::UnitX())};
+  return features_near_corner(ctx, pts, segment, prims, params, r);
+}
+
+}  // namespace
+
+TEST(Features, EdgeOfPlanesAcrossASplitFilletIsDropped) {
+  // A fillet of radius 0.018 (2δ, 3.6σ, Pump_Nut's torus at 0.5%): its sagitta is below the noise, so the data
+  // support test keeps the planes' corner curve, 0.0075 (1.5σ) off the part.
+  FeatureParams on;  // the default
+  EXPECT_EQ(on.fillet_min_samples, 128);
+  FeatureParams off = on;
+  off.fillet_min_samples = 0;
+  const auto [found_off, corner_off] = fillet_features(0.018, off);
+  EXPECT_GT(corner_off, 100u);
+  const auto [found_on, corner_on] = fillet_features(0.018, on);
+  EXPECT_LT(corner_on, corner_off / 10);
+  // A real edge (no fillet) keeps its curve, and a short curve is not judged.
+  const auto [edge_off, edge_corner_off] = fillet_features(0.0, off);
+  const auto [edge_on, edge_corner_on] = fillet_features(0.0, on);
+  EXPECT_GT(edge_off, 100u);
+  EXPECT_EQ(edge_on, edge_off);
+  on.fillet_min_samples = 1000;  // the curve (length 1) has about 220 samples
+  EXPECT_EQ(fillet_features(0.018, on).first, found_off);
+  // On clean input a real edge scores about 0 too: not judged there.
+  on.fillet_min_samples = 128;
+  EXPECT_EQ(fillet_features(0.0, on, 0.0).first, fillet_features(0.0, off, 0.0).first);
+  (void)edge_corner_off, (void)edge_corner_on, (void)found_on;
 }
 
 TEST(Features, SameOutputWhateverTheThreadCount) {
@@ -378,6 +437,7 @@ TEST(Features, PrimitivesCrossingAtASmallAngleAtATangentJunctionGiveNoFeature) {
   FeatureParams params;
   params.min_data_angle_deg = 5;
   params.support_rms = 0;  // the data support test would drop this curve too; this tests the angle alone
+  params.fillet_min_samples = 0;  // so would the fillet test on the real edge below: clean points, rms given as 0.01
   params.min_crossing_angle_deg = 30;
   const FeatureResult res = detect_features(ctx, in, params);
   EXPECT_GT(res.diagnostics.candidate_edges, 100u);

@@ -41,6 +41,13 @@ void FeatureParams::visit(ParamVisitor& v) {
   v.field("cut_min_points", cut_min_points, "nearest points of a third patch that make it count for the cut");
   v.field("min_crossing_angle_deg", min_crossing_angle_deg, "drop curve samples where the two primitives cross at "
                                                             "a smaller angle (degrees; 0 = keep all)");
+  v.field("fillet_min_samples", fillet_min_samples, "fewest curve samples of a patch pair for the fillet test (0 = off)");
+  v.field("fillet_score", fillet_score, "a pair whose median data support score exceeds this x the patches' RMS is a "
+                                        "fillet: its curves are dropped");
+  v.field("fillet_min_noise", fillet_min_noise, "pairs whose larger patch RMS is below this x delta are not judged "
+                                                "by the fillet test (clean input)");
+  v.field("fillet_min_angle_deg", fillet_min_angle_deg, "smallest data dihedral angle of a pair the fillet test "
+                                                        "judges (degrees)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
 }
 
@@ -82,6 +89,7 @@ struct PairWork {
   std::vector<Vec3> projected;  // side points moved onto the curve
   std::size_t unsupported = 0;  // curve samples dropped for lack of data support
   std::size_t cut = 0;          // curve samples dropped by the third-patch cut
+  std::size_t filleted = 0;     // curve samples dropped by the fillet test
 };
 
 struct Sample {
@@ -207,6 +215,26 @@ double missing_support(const FeatureInput& in, const std::vector<double>& sign, 
   return sum / double(idx.size());
 }
 
+// The median of missing_support over the own samples of a pair's curves, and their count. On a real sharp edge
+// the noise gives it a negative bias: the support points nearest the edge on face a lie below b's primitive
+// (d_b < 0), so max(d_a, d_b) >= d_a and its mean exceeds 0 by about 0.1-0.5 x the RMS at a right angle. Across
+// a fillet (a torus blending a plane and a cylinder) that the GA split between its two neighbours, the data lies
+// inside the corner by the fillet's sagitta, which cancels that bias even when the sagitta is below the noise.
+std::pair<double, std::size_t> median_support(const FeatureInput& in, const std::vector<double>& sign,
+                                              const KdTree& tree, int a, int b, const std::vector<Curve>& curves,
+                                              int k) {
+  std::vector<double> scores;
+  std::vector<int> idx;
+  std::vector<double> d2;
+  for (const Curve& cv : curves)
+    for (const Sample& q : cv.samples)
+      if (q.corner < 0) scores.push_back(missing_support(in, sign, tree, a, b, q.pos, k, idx, d2));
+  if (scores.empty()) return {0.0, 0};
+  const auto mid = scores.begin() + std::ptrdiff_t(scores.size() / 2);
+  std::nth_element(scores.begin(), mid, scores.end());
+  return {*mid, scores.size()};
+}
+
 // How far y lies beyond the primitive of a third patch near it, on the missing-material side (length; <= 0 when
 // no third patch is near or y is on the part's side of every one). Near a true corner the a-b curve runs inside
 // the third face's solid up to the corner; across a band that the GA fitted as its own patch c but whose narrow
@@ -294,6 +322,11 @@ void validate(const FeatureParams& params) {
   if (params.spacing <= 0 || params.max_gap <= 0) throw UsageError("features: spacing and max_gap must be > 0");
   if (!(params.cut_margin >= 0)) throw UsageError("features: cut_margin must be >= 0 (0 = off)");
   if (params.cut_min_points < 1) throw UsageError("features: cut_min_points must be >= 1");
+  if (params.fillet_min_samples < 0) throw UsageError("features: fillet_min_samples must be >= 0 (0 = off)");
+  if (!(params.fillet_min_angle_deg >= 0 && params.fillet_min_angle_deg < 180))
+    throw UsageError("features: fillet_min_angle_deg must be in [0, 180)");
+  if (!std::isfinite(params.fillet_score)) throw UsageError("features: fillet_score must be finite");
+  if (!(params.fillet_min_noise > 0)) throw UsageError("features: fillet_min_noise must be > 0");
   if (!(params.min_crossing_angle_deg >= 0 && params.min_crossing_angle_deg < 90))
     throw UsageError("features: min_crossing_angle_deg must be in [0, 90)");
 }
@@ -494,6 +527,25 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     }
   });
   ctx.report("features", 0.9);
+
+  // Fillet test: drop every curve of a pair whose data fills the primitives' corner along its whole length.
+  if (params.fillet_min_samples > 0)
+    parallel_for(ctx, pairs.size(), [&](std::size_t k) {
+      if (pair_curves[k].empty() || pairs[k].data_angle < params.fillet_min_angle_deg * deg) return;
+      const auto [a, b] = pairs[k].seg;
+      const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
+      // The real edge's negative bias is the noise's: on clean input both scores are about 0.
+      if (noise < params.fillet_min_noise * delta) return;
+      std::size_t own = 0;
+      for (const Curve& cv : pair_curves[k])
+        own += std::size_t(std::count_if(cv.samples.begin(), cv.samples.end(), [](const Sample& q) { return q.corner < 0; }));
+      if (own < std::size_t(params.fillet_min_samples)) return;
+      const auto [median, count] = median_support(in, sign, tree, a, b, pair_curves[k], params.support_k);
+      if (median <= params.fillet_score * noise) return;
+      pairs[k].filleted = count;
+      pair_curves[k].clear();
+    });
+  for (const PairWork& pw : pairs) res.diagnostics.fillet_samples += pw.filleted;
 
   // Data support: drop the samples of curves that run where the data does not (the corner of two
   // extended primitives across a band the GA absorbed into them).

@@ -51,6 +51,16 @@ struct FeatureParams {
                                         // where the two primitives themselves cross at a smaller angle are dropped
                                         // (primitives of a tangent junction, a fillet and its plane, still cross
                                         // near it); off by default: l_bracket's mesh EF1 0.684 -> 0.672
+  // Fillet test (our addition, issue 7): a pair of patches whose data fills their primitives' corner along the
+  // whole curve is a fillet (a blend the GA split between its two neighbours), not an edge: the median of the data
+  // support score over the pair's curve samples (before the support test) is noise-biased negative on a real edge
+  // (-0.1 to -0.5 x RMS at 0.5% noise) and near 0 across a fillet; pairs with fewer samples or a smaller data
+  // dihedral angle are not judged (the bias fades with the angle and the median is noisy on short curves), nor
+  // are pairs on nearly clean input (the bias is the noise's: a real edge's score is then about 0 as well).
+  int fillet_min_samples = 128;       // curve samples, default 128 (64δ; 0 = off; off up to session 11): fewer = kept
+  double fillet_score = -0.03;        // × the larger patch RMS, default -0.03: a larger median score = fillet
+  double fillet_min_noise = 0.4;      // × δ, default 0.4: pairs whose larger patch RMS is smaller are kept
+  double fillet_min_angle_deg = 45.0; // degrees, default 45: pairs whose data angle is smaller are kept
   double delta = 0.0;            // length, default 0 = computed: average spacing δ (spatial/kdtree.hpp)
 
   void visit(ParamVisitor& v);
@@ -89,6 +99,7 @@ struct FeatureResult {
     std::size_t corner_count = 0;
     std::size_t unsupported_samples = 0;  // curve samples dropped by the data support test
     std::size_t cut_samples = 0;          // curve samples dropped by the third-patch cut
+    std::size_t fillet_samples = 0;       // curve samples dropped by the fillet test
   } diagnostics;
 
   std::size_t size() const { return positions.size(); }

@@ -216,6 +216,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"pairs_rejected", feats.diagnostics.pairs_rejected},
                            {"unsupported_samples", feats.diagnostics.unsupported_samples},
                            {"cut_samples", feats.diagnostics.cut_samples},
+                           {"fillet_samples", feats.diagnostics.fillet_samples},
                            {"dropped_off_base_surface", features_off_base}};
 
   // T4: denoising and normal optimisation (feature points stay on their curves).
