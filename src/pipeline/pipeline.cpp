@@ -211,6 +211,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"cut_samples", feats.diagnostics.cut_samples},
                            {"side_samples", feats.diagnostics.side_samples},
                            {"extended_samples", feats.diagnostics.extended_samples},
+                           {"fillet_samples", feats.diagnostics.fillet_samples},
                            {"dropped_off_base_surface", features_off_base}};
 
   // T4: denoising and normal optimisation (feature points stay on their curves).
