@@ -487,3 +487,52 @@ TEST(Denoise, FreeFormFallbackMovesNoPointNextToAFeature) {
     EXPECT_GT(double(bump_moved), 0.5 * double(bump)) << bump;
   }
 }
+
+TEST(Denoise, FreeFormFallbackKeepsTheTwoSheetsOfAThinWallApart) {
+  // Two sheets 1.5σ apart whose normals all point the same way (stage 1 cannot orient them at
+  // this noise: thin_plate at 1%), split by the sign of z into two patches as the GA splits them;
+  // each plane lies at the mean of its points. A local fit over the neighbours with agreeing
+  // normals spans both sheets: its scatter (√(σ² + (gap/2)²)) is far above either patch's RMS, and
+  // without the scatter test it finds every plane off and moves its points onto the mid-plane.
+  Context ctx;
+  const double sigma = 0.008, half_gap = 0.75 * sigma;
+  Rng g = make_rng(41, 0);
+  std::vector<Vec3> pts, nrm;
+  std::vector<int> seg;
+  double sum[2] = {0, 0}, sum2[2] = {0, 0}, count[2] = {0, 0};
+  for (int i = 0; i < 8000; ++i) {
+    const double x = uniform01(g) - 0.5, y = uniform01(g) - 0.5;
+    const double z = (i % 2 ? half_gap : -half_gap) + sigma * standard_normal(g);
+    const int s = z > 0 ? 0 : 1;
+    pts.push_back(Vec3(x, y, z));
+    nrm.push_back(Vec3::UnitZ());
+    seg.push_back(s);
+    sum[s] += z, sum2[s] += z * z, count[s] += 1;
+  }
+  std::vector<Primitive> planes;
+  std::vector<double> rms;
+  for (int s : {0, 1}) {
+    const double mean = sum[s] / count[s];
+    planes.push_back(Primitive{PrimitiveType::plane, Vec3(0, 0, mean), Vec3::UnitZ(), 0, 0});
+    rms.push_back(std::sqrt(sum2[s] / count[s] - mean * mean));
+  }
+  DenoiseParams on;
+  on.freeform_radius = 10;
+  DenoiseParams ungated = on;
+  ungated.freeform_max_scatter = 0;
+  const DenoiseInput in{pts, nrm, seg, rms, {}, {}, planes};
+  const DenoiseResult gated = denoise(ctx, in, on), old = denoise(ctx, in, ungated);
+  EXPECT_EQ(on.freeform_max_scatter, 1.6);
+  EXPECT_EQ(gated.diagnostics.freeform_points, 0u);
+  EXPECT_EQ(gated.diagnostics.freeform_patches, 0u);
+  EXPECT_GT(gated.diagnostics.freeform_fits_rejected, 1000u);
+  EXPECT_EQ(old.diagnostics.freeform_patches, 2u);
+  ASSERT_GT(old.diagnostics.freeform_points, 4000u);
+  // Where the old fallback put them: within a third of the planes' offset of the mid-plane.
+  double moved = 0, mid = 0;
+  for (std::size_t k = 0; k < old.points.size(); ++k)
+    if (old.bias[k] != 0) moved += 1, mid += std::abs(old.points[k].z());
+  EXPECT_LT(mid / moved, std::abs(planes[0].origin.z()) / 3) << mid / moved;
+  on.freeform_max_scatter = -1;
+  EXPECT_THROW(denoise(ctx, in, on), UsageError);
+}

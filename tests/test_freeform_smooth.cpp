@@ -147,6 +147,35 @@ TEST(FreeformSmooth, ACurvedFaceKeepsItsRadius) {
   EXPECT_NEAR(mean_offset(over), 0.0, 0.01 * h);
 }
 
+TEST(FreeformSmooth, TheShiftBoundLimitsShrinkageButKeepsTheJitterRemoval) {
+  // The sphere above, over its tangent plane (the case where a 2δ radius spans shape: clean sparse
+  // input), bounded to 0.05 h: nothing moves farther, while unbounded it shrank by 0.2 h.
+  const double R = 30 * h;
+  const int n = int(4 * M_PI * R * R / (h * h));
+  PointCloud pc;
+  for (int k = 0; k < n; ++k) {
+    const double z = 1 - 2 * (k + 0.5) / n, r = std::sqrt(1 - z * z), a = k * M_PI * (3 - std::sqrt(5.0));
+    const Vec3 u(r * std::cos(a), r * std::sin(a), z);
+    pc.positions.push_back(R * u);
+    pc.normals.push_back(u);
+  }
+  pc.labels["is_feature"].assign(pc.size(), 0);
+  pc.labels["segment"].assign(pc.size(), -1);
+  std::vector<char> flag(pc.size(), 2);
+  Context ctx;
+  smooth_fitted_points(ctx, pc, flag, {}, 2 * h, 30, 6, false, 0.05 * h);
+  double lowest = 0;
+  for (const Vec3& p : pc.positions) lowest = std::min(lowest, p.norm() - R);
+  EXPECT_GT(lowest, -0.0501 * h);
+  EXPECT_LT(lowest, -0.049 * h);  // the bound is reached: unbounded, the passes go on
+  // The jitter of N(0, (0.3 h)²) with the bound at two of its scales: still mostly gone.
+  std::vector<char> step_flag;
+  PointCloud step = step_cloud(step_flag);
+  const PointCloud before = step;
+  smooth_fitted_points(ctx, step, step_flag, {}, 2 * h, 30, 6, false, 0.6 * h);
+  EXPECT_LT(rms_z(step, step_flag, 2), 0.3 * rms_z(before, step_flag, 2));
+}
+
 TEST(FreeformSmooth, Validation) {
   ProjectionParams p;
   p.freeform_smooth_radius = -1;
@@ -157,6 +186,10 @@ TEST(FreeformSmooth, Validation) {
   p = {};
   p.freeform_smooth_max_angle = 200;
   EXPECT_THROW(validate(p), UsageError);
+  p = {};
+  p.freeform_smooth_max_shift = -1;
+  EXPECT_THROW(validate(p), UsageError);
+  EXPECT_EQ(ProjectionParams{}.freeform_smooth_max_shift, 2.0);
   std::vector<char> flag(3, 2);
   PointCloud pc;
   pc.positions.assign(2, Vec3::Zero());

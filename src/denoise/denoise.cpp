@@ -52,6 +52,9 @@ void DenoiseParams::visit(ParamVisitor& v) {
                                                           "points off ...");
   v.field("freeform_min_offset", freeform_min_offset, "... by at least this multiple of the local noise");
   v.field("freeform_min_offset_delta", freeform_min_offset_delta, "... and by at least this multiple of delta (a floor for clean input)");
+  v.field("freeform_max_scatter", freeform_max_scatter, "a local fit whose scatter exceeds this multiple of its patch's "
+                                                        "noise scale is not used (0 = off)");
+  v.field("freeform_max_radius", freeform_max_radius, "upper bound on the local fit's radius (x the bounding-box diagonal; 0 = none)");
   v.field("freeform_feature_margin", freeform_feature_margin, "points this close to a feature point of a patch "
                                                               "on its primitive are not moved (x delta)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
@@ -183,6 +186,10 @@ void validate(const DenoiseParams& prm) {
     throw UsageError("denoise: freeform_min_fraction must be in [0, 1]");
   if (!(prm.freeform_min_offset >= 0) || !(prm.freeform_feature_margin >= 0) || !(prm.freeform_min_offset_delta >= 0))
     throw UsageError("denoise: freeform_min_offset, freeform_min_offset_delta and freeform_feature_margin must be >= 0");
+  if (!(prm.freeform_max_scatter >= 0))
+    throw UsageError("denoise: freeform_max_scatter must be >= 0 (0 = off), got " + std::to_string(prm.freeform_max_scatter));
+  if (!(prm.freeform_max_radius >= 0))
+    throw UsageError("denoise: freeform_max_radius must be >= 0 (0 = no cap), got " + std::to_string(prm.freeform_max_radius));
 }
 
 DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams& prm) {
@@ -246,8 +253,9 @@ DenoiseResult denoise(Context& ctx, const DenoiseInput& in, const DenoiseParams&
   detail::LocalFit local;
   if (prm.freeform_radius > 0 && !in.primitives.empty() && !in.segment.empty()) {
     const auto prims = in.primitives.first(std::min(std::size_t(nseg), in.primitives.size()));
-    local = detail::local_quadric_fit(ctx, tree, pts, nrm, seg, feature, prims, delta, prm);
+    local = detail::local_quadric_fit(ctx, tree, pts, nrm, seg, feature, prims, in.segment_rms, delta, prm);
     res.diagnostics.freeform_patches = local.patches;
+    res.diagnostics.freeform_fits_rejected = local.rejected_scatter;
     for (std::size_t i = 0; i < m; ++i)
       if (local.off_primitive[i]) pull[i] = 0, res.bias[i] = local.offset[i], ++res.diagnostics.freeform_points;
   }

@@ -73,6 +73,16 @@ struct DenoiseParams {
   double freeform_min_offset_delta = 0.05;  // × δ, default 0.05: a floor under freeform_min_offset × σ. On clean
                                             // input σ is next to nothing, and without it every patch of clean flange
                                             // and anchor_dense at 10k points read as off its primitive (EF1 0.99 -> 0.90)
+  double freeform_max_scatter = 1.6;  // × the patch's noise scale, default 1.6 (0 = off; thin10): a local fit whose
+                                      // residual scatter exceeds this is not used, nor any fit of a patch where most
+                                      // do: it spans another surface (the other sheet of a thin wall whose normals
+                                      // point the same way, a face beyond a small feature, a curvature the radius is
+                                      // too large for on sparse input). Noise scale: the largest of the patch's RMS,
+                                      // the median patch RMS and freeform_min_offset_delta × δ. Per-patch medians:
+                                      // freeform and fandisk at 0.5% 0.9-1.4 of their own RMS, thin_plate at 1%
+                                      // 2.0-2.6, clean 2,500-point stepped_shaft 14-18
+  double freeform_max_radius = 0.0;  // × the bounding-box diagonal, default 0 = no cap: an upper bound on the fit
+                                     // radius (10δ is 0.2 of the diagonal at 2,500 points; 0.08 did not help there)
   double freeform_feature_margin = 3.0;  // × δ, default 3: points this close to a feature point do not count and
                                          // are not moved, unless that feature's patch is itself off its primitive
   double delta = 0.0;             // length, default 0 = computed: average spacing δ
@@ -116,6 +126,7 @@ struct DenoiseResult {
     double mean_fit_ratio = 0;         // patch RMS / local noise, averaged over the points of patches
     std::size_t freeform_points = 0;   // points put on their local fit instead of their primitive (freeform_radius)
     std::size_t freeform_patches = 0;  // patches whose primitive is off the points (freeform_min_fraction)
+    std::size_t freeform_fits_rejected = 0;  // local fits not used for their scatter (freeform_max_scatter)
   } diagnostics;
 };
 

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -115,6 +116,44 @@ PointFit borrow_fit(const PointFit& f, const Vec3& pi, const Vec3& pj, const Pri
   return out;
 }
 
+// freeform_radius × δ, capped at freeform_max_radius × the bounding-box diagonal.
+double fit_radius(const std::vector<Vec3>& pts, double delta, const DenoiseParams& prm) {
+  double R = prm.freeform_radius * delta;
+  if (prm.freeform_max_radius > 0 && !pts.empty()) {
+    Vec3 lo = pts[0], hi = pts[0];
+    for (const Vec3& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    R = std::min(R, prm.freeform_max_radius * (hi - lo).norm());
+  }
+  return R;
+}
+
+// Per patch: the noise scale a local fit's scatter is compared with, the larger of the patch's
+// RMS, the point-weighted median of the patches' RMS (a small patch keeps only the points closest
+// to its primitive) and `floor` (clean input). Empty when no RMS is given.
+std::vector<double> patch_noise_scale(std::span<const double> patch_rms, const std::vector<int>& seg, std::size_t np,
+                                      double floor) {
+  if (patch_rms.size() < np || np == 0) return {};
+  std::vector<double> count(np, 0.0);
+  for (int s : seg)
+    if (s >= 0 && std::size_t(s) < np) count[std::size_t(s)] += 1;
+  std::vector<std::size_t> order(np);
+  for (std::size_t s = 0; s < np; ++s) order[s] = s;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return patch_rms[a] < patch_rms[b]; });
+  double total = 0;
+  for (double c : count) total += c;
+  double median = 0, acc = 0;
+  for (std::size_t s : order) {
+    acc += count[s];
+    if (acc >= 0.5 * total) {
+      median = patch_rms[s];
+      break;
+    }
+  }
+  std::vector<double> out(np);
+  for (std::size_t s = 0; s < np; ++s) out[s] = std::max({patch_rms[s], median, floor});
+  return out;
+}
+
 }  // namespace
 
 // Why a separate fit and not the primitive's bias (pull.cpp): the bias fit reads only the patch's
@@ -144,16 +183,17 @@ PointFit borrow_fit(const PointFit& f, const Vec3& pi, const Vec3& pj, const Pri
 // fits (freeform's stage 4 took 5.1 s CPU with a fit per point).
 LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<Vec3>& pts,
                            const std::vector<Vec3>& nrm, const std::vector<int>& seg,
-                           const std::vector<char>& feature, std::span<const Primitive> prims, double delta,
-                           const DenoiseParams& prm) {
+                           const std::vector<char>& feature, std::span<const Primitive> prims, std::span<const double> patch_rms,
+                           double delta, const DenoiseParams& prm) {
   const std::size_t m = pts.size(), np = prims.size();
   LocalFit out;
   out.off_primitive.assign(m, 0);
   out.position = pts;
   out.normal = nrm;
   out.offset.assign(m, 0.0);
-  const double R = prm.freeform_radius * delta;
-  if (R <= 0 || m == 0) return out;
+  if (m == 0) return out;
+  const double R = fit_radius(pts, delta, prm);
+  if (!(R > 0)) return out;
   const double cos_max = std::cos(prm.max_normal_angle_deg * std::numbers::pi / 180.0);
   // Points within the margin of a feature point, of those features whose `keep(s)` holds for
   // their segment s.
@@ -181,10 +221,28 @@ LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<V
   for (std::size_t i = 0; i < m; i += stride)
     if (eligible(i)) fitted_at.push_back(i);
   std::vector<PointFit> fit(fitted_at.size());
+  const std::vector<double> noise = patch_noise_scale(patch_rms, seg, np, prm.freeform_min_offset_delta * delta);
   parallel_for(ctx, fitted_at.size(), [&](std::size_t k) {
     const std::size_t i = fitted_at[k];
     fit[k] = fit_point(tree, pts, nrm, feature, prims[std::size_t(seg[i])], i, R, cos_max);
   });
+  if (prm.freeform_max_scatter > 0 && !noise.empty()) {
+    // A patch most of whose fits scatter too much has no usable fit: those that pass are the low
+    // tail of the same spread (two sheets 1.5σ apart: the median fit 1.67 × the patch RMS).
+    std::vector<double> n_ok(np, 0.0), n_wide(np, 0.0);
+    std::vector<char> wide(fitted_at.size(), 0);
+    for (std::size_t k = 0; k < fitted_at.size(); ++k) {
+      if (!fit[k].ok) continue;
+      const auto s = std::size_t(seg[fitted_at[k]]);
+      wide[k] = fit[k].sigma > prm.freeform_max_scatter * noise[s];
+      n_ok[s] += 1, n_wide[s] += wide[k];
+    }
+    for (std::size_t k = 0; k < fitted_at.size(); ++k) {
+      if (!fit[k].ok) continue;
+      const auto s = std::size_t(seg[fitted_at[k]]);
+      if (wide[k] || 2 * n_wide[s] > n_ok[s]) fit[k].ok = false, ++out.rejected_scatter;
+    }
+  }
   auto is_off = [&](const PointFit& f) { return f.ok && std::abs(f.offset) > prm.freeform_threshold * f.se; };
   auto is_far_off = [&](const PointFit& f) {
     return is_off(f) && std::abs(f.offset) > std::max(prm.freeform_min_offset * f.sigma, prm.freeform_min_offset_delta * delta);

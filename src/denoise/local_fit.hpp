@@ -20,6 +20,8 @@ struct LocalFit {
   std::vector<double> offset;       // per point: signed distance of that point from its primitive (valid if off)
   std::size_t fitted = 0;           // usable fits in approximating patches (made on every 4th point)
   std::size_t patches = 0;          // patches with at least freeform_min_fraction of their fitted points off
+  std::size_t rejected_scatter = 0; // fits not used: scatter above freeform_max_scatter × the patch's noise
+                                    // scale, or in a patch where most fits' is
 };
 
 // For each non-feature point of a patch: a weighted least-squares height field of degree 2 over
@@ -29,7 +31,7 @@ struct LocalFit {
 // residual scatter) from the primitive. `pts`, `nrm` are the input of eq. (3.1).
 LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<Vec3>& pts,
                            const std::vector<Vec3>& nrm, const std::vector<int>& seg,
-                           const std::vector<char>& feature, std::span<const Primitive> prims, double delta,
-                           const DenoiseParams& prm);
+                           const std::vector<char>& feature, std::span<const Primitive> prims, std::span<const double> patch_rms,
+                           double delta, const DenoiseParams& prm);
 
 }  // namespace primrecon::detail

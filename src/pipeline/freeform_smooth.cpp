@@ -5,6 +5,7 @@
 #include "core/parallel.hpp"
 #include "spatial/kdtree.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace primrecon {
@@ -16,7 +17,7 @@ namespace primrecon {
 // 0.33 to 0.21). Only the fitted points move: the primitives' points stay exact.
 std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::vector<char>& on_primitive,
                                  std::span<const Primitive> primitives, double radius, double max_angle_deg,
-                                 int passes, bool spread) {
+                                 int passes, bool spread, double max_shift) {
   const std::size_t n = points.size();
   if (!(radius > 0) || passes <= 0 || n == 0) return 0;
   if (on_primitive.size() != n) throw InternalError("smooth_fitted_points: need one projection flag per point");
@@ -51,7 +52,7 @@ std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::ve
   };
   const double min_cos = std::cos(max_angle_deg * M_PI / 180.0);
   const double inv = 2.0 / (radius * radius);  // exp(-|d|² / (2 (radius / 2)²))
-  std::vector<double> shift(fitted.size(), 0.0);
+  std::vector<double> shift(fitted.size(), 0.0), moved(fitted.size(), 0.0);
   for (int pass = 0; pass < passes; ++pass) {
     parallel_for(ctx, fitted.size(), [&](std::size_t k) {
       const std::size_t i = fitted[k];
@@ -74,6 +75,10 @@ std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::ve
     for (std::size_t k = 0; k < fitted.size(); ++k) {
       const std::size_t i = fitted[k];
       const Primitive* prim = primitive_of(i);
+      if (max_shift > 0) {
+        const double to = std::clamp(moved[k] + shift[k], -max_shift, max_shift);
+        shift[k] = to - moved[k], moved[k] = to;
+      }
       points.positions[i] += shift[k] * (prim ? normal_at(*prim, points.positions[i]) : points.normals[i]);
     }
   }

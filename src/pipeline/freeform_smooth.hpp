@@ -21,9 +21,10 @@ namespace primrecon {
 // passes over the tangent plane). A point without a primitive (segment label outside
 // `primitives`) uses its tangent plane. The other points stay, except, with `spread`, the non-feature
 // points within `radius` of such a point. Returns the number of points moved. Needs labels
-// "is_feature" and "segment"; deterministic for any thread count.
+// "is_feature" and "segment"; deterministic for any thread count. With `max_shift` > 0 (a length)
+// no point moves farther than that in all (0 = no bound).
 std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::vector<char>& on_primitive,
                                  std::span<const Primitive> primitives, double radius, double max_angle_deg,
-                                 int passes, bool spread = false);
+                                 int passes, bool spread = false, double max_shift = 0.0);
 
 }  // namespace primrecon

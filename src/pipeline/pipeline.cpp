@@ -240,7 +240,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   const std::size_t fitted_smoothed =
       smooth_fitted_points(ctx, points, on_primitive, seg.primitives, params.projection.freeform_smooth_radius * delta,
                            params.projection.freeform_smooth_max_angle, params.projection.freeform_smooth_passes,
-                           params.projection.freeform_smooth_spread);
+                           params.projection.freeform_smooth_spread, params.projection.freeform_smooth_max_shift * noise_scale);
   out.times.t4 = seconds_since(t0);
   out.cpu_times.t4 = cpu_seconds_since(c0);
   out.peak_memory_mb.t4 = peak_resident_memory_mb();
@@ -264,6 +264,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"normals_updated", den.diagnostics.normals_updated},
                            {"freeform_points", den.diagnostics.freeform_points},
                            {"freeform_patches", den.diagnostics.freeform_patches},
+                           {"freeform_fits_rejected", den.diagnostics.freeform_fits_rejected},
                            {"freeform_points_smoothed", fitted_smoothed}};
 
   // T5: second Poisson surface, weighted restricted power diagram, dual mesh on the points.

@@ -93,6 +93,11 @@ struct ProjectionParams {
                                               // the radius of a fitted point (a step has two sides)
   double freeform_smooth_max_angle = 30.0;    // degrees (default 30, the sharp-feature angle): neighbours
                                               // whose normals differ more are across an edge
+  double freeform_smooth_max_shift = 2.0;     // × the noise scale (median robust patch scale), default 2 (0 = no
+                                              // bound): no point moves farther in all its passes. The steps it
+                                              // removes are ~0.2 noise scales; on clean sparse input the
+                                              // radius (2δ) spans real shape the fits follow and the passes
+                                              // flatten it
 
   void visit(ParamVisitor& v) {
     v.field("max_rms_ratio", max_rms_ratio, "project patches whose RMS fit error is at most this x the median "
@@ -133,6 +138,8 @@ struct ProjectionParams {
                                                               "of such a point");
     v.field("freeform_smooth_max_angle", freeform_smooth_max_angle, "... over neighbours whose normals are within "
                                                                     "this of theirs (degrees)");
+    v.field("freeform_smooth_max_shift", freeform_smooth_max_shift, "... moving no point farther than this x the "
+                                                                    "noise scale (0 = no bound)");
   }
 };
 
