@@ -516,13 +516,13 @@ TEST(Denoise, FreeFormFallbackKeepsTheTwoSheetsOfAThinWallApart) {
     planes.push_back(Primitive{PrimitiveType::plane, Vec3(0, 0, mean), Vec3::UnitZ(), 0, 0});
     rms.push_back(std::sqrt(sum2[s] / count[s] - mean * mean));
   }
-  DenoiseParams on;
-  on.freeform_radius = 10;
-  DenoiseParams ungated = on;
-  ungated.freeform_max_scatter = 0;
+  DenoiseParams ungated;
+  ungated.freeform_radius = 10;
+  EXPECT_EQ(ungated.freeform_max_scatter, 0.0);  // off by default
+  DenoiseParams on = ungated;
+  on.freeform_max_scatter = 1.6;
   const DenoiseInput in{pts, nrm, seg, rms, {}, {}, planes};
   const DenoiseResult gated = denoise(ctx, in, on), old = denoise(ctx, in, ungated);
-  EXPECT_EQ(on.freeform_max_scatter, 1.6);
   EXPECT_EQ(gated.diagnostics.freeform_points, 0u);
   EXPECT_EQ(gated.diagnostics.freeform_patches, 0u);
   EXPECT_GT(gated.diagnostics.freeform_fits_rejected, 1000u);
