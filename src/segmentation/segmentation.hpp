@@ -132,11 +132,12 @@ struct DetectionParams {
   // axis is within this angle of a larger cylinder's or cone's, passing it within
   // coaxial_snap_offset × its points' mean distance from its axis, is refitted about that axis
   // (plane, cylinder or cone) with its boundaries settled on that fit, kept when E_fit drops:
-  // hex_nut's chamfer cones, whose free fits tilt 2-4° off the bore's axis (degrees, default 10;
-  // 0 = off. 20k mIoU at 0.5 % 0.7869 -> 0.7890, with final_sweeps 8 0.7902; 50k mesh at 0.5 %:
-  // hex_nut EF1 0.794 -> 0.821, pipe_tee 0.885 -> 0.911, screw 0.539 -> 0.554; docs/method.md
-  // "Coaxial snap").
-  double coaxial_snap = 10.0;
+  // hex_nut's chamfer cones, whose free fits tilt 2-4° off the bore's axis (degrees, default 0 = off;
+  // `primrecon segment` and bench_segmentation set 10: 20k mIoU at 0.5 % 0.7869 -> 0.7890, with
+  // final_sweeps 8 0.7902. Off in reconstruct: alone it lifts the 50k mesh at 0.5 % (hex_nut EF1
+  // 0.794 -> 0.821, pipe_tee 0.885 -> 0.911), but with session 12's stage-3 tests it leaves
+  // anchor_dense at 1 % open (82 boundary edges); docs/method.md "Coaxial snap").
+  double coaxial_snap = 0.0;
   double coaxial_snap_offset = 0.5;  // (dimensionless, default 0.5)
   // The last boundary fine-tuning before the output, in sweeps (each moves a boundary by one graph
   // ring; it stops early when nothing moves) (default 2; `primrecon segment` and bench_segmentation
