@@ -333,6 +333,28 @@ double two_sided_fraction(const FeatureInput& in, const KdTree& tree, int a, int
   return worst;
 }
 
+// keep[i] = 0 where the mean score of sample i's own neighbours (window samples either side, wrapping
+// on a closed curve; samples not its pair's own are skipped) exceeds limit; 1 elsewhere.
+std::vector<char> keep_below_windowed(const std::vector<double>& score, const std::vector<char>& own, bool closed,
+                                      int window, double limit) {
+  const std::size_t ns = score.size();
+  std::vector<char> keep(ns, 1);
+  const auto w = std::ptrdiff_t(std::max(0, window));
+  for (std::size_t i = 0; i < ns; ++i) {
+    if (!own[i]) continue;
+    double sum = 0;
+    int count = 0;
+    for (std::ptrdiff_t o = -w; o <= w; ++o) {
+      std::ptrdiff_t j = std::ptrdiff_t(i) + o;
+      if (closed) j = (j % std::ptrdiff_t(ns) + std::ptrdiff_t(ns)) % std::ptrdiff_t(ns);
+      if (j < 0 || j >= std::ptrdiff_t(ns) || !own[std::size_t(j)]) continue;
+      sum += score[std::size_t(j)], ++count;
+    }
+    if (sum / count > limit) keep[i] = 0;
+  }
+  return keep;
+}
+
 // Un-drops runs of fewer than min_run consecutive dropped samples (noise along a real edge; an
 // absorbed band runs along the whole edge); returns how many stay dropped.
 std::size_t keep_short_gaps(std::vector<char>& keep, bool closed, std::size_t min_run) {
@@ -653,20 +675,7 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
         for (std::size_t i = 0; i < ns; ++i)
           if (cv.samples[i].corner < 0)
             own[i] = 1, score[i] = missing_support(in, sign, tree, a, b, cv.samples[i].pos, params.support_k, idx, d2);
-        std::vector<char> keep(ns, 1);
-        const auto w = std::ptrdiff_t(std::max(0, params.support_window));
-        for (std::size_t i = 0; i < ns; ++i) {
-          if (!own[i]) continue;
-          double sum = 0;
-          int count = 0;
-          for (std::ptrdiff_t o = -w; o <= w; ++o) {
-            std::ptrdiff_t j = std::ptrdiff_t(i) + o;
-            if (cv.closed) j = (j % std::ptrdiff_t(ns) + std::ptrdiff_t(ns)) % std::ptrdiff_t(ns);
-            if (j < 0 || j >= std::ptrdiff_t(ns) || !own[std::size_t(j)]) continue;
-            sum += score[std::size_t(j)], ++count;
-          }
-          if (sum / count > limit) keep[i] = 0;
-        }
+        std::vector<char> keep = keep_below_windowed(score, own, cv.closed, params.support_window, limit);
         dropped += keep_short_gaps(keep, cv.closed, std::size_t(std::max(1, params.support_min_run)));
         for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
       }
@@ -721,20 +730,8 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
           if (cv.samples[i].corner < 0)
             own[i] = 1, score[i] = two_sided_fraction(in, tree, a, b, cv.samples[i].pos, params.side_k, noise,
                                                       params.side_margin * noise, idx, d2);
-        std::vector<char> keep(ns, 1);
-        const auto w = std::ptrdiff_t(std::max(0, params.support_window));
-        for (std::size_t i = 0; i < ns; ++i) {
-          if (!own[i]) continue;
-          double sum = 0;
-          int count = 0;
-          for (std::ptrdiff_t o = -w; o <= w; ++o) {
-            std::ptrdiff_t j = std::ptrdiff_t(i) + o;
-            if (cv.closed) j = (j % std::ptrdiff_t(ns) + std::ptrdiff_t(ns)) % std::ptrdiff_t(ns);
-            if (j < 0 || j >= std::ptrdiff_t(ns) || !own[std::size_t(j)]) continue;
-            sum += score[std::size_t(j)], ++count;
-          }
-          if (sum / count > params.side_fraction) keep[i] = 0;
-        }
+        std::vector<char> keep =
+            keep_below_windowed(score, own, cv.closed, params.support_window, params.side_fraction);
         pairs[k].side += keep_short_gaps(keep, cv.closed, min_run);
         for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
       }

@@ -37,14 +37,6 @@ std::vector<Edge> graph_edges(const PointGraph& g) {
   return edges;
 }
 
-template <class T>
-std::vector<T> gather(const std::vector<T>& v, const std::vector<int>& index) {
-  std::vector<T> out;
-  out.reserve(index.size());
-  for (int i : index) out.push_back(v[std::size_t(i)]);
-  return out;
-}
-
 nlohmann::json topology_json(const MeshTopology& t) {
   return {{"edges", t.edges},
           {"boundary_edges", t.boundary_edges},

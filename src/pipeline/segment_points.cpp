@@ -19,14 +19,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 double cpu_seconds_since(std::clock_t c0) { return double(std::clock() - c0) / CLOCKS_PER_SEC; }
 
-template <class T>
-std::vector<T> gather(const std::vector<T>& v, const std::vector<int>& index) {
-  std::vector<T> out;
-  out.reserve(index.size());
-  for (int i : index) out.push_back(v[std::size_t(i)]);
-  return out;
-}
-
 // out[index[k]] = v[k]: the inverse of gather for a permutation.
 template <class T>
 std::vector<T> scatter(std::vector<T> v, const std::vector<int>& index) {

@@ -28,6 +28,15 @@ struct PipelineFrame {
 // Throws InputError when the bounding box has zero extent.
 PipelineFrame pipeline_frame(Context& ctx, const PointCloud& raw);
 
+// out[k] = v[index[k]]: a per-point array put in the order `index` lists (PipelineFrame::order).
+template <class T>
+std::vector<T> gather(const std::vector<T>& v, const std::vector<int>& index) {
+  std::vector<T> out;
+  out.reserve(index.size());
+  for (int i : index) out.push_back(v[std::size_t(i)]);
+  return out;
+}
+
 // Stages 1 and 2 on a cloud in the pipeline's frame, everything in that frame and order.
 struct Stages12 {
   ConnectivityResult stage1;
