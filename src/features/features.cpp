@@ -333,11 +333,20 @@ double two_sided_fraction(const FeatureInput& in, const KdTree& tree, int a, int
   return worst;
 }
 
-// keep[i] = 0 where the mean score of sample i's own neighbours (window samples either side, wrapping
-// on a closed curve; samples not its pair's own are skipped) exceeds limit; 1 elsewhere.
-std::vector<char> keep_below_windowed(const std::vector<double>& score, const std::vector<char>& own, bool closed,
-                                      int window, double limit) {
-  const std::size_t ns = score.size();
+// The larger RMS of the pair's two patches (0 when stage 2 gave none): the noise scale of the tests below.
+double pair_rms(const FeatureInput& in, int a, int b) {
+  return in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[std::size_t(a)], in.segment_rms[std::size_t(b)]);
+}
+
+// keep[i] = 0 where the mean of score_of(position) over sample i's own neighbours (window samples either side,
+// wrapping on a closed curve; corner samples skipped) exceeds limit; 1 elsewhere, corners included.
+template <class ScoreOf>
+std::vector<char> keep_below_windowed(const Curve& cv, int window, double limit, ScoreOf&& score_of) {
+  const std::size_t ns = cv.samples.size();
+  std::vector<double> score(ns, 0.0);
+  std::vector<char> own(ns, 0);
+  for (std::size_t i = 0; i < ns; ++i)
+    if (cv.samples[i].corner < 0) own[i] = 1, score[i] = score_of(cv.samples[i].pos);
   std::vector<char> keep(ns, 1);
   const auto w = std::ptrdiff_t(std::max(0, window));
   for (std::size_t i = 0; i < ns; ++i) {
@@ -346,7 +355,7 @@ std::vector<char> keep_below_windowed(const std::vector<double>& score, const st
     int count = 0;
     for (std::ptrdiff_t o = -w; o <= w; ++o) {
       std::ptrdiff_t j = std::ptrdiff_t(i) + o;
-      if (closed) j = (j % std::ptrdiff_t(ns) + std::ptrdiff_t(ns)) % std::ptrdiff_t(ns);
+      if (cv.closed) j = (j % std::ptrdiff_t(ns) + std::ptrdiff_t(ns)) % std::ptrdiff_t(ns);
       if (j < 0 || j >= std::ptrdiff_t(ns) || !own[std::size_t(j)]) continue;
       sum += score[std::size_t(j)], ++count;
     }
@@ -403,6 +412,21 @@ std::vector<Curve> split_unsupported(const Curve& cv, const std::vector<char>& k
   }
   flush();
   return out;
+}
+
+// Replaces each curve by the pieces keep_of(curve) keeps (runs of fewer than min_run dropped samples are kept:
+// noise along a real edge); returns how many samples were dropped.
+template <class KeepOf>
+std::size_t drop_sample_runs(std::vector<Curve>& curves, std::size_t min_run, KeepOf&& keep_of) {
+  std::vector<Curve> kept;
+  std::size_t dropped = 0;
+  for (const Curve& cv : curves) {
+    std::vector<char> keep = keep_of(cv);
+    dropped += keep_short_gaps(keep, cv.closed, min_run);
+    for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
+  }
+  curves = std::move(kept);
+  return dropped;
 }
 
 }  // namespace
@@ -509,7 +533,7 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     if (pw.data_angle < need) return;
     pw.accepted = true;
     // Noise moves side points off the curve too: allow 3 RMS on top of the δ-based reach.
-    const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
+    const double noise = pair_rms(in, a, b);
     const double reach = params.max_projection * delta + 3 * noise;
     for (int e : pw.cand)
       for (int v : in.edges[e]) {
@@ -600,7 +624,7 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     if (pw.projected.empty()) return;
     const KdTree support(pw.projected);
     std::vector<char> visited(pw.projected.size(), 0);
-    const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
+    const double noise = pair_rms(in, a, b);
     Marcher m{in.primitives[a], in.primitives[b], support, visited, my_corners, h, params.max_gap * delta + 3 * noise,
               params.end_support * delta, cos_min, std::size_t(8 * diag / h) + 16, {}, 0};
     if (params.extend_min_side > 0) {
@@ -638,7 +662,7 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     parallel_for(ctx, pairs.size(), [&](std::size_t k) {
       if (pair_curves[k].empty() || pairs[k].data_angle < params.fillet_min_angle_deg * deg) return;
       const auto [a, b] = pairs[k].seg;
-      const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
+      const double noise = pair_rms(in, a, b);
       // The real edge's negative bias is the noise's: on clean input both scores are about 0.
       if (noise < params.fillet_min_noise * delta) return;
       std::size_t own = 0;
@@ -652,90 +676,63 @@ FeatureResult detect_features(Context& ctx, const FeatureInput& in, const Featur
     });
   for (const PairWork& pw : pairs) res.diagnostics.fillet_samples += pw.filleted;
 
+  const std::size_t min_run = std::size_t(std::max(1, params.support_min_run));
   // Data support: drop the samples of curves that run where the data does not (the corner of two
-  // extended primitives across a band the GA absorbed into them).
+  // extended primitives across a band the GA absorbed into them). Scores are averaged over a window
+  // along the curve: a band the GA absorbed runs along the edge, the noise of one sample's
+  // neighbourhood does not.
   if (params.support_rms > 0) {
     parallel_for(ctx, pairs.size(), [&](std::size_t k) {
       if (pair_curves[k].empty()) return;
       const auto [a, b] = pairs[k].seg;
-      const double noise = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
       // On clean input the patches' RMS is their primitives' approximation error, not noise: the
       // floor keeps the test from cutting curves between primitives that approximate a fillet.
-      const double limit = params.support_rms * std::max(noise, params.support_min_noise * delta);
+      const double limit = params.support_rms * std::max(pair_rms(in, a, b), params.support_min_noise * delta);
       std::vector<int> idx;
       std::vector<double> d2;
-      std::vector<Curve> kept;
-      std::size_t dropped = 0;
-      for (const Curve& cv : pair_curves[k]) {
-        // Scores averaged over a window along the curve: a band the GA absorbed runs along the
-        // edge, the noise of one sample's neighbourhood does not.
-        const std::size_t ns = cv.samples.size();
-        std::vector<double> score(ns, 0.0);
-        std::vector<char> own(ns, 0);
-        for (std::size_t i = 0; i < ns; ++i)
-          if (cv.samples[i].corner < 0)
-            own[i] = 1, score[i] = missing_support(in, sign, tree, a, b, cv.samples[i].pos, params.support_k, idx, d2);
-        std::vector<char> keep = keep_below_windowed(score, own, cv.closed, params.support_window, limit);
-        dropped += keep_short_gaps(keep, cv.closed, std::size_t(std::max(1, params.support_min_run)));
-        for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
-      }
-      pair_curves[k] = std::move(kept);
-      pairs[k].unsupported = dropped;
+      pairs[k].unsupported = drop_sample_runs(pair_curves[k], min_run, [&](const Curve& cv) {
+        return keep_below_windowed(cv, params.support_window, limit, [&](const Vec3& y) {
+          return missing_support(in, sign, tree, a, b, y, params.support_k, idx, d2);
+        });
+      });
     });
     for (const PairWork& pw : pairs) res.diagnostics.unsupported_samples += pw.unsupported;
   }
 
   // Third-patch cut: drop the runs of samples that lie beyond a nearby third patch's surface.
   if (params.cut_margin > 0) {
-    const std::size_t min_run = std::size_t(std::max(1, params.support_min_run));
     const double margin = params.cut_margin * delta;
     parallel_for(ctx, pairs.size(), [&](std::size_t k) {
       if (pair_curves[k].empty()) return;
       const auto [a, b] = pairs[k].seg;
       std::vector<int> idx;
       std::vector<double> d2;
-      std::vector<Curve> kept;
-      for (const Curve& cv : pair_curves[k]) {
-        const std::size_t ns = cv.samples.size();
-        std::vector<char> keep(ns, 1);
-        for (std::size_t i = 0; i < ns; ++i)
+      pairs[k].cut = drop_sample_runs(pair_curves[k], min_run, [&](const Curve& cv) {
+        std::vector<char> keep(cv.samples.size(), 1);
+        for (std::size_t i = 0; i < cv.samples.size(); ++i)
           if (cv.samples[i].corner < 0 &&
               third_patch_cut(in, sign, tree, a, b, cv.samples[i].pos, params.support_k, params.cut_min_points, idx,
                               d2) > margin)
             keep[i] = 0;
-        pairs[k].cut += keep_short_gaps(keep, cv.closed, min_run);
-        for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
-      }
-      pair_curves[k] = std::move(kept);
+        return keep;
+      });
     });
     for (const PairWork& pw : pairs) res.diagnostics.cut_samples += pw.cut;
   }
 
   // Face-side test: drop the runs of samples where one patch's points lie on both sides of the other's primitive.
   if (params.side_fraction > 0) {
-    const std::size_t min_run = std::size_t(std::max(1, params.support_min_run));
     parallel_for(ctx, pairs.size(), [&](std::size_t k) {
       if (pair_curves[k].empty()) return;
       const auto [a, b] = pairs[k].seg;
-      const double rms = in.segment_rms.empty() ? 0.0 : std::max(in.segment_rms[a], in.segment_rms[b]);
-      const double noise = std::max(rms, params.support_min_noise * delta);
+      const double noise = std::max(pair_rms(in, a, b), params.support_min_noise * delta);
       std::vector<int> idx;
       std::vector<double> d2;
-      std::vector<Curve> kept;
-      for (const Curve& cv : pair_curves[k]) {
-        const std::size_t ns = cv.samples.size();
-        std::vector<double> score(ns, 0.0);
-        std::vector<char> own(ns, 0);
-        for (std::size_t i = 0; i < ns; ++i)
-          if (cv.samples[i].corner < 0)
-            own[i] = 1, score[i] = two_sided_fraction(in, tree, a, b, cv.samples[i].pos, params.side_k, noise,
-                                                      params.side_margin * noise, idx, d2);
-        std::vector<char> keep =
-            keep_below_windowed(score, own, cv.closed, params.support_window, params.side_fraction);
-        pairs[k].side += keep_short_gaps(keep, cv.closed, min_run);
-        for (Curve& piece : split_unsupported(cv, keep)) kept.push_back(std::move(piece));
-      }
-      pair_curves[k] = std::move(kept);
+      pairs[k].side = drop_sample_runs(pair_curves[k], min_run, [&](const Curve& cv) {
+        return keep_below_windowed(cv, params.support_window, params.side_fraction, [&](const Vec3& y) {
+          return two_sided_fraction(in, tree, a, b, y, params.side_k, noise, params.side_margin * noise, idx, d2);
+        });
+      });
     });
     for (const PairWork& pw : pairs) res.diagnostics.side_samples += pw.side;
   }
