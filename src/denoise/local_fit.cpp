@@ -2,6 +2,7 @@
 #include "denoise/local_fit.hpp"
 
 #include "core/parallel.hpp"
+#include "core/types.hpp"
 
 #include <Eigen/Dense>
 
@@ -119,11 +120,8 @@ PointFit borrow_fit(const PointFit& f, const Vec3& pi, const Vec3& pj, const Pri
 // freeform_radius × δ, capped at freeform_max_radius × the bounding-box diagonal.
 double fit_radius(const std::vector<Vec3>& pts, double delta, const DenoiseParams& prm) {
   double R = prm.freeform_radius * delta;
-  if (prm.freeform_max_radius > 0 && !pts.empty()) {
-    Vec3 lo = pts[0], hi = pts[0];
-    for (const Vec3& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-    R = std::min(R, prm.freeform_max_radius * (hi - lo).norm());
-  }
+  if (prm.freeform_max_radius > 0 && !pts.empty())
+    R = std::min(R, prm.freeform_max_radius * bounding_box(pts).diagonal());
   return R;
 }
 

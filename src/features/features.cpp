@@ -3,6 +3,7 @@
 
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
+#include "core/statistics.hpp"
 #include "features/intersection.hpp"
 #include "spatial/kdtree.hpp"
 
@@ -270,10 +271,8 @@ std::pair<double, std::size_t> median_support(const FeatureInput& in, const std:
   for (const Curve& cv : curves)
     for (const Sample& q : cv.samples)
       if (q.corner < 0) scores.push_back(missing_support(in, sign, tree, a, b, q.pos, k, idx, d2));
-  if (scores.empty()) return {0.0, 0};
-  const auto mid = scores.begin() + std::ptrdiff_t(scores.size() / 2);
-  std::nth_element(scores.begin(), mid, scores.end());
-  return {*mid, scores.size()};
+  const std::size_t count = scores.size();
+  return {median(std::move(scores)), count};
 }
 
 // How far y lies beyond the primitive of a third patch near it, on the missing-material side (length; <= 0 when
