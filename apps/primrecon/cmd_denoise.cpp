@@ -110,10 +110,8 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
       ctx.info("base surface: {} of {} points checked moved onto stage 1's surface ({} spared on their primitive)",
                bc.moved, bc.checked, bc.spared_primitive);
     }
-    const std::size_t smoothed = smooth_fitted_points(ctx, out, on_primitive, s.primitives, o.projection.freeform_smooth_radius * delta,
-                                                      o.projection.freeform_smooth_max_angle, o.projection.freeform_smooth_passes,
-                                                      o.projection.freeform_smooth_spread,
-                                                      o.projection.freeform_smooth_max_shift * base_scale.noise_scale);
+    const std::size_t smoothed = smooth_fitted_points(ctx, out, on_primitive, s.primitives, o.projection, delta,
+                                                      base_scale.noise_scale);
     if (smoothed > 0) ctx.info("free-form fits: {} points smoothed", smoothed);
   }
   io::WriteOptions wo;

@@ -85,4 +85,12 @@ std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::ve
   return fitted.size();
 }
 
+std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::vector<char>& on_primitive,
+                                 std::span<const Primitive> primitives, const ProjectionParams& params, double delta,
+                                 double noise_scale) {
+  return smooth_fitted_points(ctx, points, on_primitive, primitives, params.freeform_smooth_radius * delta,
+                              params.freeform_smooth_max_angle, params.freeform_smooth_passes,
+                              params.freeform_smooth_spread, params.freeform_smooth_max_shift * noise_scale);
+}
+
 }  // namespace primrecon

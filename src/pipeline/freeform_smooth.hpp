@@ -5,6 +5,7 @@
 
 #include "core/context.hpp"
 #include "core/types.hpp"
+#include "pipeline/projection.hpp"
 #include "primitives/primitive.hpp"
 
 #include <span>
@@ -26,5 +27,11 @@ namespace primrecon {
 std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::vector<char>& on_primitive,
                                  std::span<const Primitive> primitives, double radius, double max_angle_deg,
                                  int passes, bool spread = false, double max_shift = 0.0);
+
+// With ProjectionParams' freeform_smooth_* settings, as reconstruct and `primrecon denoise` call it: the radius
+// in units of δ (delta), the shift bound in units of the noise scale (noise_scale, length).
+std::size_t smooth_fitted_points(Context& ctx, PointCloud& points, const std::vector<char>& on_primitive,
+                                 std::span<const Primitive> primitives, const ProjectionParams& params, double delta,
+                                 double noise_scale);
 
 }  // namespace primrecon

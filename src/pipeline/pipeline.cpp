@@ -226,9 +226,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   const BaseSurfaceCheckCounts on_base = move_points_onto_base(ctx, points, stage1.base_surface, feats.positions,
                                                                on_primitive, params.projection, base_scale);
   const std::size_t fitted_smoothed =
-      smooth_fitted_points(ctx, points, on_primitive, seg.primitives, params.projection.freeform_smooth_radius * delta,
-                           params.projection.freeform_smooth_max_angle, params.projection.freeform_smooth_passes,
-                           params.projection.freeform_smooth_spread, params.projection.freeform_smooth_max_shift * noise_scale);
+      smooth_fitted_points(ctx, points, on_primitive, seg.primitives, params.projection, delta, noise_scale);
   out.times.t4 = seconds_since(t0);
   out.cpu_times.t4 = cpu_seconds_since(c0);
   out.peak_memory_mb.t4 = peak_resident_memory_mb();
