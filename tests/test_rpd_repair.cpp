@@ -272,6 +272,74 @@ TEST(RpdRepair, AHoleWithAReversedRimIsClosedByRegrowing) {
   EXPECT_GT(vol, 0.0);
 }
 
+// anchor_dense at 1% with the coaxial snap: an 82-edge boundary round a face turned the wrong way,
+// longer than max_hole_edges, that cannot be traced into one oriented loop, was left open. Here:
+// the cap missing (12 edges) and half the band below it reversed, with max_hole_edges 8. The band
+// is removed and the next ring's 12-gon filled in its plane, as for a long hole.
+TriangleMesh sphere_with_reversed_rim() {
+  TriangleMesh m = uv_sphere(8, 12);
+  m.faces.erase(m.faces.begin(), m.faces.begin() + 12);
+  for (int s = 0; s < 6; ++s)
+    for (int k : {2 * s, 2 * s + 1}) std::swap(m.faces[std::size_t(k)][1], m.faces[std::size_t(k)][2]);
+  return m;
+}
+
+TEST(RpdRepair, ALongBoundaryThatCannotBeTracedIsRegrownAndFilledInItsPlane) {
+  Context ctx;
+  TriangleMesh m = sphere_with_reversed_rim();
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, {8, 16, 3}, c);
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges << " " << t.inconsistent_edges;
+  EXPECT_EQ(c.holes_left, 0u);
+  EXPECT_EQ(c.holes_untraced, 1u);
+  EXPECT_EQ(c.holes_regrown, 1u);
+  EXPECT_EQ(c.holes_filled_large, 1u);
+  EXPECT_EQ(c.holes_closed_crossing, 0u);
+  EXPECT_EQ(c.hole_faces_removed, 24u);   // the band under the cap
+  EXPECT_EQ(c.hole_triangles_added, 10u);  // the next ring's 12-gon, flat
+  EXPECT_GT(signed_volume(m), 0.0);
+  EXPECT_EQ(self_intersections(ctx, m).pairs, 0u);
+}
+
+// The last resort of the regrowing: a closed needle along the axis crosses the plane of every
+// ring the regrowing can reach (z from -0.05 to 0.95), so every fill crosses it. The first one
+// (the band removed, the next 12-gon) is kept, so the output is closed, and counted; with
+// close_crossing off the hole stays open, counted as before.
+TEST(RpdRepair, AnUntraceableHoleEveryFillOfWhichCrossesIsClosedAnywayAndCounted) {
+  auto broken = [] {
+    TriangleMesh m = sphere_with_reversed_rim();
+    const TriangleMesh needle = uv_sphere(4, 6);
+    const int base = int(m.vertices.size());
+    for (const Vec3& v : needle.vertices) m.vertices.push_back(Vec3(0.05 * v.x(), 0.05 * v.y(), 0.5 * v.z() + 0.45));
+    for (const Triangle& f : needle.faces) m.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+    return m;
+  };
+  Context ctx;
+  TriangleMesh off = broken();
+  RepairCounts c0;
+  repair_dual(ctx, off.faces, off.vertices, {8, 16, 3, 1024, false}, c0);
+  EXPECT_EQ(c0.holes_left, 1u);
+  EXPECT_EQ(c0.holes_too_large, 1u);
+  EXPECT_EQ(mesh_topology(off).boundary_edges, 12u);
+
+  TriangleMesh m = broken();
+  RepairCounts c;
+  repair_dual(ctx, m.faces, m.vertices, {8, 16, 3}, c);
+  const MeshTopology t = mesh_topology(m);
+  EXPECT_TRUE(t.closed_manifold()) << t.boundary_edges << " " << t.inconsistent_edges;
+  EXPECT_EQ(t.components, 2u);
+  EXPECT_EQ(c.holes_left, 0u);
+  EXPECT_EQ(c.holes_untraced, 1u);
+  EXPECT_EQ(c.holes_closed_crossing, 1u);
+  EXPECT_EQ(c.holes_regrown_crossing, 1u);
+  EXPECT_EQ(c.hole_faces_removed, 24u);
+  EXPECT_EQ(c.hole_triangles_added, 10u);
+  EXPECT_EQ(c.crossing_fill.size(), 10u);
+  EXPECT_GT(self_intersections(ctx, m).pairs, 0u);
+  EXPECT_GT(signed_volume(m), 0.0);
+}
+
 // Sparse random seeds on a cube's 12 triangles: the restricted Delaunay triangulation near the
 // sharp edges needs real repairs, and must still come out closed.
 TEST(RpdRepair, SparseSeedsOnACubeGiveAClosedDual) {

@@ -65,6 +65,8 @@ nlohmann::json rpd_json(const RpdDiagnostics& d) {
           {"hole_faces_removed", d.hole_faces_removed},
           {"holes_filled_large", d.holes_filled_large},
           {"holes_closed_crossing", d.holes_closed_crossing},
+          {"holes_regrown_crossing", d.holes_regrown_crossing},
+          {"holes_untraced", d.holes_untraced},
           {"isolated_inserted", d.isolated_inserted},
           {"small_component_faces_removed", d.small_component_faces_removed},
           {"orientation_flips", d.orientation_flips},
@@ -285,7 +287,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                            {"dihedral_removed_rad", rec.flips.gain}}},
                            {"seconds_flips", rec.seconds_flips},
                            {"reoriented_shells", reoriented.shells},
-                           {"reoriented_normals", normals_reversed}};
+                           {"reoriented_normals", normals_reversed},
+                           {"dual_mesh", topology_json(rec.topology)}};
 
   // Back to the input frame.
   invert(frame, points);

@@ -27,9 +27,17 @@ inline DenoiseParams pipeline_denoise_defaults() {
   return d;
 }
 
+// Stage 2's defaults in the pipeline: DetectionParams' with the coaxial snap on (10°, offset 0.5;
+// docs/method.md "Coaxial snap"), as in `primrecon segment`.
+inline DetectionParams pipeline_detection_defaults() {
+  DetectionParams d;
+  d.coaxial_snap = 10.0;
+  return d;
+}
+
 struct PipelineParams {
   ConnectivityParams connectivity;   // T1
-  DetectionParams detection;         // T2
+  DetectionParams detection = pipeline_detection_defaults();  // T2
   FeatureParams features;            // T3
   // T4. The free-form fallback (denoise freeform_radius) is on in the pipeline, where the projection
   // smooths its points (ProjectionParams::freeform_smooth_radius); `primrecon denoise` starts from the same defaults.

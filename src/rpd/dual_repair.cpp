@@ -311,11 +311,23 @@ struct HoleMesh {
 // larger loop. Every vertex of the removed faces that is not on the new loop leaves the mesh
 // (restricted_power_diagram inserts such seeds again afterwards). The removed region must not
 // touch another hole, and its new boundary must be a single loop, traced from the orientation of
-// the faces outside it. Returns the faces removed (0 = not closed, nothing changed).
+// the faces outside it. `large`: each fill is checked against the other faces (see fill_holes);
+// with `keep_crossing` too, when no ring gives a fill that misses them, the first crossing fill
+// found (the smallest region) is kept rather than leave the hole open, and *crossed is set.
+// Returns the faces removed (0 = not closed, nothing changed).
 std::size_t regrow_and_fill(Context& ctx, HoleMesh& m, const std::vector<int>& hole_vertices,
                             const std::unordered_set<std::uint64_t>& hole_keys, const std::vector<Vec3>& p,
-                            int max_rings, int max_edges, bool large) {
+                            int max_rings, int max_edges, bool large, bool keep_crossing = false,
+                            bool* crossed = nullptr) {
   m.build_incidence(p.size());
+  std::vector<int> crossing_region;       // the kept last resort's region and fill
+  std::vector<Triangle> crossing_fill;
+  const auto replace = [&](std::vector<int> removed, const std::vector<Triangle>& added) {
+    std::sort(removed.begin(), removed.end());
+    for (int f : removed) m.remove(f);
+    for (const Triangle& t : added) m.add(t);
+    return removed.size();
+  };
   std::unordered_set<int> region;
   std::vector<int> frontier = hole_vertices;
   for (int ring = 0; ring < max_rings; ++ring) {
@@ -369,21 +381,27 @@ std::size_t regrow_and_fill(Context& ctx, HoleMesh& m, const std::vector<int>& h
     std::vector<Triangle> added;
     if (large) {  // see fill_holes: planar first, and never through another face
       const auto outside = [&](std::size_t f) { return m.alive[f] && !region.count(int(f)); };
+      const auto reject_crossing = [&] {
+        if (added.empty() || !fill_meets_others(ctx, m.faces, outside, p, added)) return;
+        if (keep_crossing && crossing_fill.empty()) {
+          crossing_region.assign(region.begin(), region.end());
+          crossing_fill = added;
+        }
+        added.clear();
+      };
       added = fill_planar_loop(loop, p, exists);
-      if (!added.empty() && fill_meets_others(ctx, m.faces, outside, p, added)) added.clear();
+      reject_crossing();
       if (added.empty()) added = clip_ears(loop, p, exists);
-      if (!added.empty() && fill_meets_others(ctx, m.faces, outside, p, added)) added.clear();
+      reject_crossing();
     } else {
       added = clip_ears(loop, p, exists);
     }
     if (added.empty()) continue;
-    std::vector<int> removed(region.begin(), region.end());
-    std::sort(removed.begin(), removed.end());
-    for (int f : removed) m.remove(f);
-    for (const Triangle& t : added) m.add(t);
-    return removed.size();
+    return replace(std::vector<int>(region.begin(), region.end()), added);
   }
-  return 0;
+  if (crossing_fill.empty()) return 0;
+  if (crossed) *crossed = true;
+  return replace(std::move(crossing_region), crossing_fill);
 }
 
 // Fills boundary loops of at most max_edges edges by ear clipping (shortest new diagonal first),
@@ -531,14 +549,32 @@ void fill_holes(Context& ctx, const std::vector<EdgeRec>& recs, std::vector<Tria
     std::sort(verts.begin(), verts.end());
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
     const std::size_t before = faces.size();
-    const std::size_t removed =
-        int(keys.size()) > max_edges ? 0 : regrow_and_fill(ctx, m, verts, keys, p, regrow_rings, 4 * max_edges, false);
+    const bool long_boundary = int(keys.size()) > max_edges;
+    std::size_t removed =
+        long_boundary ? 0 : regrow_and_fill(ctx, m, verts, keys, p, regrow_rings, 4 * max_edges, false);
+    // Last resort, so that a closed part gives a closed output: the same regrowing, each fill
+    // checked against the other faces as for a long hole, and the first crossing fill kept when
+    // none misses them. It takes what the small-hole path leaves (every diagonal exists, or the
+    // rim pinches) and boundaries too long for it that cannot be traced into one oriented loop
+    // (anchor_dense at 1% with the coaxial snap: 82 edges round a face turned the wrong way).
+    bool crossed = false;
+    if (removed == 0 && (long_boundary ? int(keys.size()) <= max_large_edges : close_crossing))
+      removed = regrow_and_fill(ctx, m, verts, keys, p, regrow_rings,
+                                long_boundary ? 2 * max_large_edges : 4 * max_edges, true, close_crossing, &crossed);
     if (removed == 0) {
       ++counts.holes_left;
+      if (long_boundary) ++counts.holes_too_large;
       continue;
+    }
+    if (crossed) {
+      counts.crossing_fill.insert(counts.crossing_fill.end(), faces.begin() + std::ptrdiff_t(before), faces.end());
+      ++counts.holes_closed_crossing;
+      ++counts.holes_regrown_crossing;
     }
     ++counts.holes_filled;
     ++counts.holes_regrown;
+    if (!ok) ++counts.holes_untraced;
+    if (long_boundary) ++counts.holes_filled_large;
     counts.hole_faces_removed += removed;
     counts.hole_triangles_added += faces.size() - before;
   }

@@ -30,7 +30,9 @@ struct RepairCounts {
   std::size_t holes_regrown = 0;       // of holes_filled: closed only after removing faces round them
   std::size_t holes_filled_large = 0;  // of holes_filled: longer than max_hole_edges (fill_planar_loop)
   std::size_t hole_faces_removed = 0;  // faces removed by that regrowing
-  std::size_t holes_closed_crossing = 0;  // of holes_filled_large: fills kept although they cross other faces
+  std::size_t holes_closed_crossing = 0;  // of holes_filled: fills kept although they cross other faces
+  std::size_t holes_regrown_crossing = 0;  // of those: a regrown loop's, the last resort of fill_holes
+  std::size_t holes_untraced = 0;          // of holes_regrown: boundaries not traced into one oriented loop
   std::vector<Triangle> crossing_fill;    // those fills' triangles, as added
   std::size_t orientation_flips = 0;
   std::size_t small_component_faces_removed = 0;  // faces of components below min_component_faces

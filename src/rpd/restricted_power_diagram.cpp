@@ -631,6 +631,8 @@ RpdResult restricted_power_diagram(Context& ctx, const TriangleMesh& surface, co
     diag.hole_faces_removed = rc.hole_faces_removed;
     diag.holes_filled_large = rc.holes_filled_large;
     diag.holes_closed_crossing = rc.holes_closed_crossing;
+    diag.holes_regrown_crossing = rc.holes_regrown_crossing;
+    diag.holes_untraced = rc.holes_untraced;
     result.crossing_fill = std::move(rc.crossing_fill);
     diag.orientation_flips = rc.orientation_flips;
   }

@@ -115,7 +115,9 @@ struct RpdDiagnostics {
   std::size_t holes_regrown = 0;            // of holes_filled: closed after removing up to 3 rings of faces round them
   std::size_t hole_faces_removed = 0;       // faces those regrown holes took out
   std::size_t holes_filled_large = 0;       // of holes_filled: longer than max_hole_edges (last resort)
-  std::size_t holes_closed_crossing = 0;    // of holes_filled_large: fills kept although they cross other faces
+  std::size_t holes_closed_crossing = 0;    // of holes_filled: fills kept although they cross other faces
+  std::size_t holes_regrown_crossing = 0;   // of those: a regrown loop's fill, the last resort for any hole
+  std::size_t holes_untraced = 0;           // of holes_regrown: boundaries not traced into one oriented loop
   std::size_t orientation_flips = 0;        // triangles re-oriented to agree with their component
   std::size_t small_component_faces_removed = 0;  // faces of pieces below RpdParams::min_component_faces
   std::size_t isolated_inserted = 0;         // seeds with a cell but in no repaired triangle, split into the nearest one
