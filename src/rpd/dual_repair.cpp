@@ -408,7 +408,8 @@ std::size_t regrow_and_fill(Context& ctx, HoleMesh& m, const std::vector<int>& h
 // never creating an edge that already exists; holes that fails are regrown (regrow_and_fill).
 // Longer loops, up to max_large_edges, are filled by fill_planar_loop, whose triangles cannot cross
 // one another, or failing that by the same ear clipping, provided the new faces meet no other face
-// (a long loop round a thin wall's rim would otherwise be closed through the other sheet).
+// (a long loop round a thin wall's rim would otherwise be closed through the other sheet). With
+// close_crossing, no hole the regrowing can reach is left open (see the last resorts below).
 void fill_holes(Context& ctx, const std::vector<EdgeRec>& recs, std::vector<Triangle>& faces, std::vector<char>& alive,
                 const std::vector<Vec3>& p, int max_edges, int max_large_edges, int regrow_rings, bool close_crossing,
                 RepairCounts& counts) {

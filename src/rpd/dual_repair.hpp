@@ -17,7 +17,7 @@ struct RepairLimits {
   int min_component_faces = 16;  // 0 or 1 keeps every piece
   int regrow_rings = 3;          // 0: a hole ear clipping cannot close stays open
   int max_large_hole_edges = 1024;  // 0: holes longer than max_hole_edges stay open
-  bool close_crossing = true;       // keep a long hole's fill that crosses other faces, rather than leave it open
+  bool close_crossing = true;       // keep a crossing fill rather than leave a hole open (long holes; regrown loops of any)
 };
 
 struct RepairCounts {

@@ -61,7 +61,11 @@ struct RpdParams {
   // When every fill of such a long hole crosses other faces, and regrowing cannot close it either,
   // keep the first fill anyway (default true; false leaves the hole open). The output is then
   // closed but self-intersecting there; the pipeline's untangling smooths or cuts the crossings
-  // out and counts what it cannot. Counted in holes_closed_crossing.
+  // out and counts what it cannot. Counted in holes_closed_crossing. Also the last resort for any
+  // other hole the repair would leave open (the small-hole path's, and a boundary that cannot be
+  // traced into one oriented loop): regrown with each fill checked for crossings, the first crossing
+  // fill kept (anchor_dense at 1 % with the coaxial snap: an 82-edge boundary round a reversed face;
+  // holes_regrown_crossing, holes_untraced).
   bool close_crossing_holes = true;
 
   void visit(ParamVisitor& v) {
@@ -74,7 +78,7 @@ struct RpdParams {
     v.field("max_hole_edges", max_hole_edges, "largest hole filled by the repair (boundary edges)");
     v.field("regrow_rings", regrow_rings, "rings of faces removed round a hole ear clipping cannot close, before retrying (0 = off)");
     v.field("max_large_hole_edges", max_large_hole_edges, "holes longer than max_hole_edges, up to this many edges, are filled in their best plane (0 = left open)");
-    v.field("close_crossing_holes", close_crossing_holes, "keep a long hole's fill that crosses other faces rather than leave the hole open");
+    v.field("close_crossing_holes", close_crossing_holes, "keep a hole's fill that crosses other faces rather than leave the hole open (long holes; regrown loops of any other)");
     v.field("min_component_faces", min_component_faces, "smaller pieces of the dual are removed, their seeds inserted into the rest (faces)");
   }
 };
