@@ -12,6 +12,7 @@
 #include <functional>
 #include <algorithm>
 #include <limits>
+#include <span>
 #include <vector>
 
 namespace primrecon::seg {
@@ -229,8 +230,31 @@ struct RimParams {
 // wall apart (rp.min_wall–max_wall σ), and each plane patch that holds both sheets, the points whose neighbourhood in the wall's mid-plane
 // is off-centre (the outline of the footprint: the rims) get the outward outline direction as
 // their normal in `normals`. Returns those points (ascending).
+// A thin wall found by thin_wall_rim_normals: the sheets' common normal, a point on the mid-plane,
+// their separation (length).
+struct ThinWall {
+  Vec3 normal, mid;
+  double h = 0;
+};
+// `walls` (if given) receives the walls, `wall_of` (if given) the wall of each returned point.
 std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Chromosome& probe, const RimParams& rp,
-                                       std::vector<Vec3>& normals);
+                                       std::vector<Vec3>& normals, std::vector<ThinWall>* walls = nullptr,
+                                       std::vector<int>* wall_of = nullptr);
+// For the output, after the last pass: a segment most of whose members are `outline` points of one
+// wall is a rim, a face across the wall (its sides are perpendicular to the sheets). Its primitive
+// is refitted in the wall's mid-plane: a line (a plane containing the wall's normal) or, where the
+// primitive was curved and a circle fits the footprint better, a circle (a cylinder along the wall's
+// normal). A rim 2–3 δ tall fitted freely tilts by up to 20° at 0.5 % noise (thin_plate, 50k).
+// With `extend`, an outline point in no rim segment joins the nearest refitted rim of its wall
+// within 2σ whose normal is within 30° of its outline direction (`outward`, indexed by point).
+struct RimSquaring {
+  int squared = 0;   // segments refitted
+  int extended = 0;  // outline points relabelled onto a rim
+  int refined = 0;   // rims moved onto the footprint's edge (refine_edge)
+};
+RimSquaring square_rims(std::span<const Vec3> points, std::span<const Vec3> outward, const std::vector<ThinWall>& walls,
+                        const std::vector<int>& outline, const std::vector<int>& wall_of, double sigma, bool extend,
+                        bool refine_edge, std::vector<int>& segment, std::vector<Primitive>& primitives);
 // After the GA: the `outline` points (thin_wall_rim_normals) are segmented on their own (greedy
 // expansion on the graph they induce); its patches of >= max(2m, 24) points join `ch` as new
 // patches, kept when E_fit drops after two boundary sweeps. Returns the patches added.

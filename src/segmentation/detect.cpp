@@ -65,6 +65,12 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("rim_neighbours", rim_neighbours, "rim_normals: neighbourhood size in the wall's mid-plane (points)");
   v.field("rim_outline_offset", rim_outline_offset,
           "rim_normals: centroid offset marking the outline, x the mean neighbour distance");
+  v.field("rim_square", rim_square,
+          "rim_normals: rim segments get a primitive perpendicular to the wall's sheets, for the output");
+  v.field("rim_extend", rim_extend,
+          "rim_square: outline points in no rim segment join the nearest squared rim within 2 sigma, for the output");
+  v.field("rim_edge", rim_edge,
+          "rim_square: squared rims move onto the footprint's edge (maximum likelihood across it), for the output");
   v.field("coaxial_snap", coaxial_snap,
           "after the last refits: curved patches within this angle of a larger one's axis are refitted about it (degrees; 0 = off)");
   v.field("coaxial_snap_offset", coaxial_snap_offset,
@@ -267,14 +273,15 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   }
   // The input normals, for the output's unassigned points: rim_normals replaces some in `unit`.
   const std::vector<Vec3> stage1_unit = params.rim_normals ? unit : std::vector<Vec3>{};
-  std::vector<int> outline;
+  std::vector<int> outline, outline_wall;
+  std::vector<seg::ThinWall> walls;
   if (params.rim_normals) {
     seg::RimParams rp;
     rp.max_wall = params.rim_max_wall;
     rp.neighbours = params.rim_neighbours;
     rp.outline_offset = params.rim_outline_offset;
     rp.spacing = diag.spacing;
-    outline = seg::thin_wall_rim_normals(ctx, pb, probe, rp, unit);
+    outline = seg::thin_wall_rim_normals(ctx, pb, probe, rp, unit, &walls, &outline_wall);
     diag.rim_normals = int(outline.size());
   }
   diag.noise = pb.sigma;
@@ -356,16 +363,36 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   result.primitives.resize(K);
   result.segment_size.resize(K);
   result.segment_rms.resize(K);
-  for (std::size_t k = 0; k < K; ++k) {
-    const seg::Patch& p = best.patches[k];
-    result.primitives[k] = p.prim.primitive();
-    result.segment_size[k] = int(p.members.size());
-    double s = 0;
-    for (int i : p.members) {
-      const double d = p.prim.distance(points[std::size_t(i)]);
-      s += d * d;
+  for (std::size_t k = 0; k < K; ++k) result.primitives[k] = best.patches[k].prim.primitive();
+  seg::RimSquaring squared;
+  if (params.rim_normals && params.rim_square)
+    squared = seg::square_rims(points, unit, walls, outline, outline_wall, pb.sigma, params.rim_extend, params.rim_edge, result.segment,
+                               result.primitives);
+  diag.rims_squared = squared.squared;
+  diag.rims_extended = squared.extended;
+  diag.rims_refined = squared.refined;
+  if (squared.squared == 0) {
+    for (std::size_t k = 0; k < K; ++k) {
+      const seg::Patch& p = best.patches[k];
+      result.segment_size[k] = int(p.members.size());
+      double s = 0;
+      for (int i : p.members) {
+        const double d = p.prim.distance(points[std::size_t(i)]);
+        s += d * d;
+      }
+      result.segment_rms[k] = p.members.empty() ? 0.0 : std::sqrt(s / double(p.members.size()));
     }
-    result.segment_rms[k] = p.members.empty() ? 0.0 : std::sqrt(s / double(p.members.size()));
+  } else {  // the rims' primitives and members changed
+    std::vector<double> sum_sq(K, 0.0);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const int l = result.segment[i];
+      if (l < 0) continue;
+      const double d = signed_distance(result.primitives[std::size_t(l)], points[i]);
+      sum_sq[std::size_t(l)] += d * d;
+      ++result.segment_size[std::size_t(l)];
+    }
+    for (std::size_t k = 0; k < K; ++k)
+      result.segment_rms[k] = result.segment_size[k] ? std::sqrt(sum_sq[k] / double(result.segment_size[k])) : 0.0;
   }
   result.normals = params.rim_normals ? stage1_unit : unit;
   for (std::size_t i = 0; i < points.size(); ++i) {

@@ -128,6 +128,16 @@ struct DetectionParams {
   // Centroid offset of that neighbourhood that marks the outline, × its mean distance (default 0.4;
   // ~0.15 inside, 0.64 at a straight outline).
   double rim_outline_offset = 0.4;
+  // With rim_normals, for the output (docs/method.md "Thin-wall rims", rim11): a segment made mostly
+  // of one wall's outline points gets a primitive perpendicular to the sheets (a plane containing the
+  // wall's normal, or a cylinder along it), fitted in the wall's mid-plane (default on).
+  bool rim_square = true;
+  // And the outline points in no rim segment join the nearest squared rim of their wall within 2σ
+  // whose normal is within 30° of their outline direction (default on).
+  bool rim_extend = true;
+  // And each squared rim moves onto the footprint's edge, the maximum-likelihood offset of the wall's
+  // points across it (two blurred sheets and the rim's line; default on).
+  bool rim_edge = true;
   // After the last refits (departure, docs/method.md "Coaxial snap"): a cylinder or cone patch whose
   // axis is within this angle of a larger cylinder's or cone's, passing it within
   // coaxial_snap_offset × its points' mean distance from its axis, is refitted about that axis
@@ -168,6 +178,9 @@ struct SegmentationDiagnostics {
   int crease_splits = 0;         // patches split by crease_split
   int rim_normals = 0;           // normals replaced by rim_normals
   int rims = 0;                  // rim patches inserted after the GA (rim_normals)
+  int rims_squared = 0;          // rim segments refitted perpendicular to their wall (rim_square)
+  int rims_extended = 0;         // outline points relabelled onto a squared rim (rim_extend)
+  int rims_refined = 0;          // squared rims moved onto the footprint's edge (rim_edge)
   int coaxial_snaps = 0;         // patches refitted about a larger one's axis (coaxial_snap)
   std::vector<double> best_energy;  // best E_fit of the initial population, then per generation
   double initial_energy = 0;     // best of the initial population
