@@ -679,6 +679,76 @@ TEST(Segmentation, ThinPlateRimsGetTheirPlanesWithRimNormals) {
   }
 }
 
+// The same plate: rim_square gives each rim segment a plane containing the sheets' normal, fitted
+// to the wall's outline along it and moved onto the footprint's edge, and the outline points join
+// those rims. Free fits of the short rim pieces tilt and sit about σ/2 outside the edge.
+TEST(Segmentation, ThinPlateRimsAreSquaredOntoTheirSides) {
+  Context ctx;
+  const double L = 1.0, W = 0.6, t = 0.02, sigma = 0.005;
+  const Vec3 lo(-L / 2, -W / 2, -t / 2), X(L, 0, 0), Y(0, W, 0), Z(0, 0, t);
+  LabeledCloud part = sample("thin_plate",
+                             {rect(lo, X, Y, -Vec3::UnitZ()), rect(lo + Z, X, Y, Vec3::UnitZ()),
+                              rect(lo, Y, Z, -Vec3::UnitX()), rect(lo + X, Y, Z, Vec3::UnitX()),
+                              rect(lo, X, Z, -Vec3::UnitY()), rect(lo + Y, X, Z, Vec3::UnitY())},
+                             20000, 31);
+  add_noise(part, sigma, 32);
+  struct Rims {
+    double tilt = 0, offset = 0, share = 0;  // worst |axis.z|, mean |offset| from the side, rim points in a rim
+    int count = 0;
+  };
+  auto rims = [&](const SegmentationResult& res) {
+    Rims r;
+    std::map<int, std::pair<Vec3, int>> centroid;  // rim segment -> sum of its rim points, count
+    std::map<int, std::map<int, int>> side_votes;
+    int rim_points = 0, in_rim = 0;
+    for (std::size_t i = 0; i < part.points.size(); ++i) {
+      const int l = res.segment[i];
+      const bool rim_seg = l >= 0 && res.primitives[std::size_t(l)].type == PrimitiveType::plane &&
+                           std::abs(res.primitives[std::size_t(l)].axis.normalized().z()) < 0.2;
+      if (part.patch[i] < 2) continue;
+      ++rim_points;
+      if (!rim_seg) continue;
+      ++in_rim;
+      auto& [sum, n] = centroid[l];
+      if (n == 0) sum = Vec3::Zero();
+      sum += part.points[i];
+      ++n;
+      ++side_votes[l][part.patch[i]];
+    }
+    r.share = double(in_rim) / double(rim_points);
+    for (const auto& [l, sc] : centroid) {
+      if (sc.second < 20) continue;
+      int side = -1, best = 0;
+      for (const auto& [pt, c] : side_votes[l])
+        if (c > best) best = c, side = pt;
+      const Primitive& p = res.primitives[std::size_t(l)];
+      const Primitive& truth = part.primitives[std::size_t(side)];
+      const Vec3 on = project(p, sc.first / double(sc.second));
+      r.tilt = std::max(r.tilt, std::abs(p.axis.normalized().z()));
+      r.offset += std::abs((on - truth.origin).dot(truth.axis.normalized()));
+      ++r.count;
+    }
+    if (r.count) r.offset /= r.count;
+    return r;
+  };
+  DetectionParams params;
+  params.rim_normals = true;
+  params.rim_square = false;
+  const Rims free_fit = rims(run(part, ctx, params).result);
+  params.rim_square = true;
+  const Outcome on = run(part, ctx, params);
+  const Rims squared = rims(on.result);
+  EXPECT_GT(on.result.diagnostics.rims_squared, 0);
+  EXPECT_GT(on.result.diagnostics.rims_extended, 0);
+  ASSERT_GT(squared.count, 4);
+  // The sheets' fitted normal is within 0.1° of z; free fits tilt by degrees.
+  EXPECT_LT(squared.tilt, 0.005) << "a squared rim contains the sheets' normal";
+  EXPECT_GT(free_fit.tilt, 0.05) << "the mechanism: free fits tilt";
+  EXPECT_LT(squared.offset, 0.3 * sigma) << "free fits: " << free_fit.offset;
+  EXPECT_LT(squared.offset, free_fit.offset);
+  EXPECT_GT(squared.share, free_fit.share + 0.1) << squared.share << " vs " << free_fit.share;
+}
+
 // A box has no thin wall: rim_normals replaces no normal and changes nothing.
 TEST(Segmentation, RimNormalsLeaveABoxAlone) {
   Context ctx;

@@ -13,6 +13,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -55,6 +56,17 @@ bool stacked(const Problem& pb, const Patch& a, const Patch& b, const Plane& A, 
   return double(near) >= rp.min_stacked * double(tried);
 }
 
+// The noise of one sheet from its members' absolute offsets from it (MAD × 1.4826). σ comes from
+// 16-point PCA neighbourhoods, which on clean input reach across a thin wall: thin_plate's clean
+// 10k copy has σ 0.0097, its sheets 0.02 apart, 2.06 σ, a wall by σ; its sheets' own spread is ~0,
+// and a wall is thinner than rim_max_wall × the smaller of the two.
+double sheet_noise(std::vector<double> offsets) {
+  if (offsets.empty()) return 0;
+  auto mid = offsets.begin() + std::ptrdiff_t(offsets.size() / 2);
+  std::nth_element(offsets.begin(), mid, offsets.end());
+  return 1.4826 * *mid;
+}
+
 }  // namespace
 
 std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Chromosome& probe, const RimParams& rp,
@@ -90,9 +102,16 @@ std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Ch
     }
     if (!np || !nn) continue;
     const double h = sp / double(np) - sn / double(nn);
+    std::vector<double> spread;
+    spread.reserve(p.members.size());
+    for (int i : p.members) {
+      const double d = A.normal.dot(pb.points[std::size_t(i)] - A.origin);
+      spread.push_back(std::abs(d - (d > 0 ? sp / double(np) : sn / double(nn))));
+    }
+    const double sheet = sheet_noise(std::move(spread));
     // And few members near the fitted plane, between the sheets: 38 % within σ/2 for one sheet,
     // 10 % for two sheets 3.4σ apart (a wide band of outliers also spreads the two means).
-    if (h > rp.min_spread * pb.sigma && h < rp.max_wall * pb.sigma &&
+    if (h > rp.min_spread * pb.sigma && h < rp.max_wall * std::min(pb.sigma, sheet) &&
         double(central) < rp.max_central * double(p.members.size()))
       walls.push_back({int(k), int(k), A.normal, A.origin, h});
   }
@@ -109,7 +128,11 @@ std::vector<int> thin_wall_rim_normals(Context& ctx, const Problem& pb, const Ch
     for (int i : pq.members) cb += pb.points[std::size_t(i)];
     cb /= double(pq.members.size());
     const double h = std::abs(A.normal.dot(cb - A.origin));
-    if (!(h > rp.min_wall * pb.sigma && h < rp.max_wall * pb.sigma)) continue;
+    std::vector<double> da, db;
+    for (int i : pa.members) da.push_back(std::abs(A.normal.dot(pb.points[std::size_t(i)] - A.origin)));
+    for (int i : pq.members) db.push_back(std::abs(B.normal.dot(pb.points[std::size_t(i)] - B.origin)));
+    const double sheet = std::max(sheet_noise(std::move(da)), sheet_noise(std::move(db)));
+    if (!(h > rp.min_wall * pb.sigma && h < rp.max_wall * std::min(pb.sigma, sheet))) continue;
     if (!stacked(pb, pa, pq, A, rp)) continue;
     walls.push_back({a, b, A.normal, A.origin + 0.5 * A.normal.dot(cb - A.origin) * A.normal, h});
   }
