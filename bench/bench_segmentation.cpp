@@ -264,7 +264,6 @@ DetectionParams ga_params = [] {  // --population, --generations, --offspring
   d.assign_leftovers = true;
   d.merge_equivalent = true;  // as `primrecon segment`
   d.band_rings = 4;
-  d.rim_normals = true;
   d.coaxial_snap = 10;  // as `primrecon segment` (off in reconstruct)
   d.final_sweeps = 8;  // as `primrecon segment`
   return d;

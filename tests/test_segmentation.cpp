@@ -661,7 +661,7 @@ TEST(Segmentation, ThinPlateRimsGetTheirPlanesWithRimNormals) {
   params.rim_normals = false;
   const Outcome off = run(part, ctx, params);
   EXPECT_LT(rim_share(off.result), 0.05) << "the mechanism: the sheets take the rims";
-  params.rim_normals = true;  // as `primrecon segment`
+  params.rim_normals = true;  // the default
   const Outcome on = run(part, ctx, params);
   EXPECT_GT(on.result.diagnostics.rim_normals, 0);
   EXPECT_GT(rim_share(on.result), 0.4);
@@ -732,11 +732,10 @@ TEST(Segmentation, ThinPlateRimsAreSquaredOntoTheirSides) {
     return r;
   };
   DetectionParams params;
-  params.rim_normals = true;
   params.rim_square = false;
   const Rims free_fit = rims(run(part, ctx, params).result);
-  params.rim_square = true;
-  const Outcome on = run(part, ctx, params);
+  const Outcome on = run(part, ctx, DetectionParams{});  // the default (reconstruct's since rim11)
+  EXPECT_TRUE(DetectionParams{}.rim_normals && DetectionParams{}.rim_square);
   const Rims squared = rims(on.result);
   EXPECT_GT(on.result.diagnostics.rims_squared, 0);
   EXPECT_GT(on.result.diagnostics.rims_extended, 0);
@@ -755,6 +754,7 @@ TEST(Segmentation, RimNormalsLeaveABoxAlone) {
   LabeledCloud part = box_part(6000, 5);
   add_noise(part, 0.005, 6);
   DetectionParams params;
+  params.rim_normals = false;
   const Outcome off = run(part, ctx, params);
   params.rim_normals = true;
   const Outcome on = run(part, ctx, params);

@@ -36,7 +36,6 @@ struct SegmentOptions {
     d.assign_leftovers = true;  // segmentation as the output: every point near a primitive labelled
     d.merge_equivalent = true;  // and one patch per surface where one primitive explains both parts
     d.band_rings = 4;           // and narrow bands (chamfers) two faces shared as patches of their own
-    d.rim_normals = true;       // and a thin wall's rims as faces of their own (off in reconstruct)
     d.coaxial_snap = 10;        // and chamfers refitted about their part's bore or shaft axis (off in reconstruct)
     d.final_sweeps = 8;         // and the last boundary sweeps until nothing moves (at most 8)
     return d;

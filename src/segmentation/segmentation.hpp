@@ -118,11 +118,11 @@ struct DetectionParams {
   // near-parallel planes less than rim_max_wall σ apart (a thin wall's two sheets), the points on
   // the outline of their common footprint take the outline's outward direction as their normal for
   // the segmentation: a rim a few σ tall gets the sheets' stage-1 normals, and ρ's normal term then
-  // gives every rim point to a sheet (default false, true in `primrecon segment`: it lifts thin_plate's
-  // 20k mIoU at 0.5 % 0.080 -> 0.264, but with the base-surface checks on, the mesh is better without
-  // it: thin_plate 50k 0.5 % F1 / EF1 0.9954 / 0.713 off, 0.9914 / 0.684 on; clean 10k 0.989 / 0.67 off,
-  // 0.956 / 0.479 on, where the clean sheets' σ estimate makes them a wall; docs/method.md).
-  bool rim_normals = false;
+  // gives every rim point to a sheet (default true; true in `primrecon segment` since thin8, in
+  // reconstruct since rim11, with rim_square: thin_plate 20k mIoU at 0.5 % 0.080 -> 0.272; 50k mesh
+  // F1 / NC / EF1 0.9961 / 0.9643 / 0.710 -> 0.9959 / 0.9799 / 0.804, features F1 0.126 -> 0.908;
+  // docs/method.md "Thin-wall rims", "Squared rims").
+  bool rim_normals = true;
   double rim_max_wall = 6.0;        // largest sheet separation of a thin wall (σ units, default 6)
   int rim_neighbours = 48;          // neighbourhood in the wall's mid-plane (points, default 48)
   // Centroid offset of that neighbourhood that marks the outline, × its mean distance (default 0.4;
