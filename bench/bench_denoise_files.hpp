@@ -206,7 +206,7 @@ inline BaseSurfaceScale prepared_base_scale(Context& ctx, const Prepared& p) {
 // surface dropped first (pipeline/base_surface.hpp; nothing when p.base is empty).
 inline Ours run_ours_pipeline(Context& ctx, const Prepared& p, const DenoiseParams& dp = {}) {
   const BaseSurfaceScale scale = prepared_base_scale(ctx, p);
-  return run_ours(ctx, p, dp, {}, [&](FeatureResult& f) { drop_features_off_base(ctx, f, p.base, ProjectionParams{}, scale); });
+  return run_ours(ctx, p, dp, {}, [&](FeatureResult& f) { drop_features_off_base(ctx, f, p.base, p.data.points, ProjectionParams{}, scale); });
 }
 
 // What the pipeline's T4 hands to stage 5 and `primrecon denoise` writes: our stage 4 (run by

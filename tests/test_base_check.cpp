@@ -231,7 +231,7 @@ TEST(BaseCheck, FeatureSamplesRunningOffTheBaseSurfaceAreDropped) {
   f.curves.vertices = f.positions;
   // Mean over the samples within 0.05 (3D distance: seven for the lone sample, 0.03 above its
   // neighbours): about 0.004 for it, 0.03 inside the run.
-  const std::size_t removed = drop_features_off_base_surface(ctx, f, flat_base(), 0.02, 0.05);
+  const std::size_t removed = drop_features_off_base_surface(ctx, f, flat_base(), std::vector<double>(f.size(), 0.02), 0.05);
   std::size_t kept_run = 0;
   bool lone_kept = false;
   for (const Vec3& p : f.positions) {

@@ -5,6 +5,7 @@
 // base surface's rounding of a crease, while points a band away from the part still do.
 #include "core/random.hpp"
 #include "pipeline/base_surface.hpp"
+#include "spatial/kdtree.hpp"
 #include "eval_test_meshes.hpp"
 
 #include <gtest/gtest.h>
@@ -77,4 +78,54 @@ TEST(BaseSurface, DeltaFloorKeepsCleanPointsAtARoundedCreaseAndStillMovesABand) 
   EXPECT_EQ(moved, band + part);
   EXPECT_EQ(band, bands);
   EXPECT_EQ(part, 0u);
+}
+
+TEST(BaseSurface, FeatureTestFloorFollowsTheLocalSpacing) {
+  // Input points on the plane z = 0 (the base surface): a grid at spacing 0.01 for x < 0 and 0.03
+  // for x > 0, so δ ≈ 0.0137 and the local spacing is ≈ 0.0114 and ≈ 0.034. Two curves of feature
+  // points run along y at z = 0.02, one over each half: with the noise scale at 0 only the floor
+  // decides, 1 × the local spacing (at least δ) keeps the sparse half's curve (the base surface
+  // rounds a crease there by more) and drops the dense half's; 1 × δ everywhere drops both.
+  TriangleMesh base;
+  base.vertices = {Vec3(-1, -1, 0), Vec3(1, -1, 0), Vec3(1, 1, 0), Vec3(-1, 1, 0)};
+  base.faces = {{0, 1, 2}, {0, 2, 3}};
+  std::vector<Vec3> points;
+  for (double x = -0.995; x < 0; x += 0.01)
+    for (double y = -0.995; y < 1; y += 0.01) points.emplace_back(x, y, 0.0);
+  for (double x = 0.015; x < 1; x += 0.03)
+    for (double y = -0.985; y < 1; y += 0.03) points.emplace_back(x, y, 0.0);
+  Context ctx;
+  const double delta = average_spacing(ctx, points);
+  ASSERT_GT(delta, 0.012);
+  ASSERT_LT(delta, 0.016);
+  auto curves = [] {
+    FeatureResult f;
+    for (int c = 0; c < 2; ++c)
+      for (int i = 0; i <= 40; ++i) {
+        f.positions.emplace_back(c == 0 ? -0.5 : 0.5, -0.4 + 0.02 * i, 0.02);
+        f.normal.push_back(Vec3::UnitZ());
+        f.normal_a.push_back(Vec3::UnitZ());
+        f.normal_b.push_back(Vec3::UnitY());
+        f.segment_a.push_back(0);
+        f.segment_b.push_back(1);
+        f.segment_c.push_back(-1);
+        f.curve.push_back(c);
+        if (i > 0) {
+          const int v = int(f.positions.size()) - 1;
+          f.curves.edges.push_back({v - 1, v});
+          f.curves.edge_labels["curve"].push_back(c);
+        }
+      }
+    f.curves.vertices = f.positions;
+    return f;
+  };
+  const BaseSurfaceScale scale{.noise_scale = 0.0, .delta = delta};
+  ProjectionParams p;
+  p.base_feature_min_offset = 1.0;
+  FeatureResult local = curves();
+  EXPECT_EQ(drop_features_off_base(ctx, local, base, points, p, scale), 41u);
+  for (const Vec3& q : local.positions) EXPECT_GT(q.x(), 0.0);
+  p.base_feature_spacing_k = 0;
+  FeatureResult global = curves();
+  EXPECT_EQ(drop_features_off_base(ctx, global, base, points, p, scale), 82u);
 }

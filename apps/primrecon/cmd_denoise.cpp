@@ -74,7 +74,7 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
   std::optional<FeatureResult> f;
   if (!s.cloud.labels.count("is_feature") && !o.no_features) {
     f = run_features(ctx, s, o.features);
-    if (const std::size_t dropped = drop_features_off_base(ctx, *f, s.base_surface, o.projection, base_scale))
+    if (const std::size_t dropped = drop_features_off_base(ctx, *f, s.base_surface, s.cloud.positions, o.projection, base_scale))
       ctx.info("features: {} feature points off stage 1's base surface dropped", dropped);
     s.cloud = augment_with_features(s.cloud, *f);
   }

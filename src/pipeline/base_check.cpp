@@ -6,6 +6,7 @@
 #include "spatial/kdtree.hpp"
 #include "core/errors.hpp"
 
+#include <cassert>
 #include <cmath>
 
 namespace primrecon {
@@ -144,9 +145,10 @@ BaseSurfaceCheckCounts move_onto_base_surface(Context& ctx, PointCloud& points, 
 }
 
 std::size_t drop_features_off_base_surface(Context& ctx, FeatureResult& f, const TriangleMesh& base,
-                                           double max_offset, double radius) {
+                                           const std::vector<double>& max_offset, double radius) {
   const std::size_t m = f.size();
-  if (max_offset <= 0 || base.faces.empty() || m == 0) return 0;
+  assert(max_offset.size() == m);
+  if (base.faces.empty() || m == 0) return 0;
   const SurfaceDistance surface(base);
   const std::vector<ClosestPoint> closest = surface.closest_all(ctx, f.positions);
   const KdTree tree(f.positions);
@@ -158,7 +160,7 @@ std::size_t drop_features_off_base_surface(Context& ctx, FeatureResult& f, const
     std::size_t count = 1;
     for (int j : idx)
       if (std::size_t(j) != i) sum += closest[std::size_t(j)].distance, ++count;
-    if (sum / double(count) > max_offset) keep[i] = 0;
+    if (max_offset[i] > 0 && sum / double(count) > max_offset[i]) keep[i] = 0;
   });
   return keep_features(f, keep);
 }

@@ -53,13 +53,14 @@ BaseSurfaceCheckCounts move_onto_base_surface(Context& ctx, PointCloud& points, 
                                               const std::vector<char>& on_primitive = {});
 
 // Stage 3's feature points whose mean distance to `base`, over the feature points within `radius`
-// of them (themselves included), exceeds `max_offset` are removed, with the curve edges that touch
+// of them (themselves included), exceeds their `max_offset` (one per feature point) are removed, with the curve edges that touch
 // them; corners are removed like any other point. A curve between two primitives that meet off
 // the part (a band or a face the GA absorbed into them, a primitive that only approximates a
 // free-form face) runs there, where the smooth base surface does not; a true crease is rounded by
 // the base surface by less. The mean over the neighbours keeps one noisy sample from cutting a
-// true curve. Returns the number removed; max_offset <= 0 or an empty base does nothing.
+// true curve. Returns the number removed; an empty base does nothing, a point whose max_offset is
+// <= 0 stays.
 std::size_t drop_features_off_base_surface(Context& ctx, FeatureResult& features, const TriangleMesh& base,
-                                           double max_offset, double radius);
+                                           const std::vector<double>& max_offset, double radius);
 
 }  // namespace primrecon

@@ -1,17 +1,34 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "pipeline/base_surface.hpp"
 
+#include "core/parallel.hpp"
+#include "spatial/kdtree.hpp"
+
 #include <algorithm>
 
 namespace primrecon {
 
 std::size_t drop_features_off_base(Context& ctx, FeatureResult& features, const TriangleMesh& base,
-                                   const ProjectionParams& pp, const BaseSurfaceScale& scale) {
-  if (base.faces.empty()) return 0;
-  const double max_offset = pp.base_feature_max_offset > 0
-                                ? std::max(pp.base_feature_max_offset * scale.noise_scale,
-                                           pp.base_feature_min_offset * scale.delta)
-                                : 0.0;
+                                   const std::vector<Vec3>& points, const ProjectionParams& pp,
+                                   const BaseSurfaceScale& scale) {
+  if (base.faces.empty() || pp.base_feature_max_offset <= 0 || features.size() == 0) return 0;
+  const double noise_offset = pp.base_feature_max_offset * scale.noise_scale;
+  std::vector<double> max_offset(features.size(), std::max(noise_offset, pp.base_feature_min_offset * scale.delta));
+  if (pp.base_feature_spacing_k > 0 && points.size() > 1) {
+    // Screened Poisson rounds a crease over a width that follows the local sampling, so on a
+    // non-uniform input the floor follows the spacing there (never below δ's).
+    const KdTree tree(points);
+    const std::vector<double> spacing = point_spacing(ctx, tree);
+    parallel_for(ctx, features.size(), [&](std::size_t i) {
+      thread_local std::vector<int> idx;
+      thread_local std::vector<double> sq;
+      tree.knn(features.positions[i], pp.base_feature_spacing_k, idx, sq);
+      double local = 0;
+      for (int j : idx) local += spacing[std::size_t(j)];
+      if (!idx.empty()) local /= double(idx.size());
+      max_offset[i] = std::max(noise_offset, pp.base_feature_min_offset * std::max(scale.delta, local));
+    });
+  }
   return drop_features_off_base_surface(ctx, features, base, max_offset, pp.base_feature_radius * scale.delta);
 }
 

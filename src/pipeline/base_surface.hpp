@@ -20,10 +20,12 @@ struct BaseSurfaceScale {
 };
 
 // Stage 3's feature points off `base` are dropped (drop_features_off_base_surface with
-// base_feature_max_offset × noise scale, at least base_feature_min_offset × δ, over
-// base_feature_radius × δ). Returns the number dropped; an empty base drops none.
+// base_feature_max_offset × noise scale, at least base_feature_min_offset × the local spacing of
+// `points` (the input points) and × δ, over base_feature_radius × δ). Returns the number dropped;
+// an empty base drops none.
 std::size_t drop_features_off_base(Context& ctx, FeatureResult& features, const TriangleMesh& base,
-                                   const ProjectionParams& params, const BaseSurfaceScale& scale);
+                                   const std::vector<Vec3>& points, const ProjectionParams& params,
+                                   const BaseSurfaceScale& scale);
 
 // After project_onto_primitives (whose `on_primitive` flags it takes), the surface points off `base`
 // move onto it (move_onto_base_surface with base_move_threshold and the base_* fields). Does nothing

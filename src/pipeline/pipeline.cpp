@@ -177,7 +177,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   const double noise_scale = patch_scale.empty() ? 0.0 : median(patch_scale);
   const BaseSurfaceScale base_scale{.noise_scale = noise_scale, .delta = delta};
   const std::size_t features_off_base =
-      drop_features_off_base(ctx, feats, stage1.base_surface, params.projection, base_scale);
+      drop_features_off_base(ctx, feats, stage1.base_surface, cloud.positions, params.projection, base_scale);
   PointCloud segmented;
   segmented.positions = cloud.positions;
   segmented.normals = seg.normals;

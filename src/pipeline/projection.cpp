@@ -37,6 +37,8 @@ void validate(const ProjectionParams& p) {
   check("base_normal_radius", p.base_normal_radius);
   check("freeform_smooth_radius", p.freeform_smooth_radius);
   check("freeform_smooth_max_shift", p.freeform_smooth_max_shift);
+  if (p.base_feature_spacing_k < 0)
+    throw UsageError("projection: base_feature_spacing_k must be >= 0, got " + std::to_string(p.base_feature_spacing_k));
   if (p.freeform_smooth_passes < 0)
     throw UsageError("projection: freeform_smooth_passes must be >= 0, got " + std::to_string(p.freeform_smooth_passes));
   auto check_angle = [](const char* name, double v) {

@@ -77,10 +77,15 @@ struct ProjectionParams {
   // scale are dropped (default 1.6, surface8; 0 = off): curves where two primitives meet off the part.
   double base_feature_max_offset = 1.6;
   double base_feature_radius = 2.0;  // × δ, default 2
-  // The feature test's threshold is at least this × δ (default 1.5): the base surface rounds a true
-  // crease by an amount that grows with the spacing (Poisson's depth follows the point count),
-  // while the noise-scale threshold does not.
-  double base_feature_min_offset = 1.5;
+  // The feature test's threshold is at least this × the local spacing (default 1.0; 1.5 × δ up to
+  // session 12): the base surface rounds a true crease by an amount that grows with the spacing
+  // (Poisson's depth follows the point count), while the noise-scale threshold does not. At 0.5%
+  // noise 1.6 × the noise scale is ≈ 1δ, so 1.5δ let false curves 1–1.5δ off the part through.
+  double base_feature_min_offset = 1.0;
+  // The local spacing there: the mean spacing (6 nearest) of the input points nearest the feature
+  // point, this many (default 16; 0 = δ everywhere), at least δ. On the non-uniform copies a δ floor
+  // of 1.0 dropped the true creases of the sparse half (box EF1 0.996 -> 0.946).
+  int base_feature_spacing_k = 16;
   // After the base-surface test (run_pipeline only), points stage 4 put on a local fit of a
   // free-form face (denoise freeform_radius; projection flag 2) move along their normal to the mean
   // height of their non-feature neighbours within this × δ on their side of any sharp edge
@@ -130,7 +135,10 @@ struct ProjectionParams {
                                                                 "from stage 1's Poisson surface (mean over their "
                                                                 "neighbours) are dropped (0 = never)");
     v.field("base_feature_radius", base_feature_radius, "neighbourhood of that mean, x delta");
-    v.field("base_feature_min_offset", base_feature_min_offset, "that threshold is at least this x delta");
+    v.field("base_feature_min_offset", base_feature_min_offset,
+            "that threshold is at least this x the local spacing (and x delta)");
+    v.field("base_feature_spacing_k", base_feature_spacing_k,
+            "input points whose mean spacing is that local spacing (points; 0 = delta everywhere)");
     v.field("freeform_smooth_radius", freeform_smooth_radius, "points on stage 4's local free-form fits move to the "
                                                               "mean height of their neighbours within this x delta "
                                                               "(0 = off)");

@@ -125,17 +125,22 @@ KnnTable KdTree::knn_all(Context& ctx, const std::vector<Vec3>& queries, int k) 
 
 KnnTable KdTree::knn_self(Context& ctx, int k) const { return knn_rows(ctx, *this, points_, k, true); }
 
-double average_spacing(Context& ctx, const std::vector<Vec3>& points, int k) {
-  if (points.size() < 2) throw InputError("average spacing needs at least two points");
-  k = std::min<int>(k, int(points.size()) - 1);
-  KdTree tree(points);
+std::vector<double> point_spacing(Context& ctx, const KdTree& tree, int k) {
+  k = std::min<int>(k, int(tree.size()) - 1);
+  std::vector<double> per_point(tree.size(), 0.0);
+  if (k < 1) return per_point;
   const KnnTable t = tree.knn_self(ctx, k);
-  std::vector<double> per_point(points.size());
-  parallel_for(ctx, points.size(), [&](std::size_t i) {
+  parallel_for(ctx, tree.size(), [&](std::size_t i) {
     double s = 0;
     for (int j = 0; j < k; ++j) s += std::sqrt(t.row_sq_distance(i)[j]);
     per_point[i] = s / k;
   });
+  return per_point;
+}
+
+double average_spacing(Context& ctx, const std::vector<Vec3>& points, int k) {
+  if (points.size() < 2) throw InputError("average spacing needs at least two points");
+  const std::vector<double> per_point = point_spacing(ctx, KdTree(points), k);
   double total = 0;  // summed in order so the result does not depend on the thread count
   for (double v : per_point) total += v;
   return total / double(points.size());

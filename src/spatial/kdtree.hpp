@@ -54,6 +54,10 @@ class KdTree {
   std::unique_ptr<Impl> impl_;
 };
 
+// Per point of the tree, the mean distance to its k nearest other points (missing neighbours of a
+// tree with fewer than k + 1 points are left out). Deterministic for any thread count.
+std::vector<double> point_spacing(Context& ctx, const KdTree& tree, int k = 6);
+
 // Mean over the points of the mean distance to their k nearest other points: the paper's
 // average point spacing δ. Default k = 6 (the valence of a regular triangle mesh). Duplicates
 // count with distance 0. Throws InputError with fewer than two points.
