@@ -225,3 +225,25 @@ TEST(FitRefine, ConvergesFromAPerturbedStart) {
   EXPECT_LT(axis_error_deg(f.primitive.axis, kAxis), 0.01);
   EXPECT_NEAR(f.primitive.radius, 0.5, 1e-3);
 }
+
+// FitParams::tolerance: a looser stop (1e-5, the GA's fit_tolerance option) ends the narrow-valley
+// crawl of a noisy partial cone sooner, at the same fit within a small fraction of the noise.
+TEST(FitRefine, ALooserToleranceStopsSoonerAtTheSameFit) {
+  const Sample s = cone(35 * pi / 180, 0.3, 1.0, pi, 400, 17);
+  Primitive init;
+  init.type = PrimitiveType::cone;
+  init.origin = kOrigin + 0.03 * kE1;
+  init.axis = (kAxis + 0.05 * kE2).normalized();
+  init.angle = 32 * pi / 180;
+  FitParams tight, loose;
+  tight.max_iterations = loose.max_iterations = 40;
+  loose.tolerance = 1e-5;
+  const Fit ft = refine_fit(FitData{s.p, s.n}, init, tight);
+  const Fit fl = refine_fit(FitData{s.p, s.n}, init, loose);
+  ASSERT_TRUE(ft.valid);
+  ASSERT_TRUE(fl.valid);
+  EXPECT_LT(fl.iterations, ft.iterations);
+  EXPECT_LT(fl.rms, ft.rms * 1.001);
+  EXPECT_NEAR(fl.primitive.angle, ft.primitive.angle, 0.5 * pi / 180);
+  EXPECT_LT(axis_error_deg(fl.primitive.axis, kAxis), 1.0);
+}

@@ -283,3 +283,47 @@ TEST(Segmentation, ACoaxialSnapPutsATiltedChamferBackOnItsCylindersAxis) {
   EXPECT_NEAR(got.angle, kPi / 4, 6 * kPi / 180);
   EXPECT_LT(std::hypot(got.origin.x(), got.origin.y()), 0.5 * pb.sigma);
 }
+
+// The default crease_margin (half a patch) on a small end built in code, as stepped_shaft's top at
+// 20k points, 0.5 %: 1,200 points, σ 0.8 % of the diagonal, its 45° chamfer and end disc one
+// sphere patch. The coaxial split saves between half a patch's prior and one (stepped_shaft:
+// 9.4-10 noise points, 12 per patch): a margin of one patch leaves the sphere, the default splits it.
+TEST(Segmentation, TheDefaultCreaseMarginSplitsASmallEndChamferFromItsDisc) {
+  const DetectionParams defaults;
+  EXPECT_EQ(defaults.crease_margin, 0.5);
+  Context ctx;
+  Shoulder s;
+  s.part = sample("end", {cylinder_z(0.2, -0.6, 0.0), frustum_z(0.2, 0.0, 0.17, 0.03), annulus(0.0, 0.17, 0.03)}, 1200, 43);
+  add_noise(s.part, 0.008, 44);
+  s.normals = pca_normals_k(ctx, s.part.points, 16);
+  s.graph = knn_graph(ctx, s.part.points, 8);
+  seg::Problem pb = problem(s, defaults.crease_split);
+  pb.sigma = 0.008 * bounding_box(s.part.points).diagonal();
+  pb.fit.noise = pb.sigma;
+  pb.crease_coaxial = defaults.crease_coaxial;
+  std::vector<int> merged = s.part.patch;
+  for (int& l : merged) l = l == 2 ? 1 : l;
+  for (const double margin : {1.0, defaults.crease_margin}) {
+    pb.crease_margin = margin;
+    seg::Chromosome ch = labelled(pb, merged);
+    ASSERT_EQ(ch.patches.size(), 2u);
+    ASSERT_EQ(ch.patches[1].prim.primitive().type, PrimitiveType::sphere) << "the GA's patch on stepped_shaft's top";
+    std::vector<seg::CoaxialPiece> pieces;
+    const int splits = seg::split_creases(pb, ch, defaults.crease_rings, &pieces);
+    if (margin == 1.0) {
+      EXPECT_EQ(splits, 0) << "one patch's margin keeps the sphere";
+      continue;
+    }
+    ASSERT_EQ(splits, 1);
+    ASSERT_EQ(ch.patches.size(), 3u);
+    for (int face : {1, 2}) {
+      const auto [label, count, n] = majority_patch(s, ch, face);
+      EXPECT_GT(count, 0.7 * n) << "face " << face;
+      ASSERT_GE(label, 0);
+      const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
+      EXPECT_EQ(got.type, face == 2 ? PrimitiveType::plane : PrimitiveType::cone) << "face " << face;
+      EXPECT_GT(std::abs(got.axis.z()), std::cos(2 * kPi / 180)) << "face " << face;
+      if (face == 1) EXPECT_NEAR(got.angle * 180 / kPi, 45.0, 5.0);
+    }
+  }
+}

@@ -197,7 +197,8 @@ double normal_equations(const Patch& patch, const Primitive& cur, const Vec3& e1
 }
 
 // Levenberg–Marquardt with the analytic Jacobian above.
-Fit levenberg_marquardt(const Patch& patch, Primitive cur, int max_iterations) {
+Fit levenberg_marquardt(const Patch& patch, Primitive cur, const FitParams& params) {
+  const int max_iterations = params.max_iterations;
   const int k = parameter_count(cur.type);
   Normal6 A6;
   Vector6 g6;
@@ -228,7 +229,7 @@ Fit levenberg_marquardt(const Patch& patch, Primitive cur, int max_iterations) {
     if (!accepted) break;
     const double gain = cost - new_cost;
     cost = new_cost;
-    if (gain <= 1e-8 * cost + 1e-300) break;  // further gains are far below the noise
+    if (gain <= params.tolerance * cost + 1e-300) break;  // further gains are far below the noise
   }
   Fit f = evaluate(patch, cur);
   f.iterations = it;
@@ -318,7 +319,7 @@ Fit sphere_from(const Patch& patch, const FitParams& params) {
   prim.origin = patch.centroid + sol.head<3>() / s;
   prim.radius = std::sqrt(r2) / s;
   if (!(prim.radius < params.max_radius * patch.diagonal)) return invalid();
-  Fit f = levenberg_marquardt(patch, prim, params.max_iterations);
+  Fit f = levenberg_marquardt(patch, prim, params);
   canonicalise(f.primitive, patch.centroid);
   return f;
 }
@@ -336,7 +337,7 @@ Fit cylinder_around(const Patch& patch, const Vec3& axis, const FitParams& param
   prim.axis = axis.normalized();
   prim.origin = patch.centroid + c.x() * e1 + c.y() * e2;
   prim.radius = r;
-  Fit f = levenberg_marquardt(patch, prim, params.max_iterations);
+  Fit f = levenberg_marquardt(patch, prim, params);
   canonicalise(f.primitive, patch.centroid);
   return f;
 }
@@ -403,7 +404,7 @@ Fit cone_from(const Patch& patch, const FitParams& params) {
   prim.axis = axis;
   prim.angle = sum_angle / double(patch.p.size());
   if (!std::isfinite(prim.angle) || !apex.allFinite()) return invalid();
-  return levenberg_marquardt(patch, prim, params.max_iterations);
+  return levenberg_marquardt(patch, prim, params);
 }
 
 // The cone or cylinder that touches a sphere fit along the middle circle of a narrow ring band, when
@@ -456,7 +457,7 @@ Fit tangent_band(const Patch& patch, const Primitive& sphere, const FitParams& p
     prim.axis = -dir;  // from the apex back towards the band
     prim.angle = std::numbers::pi / 2 - t;
   }
-  Fit f = levenberg_marquardt(patch, prim, params.max_iterations);
+  Fit f = levenberg_marquardt(patch, prim, params);
   canonicalise(f.primitive, patch.centroid);
   return f;
 }
@@ -543,7 +544,7 @@ Fit fit_best(const FitData& data, const FitParams& params) {
 Fit refine_fit(const FitData& data, const Primitive& initial, const FitParams& params) {
   const Patch patch = gather(data, params);
   if (patch.p.size() < std::size_t(parameter_count(initial.type))) return evaluate(patch, initial);
-  Fit f = levenberg_marquardt(patch, initial, params.max_iterations);
+  Fit f = levenberg_marquardt(patch, initial, params);
   canonicalise(f.primitive, patch.centroid);
   return checked(f, patch, params);
 }

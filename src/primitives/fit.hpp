@@ -58,6 +58,9 @@ struct FitParams {
   // 0 = off).
   double ring_band_deg = 30.0;
   int max_iterations = 40;   // Levenberg–Marquardt iteration cap (default 40)
+  // Levenberg–Marquardt stops when an accepted step lowers Σ d² by at most this fraction
+  // (dimensionless, default 1e-8).
+  double tolerance = 1e-8;
   int max_points = 4000;     // larger patches are fitted on an even subsample (default 4000)
 
   void visit(ParamVisitor& v) {
@@ -69,6 +72,7 @@ struct FitParams {
     v.field("ring_band_deg", ring_band_deg,
             "sphere fits of ring bands narrower than this become their tangent cone or cylinder (degrees; 0 = off)");
     v.field("max_iterations", max_iterations, "Levenberg-Marquardt iteration cap");
+    v.field("tolerance", tolerance, "Levenberg-Marquardt stops when a step lowers the squared distances by at most this fraction");
     v.field("max_points", max_points, "patches larger than this are fitted on an even subsample");
   }
 };

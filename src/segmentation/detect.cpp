@@ -27,6 +27,8 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("edge_cost", edge_cost, "cost of one graph edge between patches (E_edge), in noise points");
   v.field("w_error", w_error, "omega_1, weight of E_error");
   v.field("w_prior", w_prior, "omega_2, weight of E_number + E_size + E_edge");
+  v.field("fit_tolerance", fit_tolerance,
+          "the GA's Levenberg-Marquardt fits stop when a step lowers the squared distances by at most this fraction");
   v.field("population", population, "individuals of the genetic algorithm");
   v.field("offspring", offspring, "offspring per family and generation");
   v.field("generations", generations, "generation cap");
@@ -82,6 +84,7 @@ void validate(const DetectionParams& p) {
   };
   positive(p.truncation, "truncation");
   positive(p.w_error, "w_error");
+  if (!(p.fit_tolerance >= 0 && p.fit_tolerance < 1)) throw UsageError("segmentation: fit_tolerance must be in [0, 1)");
   if (!(p.normal_cap >= 0 && p.normal_cap <= 1))
     throw UsageError("segmentation: normal_cap must be in [0, 1] (a fraction of the truncation)");
   if (!(p.ring_band >= 0 && p.ring_band < 180))
@@ -240,6 +243,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   pb.fit.normal_noise = pb.sigma_a;
   pb.fit.max_points = 400;
   pb.fit.max_iterations = 15;
+  pb.fit.tolerance = params.fit_tolerance;
   pb.fit.ring_band_deg = params.ring_band;
   // A provisional greedy segmentation (σ_a 15°), for σ_a and rim_normals; it skips the split sweep.
   seg::Chromosome probe;

@@ -35,6 +35,9 @@ struct DetectionParams {
   double edge_cost = 0.15;
   double w_error = 1.0;  // ω1, weight of E_error (default 1)
   double w_prior = 1.0;  // ω2, weight of E_number + E_size + E_edge (default 1)
+  // The GA's Levenberg–Marquardt fits stop when a step lowers Σ d² by at most this fraction
+  // (dimensionless, default 1e-8; FitParams::tolerance).
+  double fit_tolerance = 1e-8;
   int population = 8;    // individuals (default 8)
   int offspring = 2;     // offspring per family and generation (default 2)
   int generations = 12;  // generation cap (default 12)
@@ -104,8 +107,10 @@ struct DetectionParams {
   int crease_rings = 2;         // rings of the seed band of crease_split (default 2)
   bool crease_planes = false;   // crease_split also tries plane patches (default false)
   // A crease split's new boundary is not charged (E_edge); instead it must lower E_fit by this
-  // many more patch costs (patches, default 1).
-  double crease_margin = 1.0;
+  // many more patch costs (patches, default 0.5 since seg11: stepped_shaft's top chamfer and end
+  // disc, one sphere at 20k, 0.5 %, split for 9.4 noise points; 20k mIoU 0.7902 -> 0.7987, the 50k
+  // meshes' EF1 at 0.5 % 0.737 -> 0.739; docs/method.md "Crease margin").
+  double crease_margin = 0.5;
   // crease_split fits both pieces about the axis of the split patch or of a cylinder or cone
   // neighbour instead of freely, wherever there is one (a turned part's chamfer is a cone about
   // its cylinder's axis, a shoulder or end disc a plane normal to it): the pieces are the two
