@@ -73,16 +73,16 @@ struct DenoiseParams {
   double freeform_min_offset_delta = 0.05;  // × δ, default 0.05: a floor under freeform_min_offset × σ. On clean
                                             // input σ is next to nothing, and without it every patch of clean flange
                                             // and anchor_dense at 10k points read as off its primitive (EF1 0.99 -> 0.90)
-  double freeform_max_scatter = 0.0;  // × the patch's noise scale, default 0 = off (1.6 measured, thin10): a local fit whose
-                                      // residual scatter exceeds this is not used, nor any fit of a patch where most
-                                      // do: it spans another surface (the other sheet of a thin wall whose normals
-                                      // point the same way, a face beyond a small feature, a curvature the radius is
-                                      // too large for on sparse input). Noise scale: the largest of the patch's RMS,
-                                      // the median patch RMS and freeform_min_offset_delta × δ. Per-patch medians:
-                                      // freeform and fandisk at 0.5% 0.9-1.4 of their own RMS, thin_plate at 1%
-                                      // 2.0-2.6, clean 2,500-point stepped_shaft 14-18. Off: at 1.6 the density
-                                      // copies and thin_plate 1% gain, but at 1% anchor_dense's mesh opens and
-                                      // Pump_Nut loses 0.015 F1 (docs/method.md)
+  double freeform_max_scatter = 1.6;  // × the patch's noise scale, default 1.6 (thin10, on since thin11; 0 = off):
+                                      // a local fit is not used when its residual scatter exceeds this × the larger of
+                                      // that scale and its patch's median fit scatter, nor is any fit of a patch whose
+                                      // median fit exceeds this × that scale: it spans another surface (the other sheet
+                                      // of a thin wall whose normals point the same way, a face beyond a small feature,
+                                      // a curvature the radius is too large for on sparse input). Noise scale: the
+                                      // largest of the patch's RMS, the median patch RMS and freeform_min_offset_delta
+                                      // × δ. Per-patch median fits: 1.0-1.1 of that scale at 0.5% noise, 1.2-1.6 at 1%
+                                      // (the GA's RMS reads 0.6-0.75 of the true σ there), thin_plate at 1% 2.0-2.6,
+                                      // clean 2,500-point stepped_shaft 7-9 (docs/method.md)
   double freeform_max_radius = 0.0;  // × the bounding-box diagonal, default 0 = no cap: an upper bound on the fit
                                      // radius (10δ is 0.2 of the diagonal at 2,500 points; 0.08 did not help there)
   double freeform_feature_margin = 3.0;  // × δ, default 3: points this close to a feature point do not count and

@@ -2,6 +2,7 @@
 #include "denoise/local_fit.hpp"
 
 #include "core/parallel.hpp"
+#include "core/statistics.hpp"
 #include "core/types.hpp"
 
 #include <Eigen/Dense>
@@ -225,20 +226,24 @@ LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<V
     fit[k] = fit_point(tree, pts, nrm, feature, prims[std::size_t(seg[i])], i, R, cos_max);
   });
   if (prm.freeform_max_scatter > 0 && !noise.empty()) {
-    // A patch most of whose fits scatter too much has no usable fit: those that pass are the low
-    // tail of the same spread (two sheets 1.5σ apart: the median fit 1.67 × the patch RMS).
-    std::vector<double> n_ok(np, 0.0), n_wide(np, 0.0);
-    std::vector<char> wide(fitted_at.size(), 0);
+    // Two tests against K = freeform_max_scatter. A patch whose median fit scatters more than K ×
+    // its noise scale has no usable fit: those that pass are the low tail of the same spread (two
+    // sheets 1.5σ apart: the median fit 1.67 × the patch RMS). In the other patches a fit is
+    // dropped when it scatters more than K × the larger of the noise scale and the patch's median
+    // fit: the GA's patch RMS reads low at high noise (0.6-0.75 of the true σ at 1%, while good fits
+    // read 0.85-0.95), so against the noise scale alone the upper tail of good fits went too.
+    std::vector<std::vector<double>> sigmas(np);
+    for (std::size_t k = 0; k < fitted_at.size(); ++k)
+      if (fit[k].ok) sigmas[std::size_t(seg[fitted_at[k]])].push_back(fit[k].sigma);
+    std::vector<double> typical(np, 0.0);
+    for (std::size_t s = 0; s < np; ++s)
+      if (!sigmas[s].empty()) typical[s] = median(std::move(sigmas[s]));
     for (std::size_t k = 0; k < fitted_at.size(); ++k) {
       if (!fit[k].ok) continue;
       const auto s = std::size_t(seg[fitted_at[k]]);
-      wide[k] = fit[k].sigma > prm.freeform_max_scatter * noise[s];
-      n_ok[s] += 1, n_wide[s] += wide[k];
-    }
-    for (std::size_t k = 0; k < fitted_at.size(); ++k) {
-      if (!fit[k].ok) continue;
-      const auto s = std::size_t(seg[fitted_at[k]]);
-      if (wide[k] || 2 * n_wide[s] > n_ok[s]) fit[k].ok = false, ++out.rejected_scatter;
+      const bool patch_wide = typical[s] > prm.freeform_max_scatter * noise[s];
+      const bool fit_wide = fit[k].sigma > prm.freeform_max_scatter * std::max(noise[s], typical[s]);
+      if (patch_wide || fit_wide) fit[k].ok = false, ++out.rejected_scatter;
     }
   }
   auto is_off = [&](const PointFit& f) { return f.ok && std::abs(f.offset) > prm.freeform_threshold * f.se; };

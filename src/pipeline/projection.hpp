@@ -93,8 +93,8 @@ struct ProjectionParams {
                                               // the radius of a fitted point (a step has two sides)
   double freeform_smooth_max_angle = 30.0;    // degrees (default 30, the sharp-feature angle): neighbours
                                               // whose normals differ more are across an edge
-  double freeform_smooth_max_shift = 0.0;     // × the noise scale (median robust patch scale), default 0 = no
-                                              // bound (2 measured, thin10): no point moves farther in all its
+  double freeform_smooth_max_shift = 2.0;     // × the noise scale (median robust patch scale), default 2 (thin10,
+                                              // on since thin11; 0 = no bound): no point moves farther in all its
                                               // passes. The steps it removes are ~0.2 noise scales; on clean
                                               // sparse input the radius (2δ) spans real shape the fits follow
                                               // and the passes flatten it (freeform 2,500 points: F1 0.944,
