@@ -516,11 +516,11 @@ TEST(Denoise, FreeFormFallbackKeepsTheTwoSheetsOfAThinWallApart) {
     planes.push_back(Primitive{PrimitiveType::plane, Vec3(0, 0, mean), Vec3::UnitZ(), 0, 0});
     rms.push_back(std::sqrt(sum2[s] / count[s] - mean * mean));
   }
-  DenoiseParams ungated;
-  ungated.freeform_radius = 10;
-  EXPECT_EQ(ungated.freeform_max_scatter, 0.0);  // off by default
-  DenoiseParams on = ungated;
-  on.freeform_max_scatter = 1.6;
+  DenoiseParams on;
+  on.freeform_radius = 10;
+  EXPECT_EQ(on.freeform_max_scatter, 1.6);  // on by default
+  DenoiseParams ungated = on;
+  ungated.freeform_max_scatter = 0;
   const DenoiseInput in{pts, nrm, seg, rms, {}, {}, planes};
   const DenoiseResult gated = denoise(ctx, in, on), old = denoise(ctx, in, ungated);
   EXPECT_EQ(gated.diagnostics.freeform_points, 0u);
@@ -535,4 +535,48 @@ TEST(Denoise, FreeFormFallbackKeepsTheTwoSheetsOfAThinWallApart) {
   EXPECT_LT(mid / moved, std::abs(planes[0].origin.z()) / 3) << mid / moved;
   on.freeform_max_scatter = -1;
   EXPECT_THROW(denoise(ctx, in, on), UsageError);
+}
+
+TEST(Denoise, FreeFormFallbackKeepsTheFitsOfACurvedFaceWhosePatchRmsReadsLow) {
+  // A bump 3σ high under a plane, its noise growing across the sheet from 0.8σ to 1.2σ (the local
+  // fits' scatter spreads as on a real part), the plane's RMS given as 0.65σ: what the GA's patch
+  // RMS reads at 1% noise (its patches keep the points near their primitive), while good local fits
+  // read ~σ, 1.5 × that. Against the RMS alone the test dropped every fit beyond 1.04σ, a quarter of
+  // them; against the larger of it and the patch's median fit it drops none, and the bump's points go
+  // onto their fits. With the RMS at 0.35σ (a median fit 2.9 × it; thin_plate's two sheets cut in
+  // one-sided patches read 2.0-2.6) the patch has no usable fit.
+  Context ctx;
+  const double sigma = 0.008;
+  auto height = [](double x, double y) { return 0.024 * std::exp(-(x * x + y * y) / 0.05); };
+  Rng g = make_rng(43, 0);
+  Sheet s;
+  for (int i = 0; i < 4000; ++i) {
+    const double x = uniform01(g) - 0.5, y = uniform01(g) - 0.5;
+    s.points.push_back(Vec3(x, y, height(x, y) + sigma * (1.0 + 0.4 * x) * standard_normal(g)));
+    s.normals.push_back(Vec3::UnitZ());
+    s.segment.push_back(0);
+  }
+  DenoiseParams dp;
+  dp.freeform_radius = 10;
+  dp.freeform_min_fraction = 0.05;
+  s.rms = {0.65 * sigma};
+  const DenoiseResult low = denoise(ctx, {s.points, s.normals, s.segment, s.rms, {}, {}, s.plane}, dp);
+  EXPECT_EQ(low.diagnostics.freeform_patches, 1u);
+  EXPECT_LT(low.diagnostics.freeform_fits_rejected, 10u);
+  std::size_t bump = 0, moved = 0;
+  double err_moved = 0, err_plane = 0;
+  for (std::size_t k = 0; k < low.points.size(); ++k) {
+    const Vec3& p = s.points[std::size_t(low.index[k])];
+    const double h = height(p.x(), p.y());
+    if (h < 0.012) continue;
+    ++bump;
+    if (low.bias[k] == 0) continue;
+    ++moved, err_moved += std::abs(low.points[k].z() - h), err_plane += h;
+  }
+  EXPECT_GT(double(moved), 0.7 * double(bump)) << moved << " of " << bump;
+  EXPECT_LT(err_moved, 0.25 * err_plane);  // on their fits, not on the plane
+  s.rms = {0.35 * sigma};
+  const DenoiseResult wide = denoise(ctx, {s.points, s.normals, s.segment, s.rms, {}, {}, s.plane}, dp);
+  EXPECT_EQ(wide.diagnostics.freeform_points, 0u);
+  EXPECT_GT(double(wide.diagnostics.freeform_fits_rejected), 0.9 * double(s.points.size() / 4));
 }

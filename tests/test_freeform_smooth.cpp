@@ -189,7 +189,7 @@ TEST(FreeformSmooth, Validation) {
   p = {};
   p.freeform_smooth_max_shift = -1;
   EXPECT_THROW(validate(p), UsageError);
-  EXPECT_EQ(ProjectionParams{}.freeform_smooth_max_shift, 0.0);  // off by default
+  EXPECT_EQ(ProjectionParams{}.freeform_smooth_max_shift, 2.0);  // on by default (thin11)
   std::vector<char> flag(3, 2);
   PointCloud pc;
   pc.positions.assign(2, Vec3::Zero());

@@ -180,11 +180,14 @@ double rms_off_ellipsoid(const PipelineResult& r) {
 }
 
 TEST(Pipeline, FreeFormPointsEndOnTheirLocalFitsSmoothed) {
-  // The free-form fallback and the smoothing of its points are on in the pipeline by default.
+  // The free-form fallback and the smoothing of its points are on in the pipeline by default, with
+  // the fits' scatter test and the smoothing's shift bound (thin11).
   const PointCloud cloud = noisy_ellipsoid(8000, 0.004, 5);
   Context ctx;
   ctx.set_threads(2);
   const PipelineParams defaults;
+  EXPECT_EQ(defaults.denoise.freeform_max_scatter, 1.6);
+  EXPECT_EQ(defaults.projection.freeform_smooth_max_shift, 2.0);
   const PipelineResult on = run_pipeline(ctx, cloud, defaults);
   PipelineParams off = defaults;
   off.denoise.freeform_radius = 0;

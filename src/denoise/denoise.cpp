@@ -52,8 +52,9 @@ void DenoiseParams::visit(ParamVisitor& v) {
                                                           "points off ...");
   v.field("freeform_min_offset", freeform_min_offset, "... by at least this multiple of the local noise");
   v.field("freeform_min_offset_delta", freeform_min_offset_delta, "... and by at least this multiple of delta (a floor for clean input)");
-  v.field("freeform_max_scatter", freeform_max_scatter, "a local fit whose scatter exceeds this multiple of its patch's "
-                                                        "noise scale is not used (0 = off)");
+  v.field("freeform_max_scatter", freeform_max_scatter, "a local fit whose scatter exceeds this multiple of the larger "
+                                                        "of its patch's noise scale and median fit is not used, nor any "
+                                                        "fit of a patch whose median fit exceeds this x its noise scale (0 = off)");
   v.field("freeform_max_radius", freeform_max_radius, "upper bound on the local fit's radius (x the bounding-box diagonal; 0 = none)");
   v.field("freeform_feature_margin", freeform_feature_margin, "points this close to a feature point of a patch "
                                                               "on its primitive are not moved (x delta)");
