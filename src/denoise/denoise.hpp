@@ -80,9 +80,10 @@ struct DenoiseParams {
                                       // of a thin wall whose normals point the same way, a face beyond a small feature,
                                       // a curvature the radius is too large for on sparse input). Noise scale: the
                                       // largest of the patch's RMS, the median patch RMS and freeform_min_offset_delta
-                                      // × δ. Per-patch median fits: 1.0-1.1 of that scale at 0.5% noise, 1.2-1.6 at 1%
-                                      // (the GA's RMS reads 0.6-0.75 of the true σ there), thin_plate at 1% 2.0-2.6,
-                                      // clean 2,500-point stepped_shaft 7-9 (docs/method.md)
+                                      // × δ. Per-patch median fits: typically 1.1 of that scale at 0.5% noise and 1.3
+                                      // at 1% (up to 1.6 on good patches: the scale reads 0.68-0.70 of the true σ there,
+                                      // 0.86-0.89 at 0.5%), thin_plate at 1% 1.97-2.62, clean 2,500-point stepped_shaft
+                                      // 7-9 (docs/method.md)
   double freeform_max_radius = 0.0;  // × the bounding-box diagonal, default 0 = no cap: an upper bound on the fit
                                      // radius (10δ is 0.2 of the diagonal at 2,500 points; 0.08 did not help there)
   double freeform_feature_margin = 3.0;  // × δ, default 3: points this close to a feature point do not count and

@@ -230,8 +230,8 @@ LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<V
     // its noise scale has no usable fit: those that pass are the low tail of the same spread (two
     // sheets 1.5σ apart: the median fit 1.67 × the patch RMS). In the other patches a fit is
     // dropped when it scatters more than K × the larger of the noise scale and the patch's median
-    // fit: the GA's patch RMS reads low at high noise (0.6-0.75 of the true σ at 1%, while good fits
-    // read 0.85-0.95), so against the noise scale alone the upper tail of good fits went too.
+    // fit: the noise scale reads low at high noise (0.68-0.70 of the true σ at 1%, 0.86-0.89 at 0.5%,
+    // while the fits read 0.89-0.95 at both), so against it alone the upper tail of good fits went too.
     std::vector<std::vector<double>> sigmas(np);
     for (std::size_t k = 0; k < fitted_at.size(); ++k)
       if (fit[k].ok) sigmas[std::size_t(seg[fitted_at[k]])].push_back(fit[k].sigma);
