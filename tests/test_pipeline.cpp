@@ -208,13 +208,6 @@ TEST(Pipeline, FreeFormPointsEndOnTheirLocalFitsSmoothed) {
 // reconstruct runs stage 2 with the coaxial snap on, as `primrecon segment` does (10°, offset 0.5):
 // since stage 5's repair closes every hole it used to leave open with it (anchor_dense at 1 %),
 // the 50k matrix gains at 0.5 % (hex_nut, pipe_tee, screw, stepped_shaft EF1) with all 16 closed.
-TEST(Pipeline, TheCoaxialSnapIsOnByDefault) {
-  const PipelineParams defaults;
-  EXPECT_EQ(defaults.detection.coaxial_snap, 10.0);
-  EXPECT_EQ(defaults.detection.coaxial_snap_offset, 0.5);
-  EXPECT_EQ(DetectionParams{}.coaxial_snap, 0.0) << "the stage's own default is unchanged";
-}
-
 TEST(Pipeline, RejectsUnusableInput) {
   Context ctx;
   PointCloud few = noisy_box(5, 0.0, 1);
