@@ -628,12 +628,8 @@ TEST(PointGraph, FromMeshAndEdgesIsSymmetricAndDeduplicated) {
     }
 }
 
-// A thin plate (thin_plate's proportions: 1 × 0.6 × 0.02, 0.5 % noise, so its sheets are 3.4 σ apart
-// and its rims 2.6 δ tall at 20k points). PCA normals on the rims are the sheets' normals, and ρ's
-// normal term gives every rim point to a sheet; rim_normals gives the outline points the outline's
-// direction, and the rims get planes of their own.
-TEST(Segmentation, ThinPlateRimsGetTheirPlanesWithRimNormals) {
-  Context ctx;
+// A 1 × 0.6 × 0.02 plate (patches 0, 1 the sheets, 2–5 the rims), 20,000 points, Gaussian noise sigma.
+LabeledCloud noisy_thin_plate(double sigma) {
   const double L = 1.0, W = 0.6, t = 0.02;
   const Vec3 lo(-L / 2, -W / 2, -t / 2), X(L, 0, 0), Y(0, W, 0), Z(0, 0, t);
   LabeledCloud part = sample("thin_plate",
@@ -641,7 +637,17 @@ TEST(Segmentation, ThinPlateRimsGetTheirPlanesWithRimNormals) {
                               rect(lo, Y, Z, -Vec3::UnitX()), rect(lo + X, Y, Z, Vec3::UnitX()),
                               rect(lo, X, Z, -Vec3::UnitY()), rect(lo + Y, X, Z, Vec3::UnitY())},
                              20000, 31);
-  add_noise(part, 0.005, 32);
+  add_noise(part, sigma, 32);
+  return part;
+}
+
+// A thin plate (thin_plate's proportions: 1 × 0.6 × 0.02, 0.5 % noise, so its sheets are 3.4 σ apart
+// and its rims 2.6 δ tall at 20k points). PCA normals on the rims are the sheets' normals, and ρ's
+// normal term gives every rim point to a sheet; rim_normals gives the outline points the outline's
+// direction, and the rims get planes of their own.
+TEST(Segmentation, ThinPlateRimsGetTheirPlanesWithRimNormals) {
+  Context ctx;
+  LabeledCloud part = noisy_thin_plate(0.005);
   // Share of the rim points (patches 2–5) in segments whose primitive is a plane within 20° of the
   // rim's own (normal within 20° of horizontal and of the rim's normal).
   auto rim_share = [&](const SegmentationResult& res) {
@@ -684,14 +690,8 @@ TEST(Segmentation, ThinPlateRimsGetTheirPlanesWithRimNormals) {
 // those rims. Free fits of the short rim pieces tilt and sit about σ/2 outside the edge.
 TEST(Segmentation, ThinPlateRimsAreSquaredOntoTheirSides) {
   Context ctx;
-  const double L = 1.0, W = 0.6, t = 0.02, sigma = 0.005;
-  const Vec3 lo(-L / 2, -W / 2, -t / 2), X(L, 0, 0), Y(0, W, 0), Z(0, 0, t);
-  LabeledCloud part = sample("thin_plate",
-                             {rect(lo, X, Y, -Vec3::UnitZ()), rect(lo + Z, X, Y, Vec3::UnitZ()),
-                              rect(lo, Y, Z, -Vec3::UnitX()), rect(lo + X, Y, Z, Vec3::UnitX()),
-                              rect(lo, X, Z, -Vec3::UnitY()), rect(lo + Y, X, Z, Vec3::UnitY())},
-                             20000, 31);
-  add_noise(part, sigma, 32);
+  const double sigma = 0.005;
+  LabeledCloud part = noisy_thin_plate(sigma);
   struct Rims {
     double tilt = 0, offset = 0, share = 0;  // worst |axis.z|, mean |offset| from the side, rim points in a rim
     int count = 0;
