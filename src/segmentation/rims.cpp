@@ -9,6 +9,7 @@
 #include "segmentation/chromosome.hpp"
 
 #include "core/parallel.hpp"
+#include "core/statistics.hpp"
 #include "spatial/kdtree.hpp"
 
 #include <Eigen/Dense>
@@ -16,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 namespace primrecon::seg {
 
@@ -60,12 +62,7 @@ bool stacked(const Problem& pb, const Patch& a, const Patch& b, const Plane& A, 
 // 16-point PCA neighbourhoods, which on clean input reach across a thin wall: thin_plate's clean
 // 10k copy has σ 0.0097, its sheets 0.02 apart, 2.06 σ, a wall by σ; its sheets' own spread is ~0,
 // and a wall is thinner than rim_max_wall × the smaller of the two.
-double sheet_noise(std::vector<double> offsets) {
-  if (offsets.empty()) return 0;
-  auto mid = offsets.begin() + std::ptrdiff_t(offsets.size() / 2);
-  std::nth_element(offsets.begin(), mid, offsets.end());
-  return 1.4826 * *mid;
-}
+double sheet_noise(std::vector<double> offsets) { return 1.4826 * median(std::move(offsets)); }
 
 }  // namespace
 
@@ -294,7 +291,7 @@ RimSquaring square_rims(std::span<const Vec3> points, std::span<const Vec3> outw
                         bool refine_edge, std::vector<int>& segment, std::vector<Primitive>& primitives) {
   RimSquaring out;
   if (outline.empty() || walls.empty() || wall_of.size() != outline.size()) return out;
-  constexpr double pi = 3.14159265358979323846;
+  constexpr double pi = std::numbers::pi;
   std::vector<int> on_wall(points.size(), -1);
   for (std::size_t s = 0; s < outline.size(); ++s) on_wall[std::size_t(outline[s])] = wall_of[s];
   std::vector<std::vector<int>> members(primitives.size());
