@@ -320,6 +320,11 @@ TEST(MeshValidity, SelfIntersectingPairs) {
   EXPECT_EQ(self_intersections(ctx, soup({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}}, {{0, 1, 2}, {0, 3, 4}})).pairs, 0u);
   EXPECT_EQ(self_intersections(ctx, soup({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0.5, 0.8, 0}}, {{0, 1, 2}, {0, 3, 4}})).pairs, 1u);
   EXPECT_EQ(self_intersections(ctx, soup({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3, 0.3, -1}, {0.3, 0.3, 1}}, {{0, 1, 2}, {0, 3, 4}})).pairs, 1u);
+  // Sharing one vertex, not coplanar: wholly on one side of the other's plane, or crossing that
+  // plane only outside the other triangle, is fine.
+  EXPECT_EQ(self_intersections(ctx, soup({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.5, 0.5, 0.5}, {0.6, 0.2, 0.3}}, {{0, 1, 2}, {0, 3, 4}})).pairs, 0u);
+  EXPECT_EQ(self_intersections(ctx, soup({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-1, 2, 1}, {-1, 2, -1}}, {{0, 1, 2}, {0, 3, 4}})).pairs, 0u);
+  EXPECT_EQ(self_intersections(ctx, soup({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 2, 1}, {1, 2, -1}}, {{0, 1, 2}, {0, 3, 4}})).pairs, 1u);
 
   // A cube with a vertex pushed through the opposite side.
   TriangleMesh dent = unit_cube();

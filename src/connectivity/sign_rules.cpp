@@ -49,7 +49,7 @@ WallGroups wall_groups(Context& ctx, const std::vector<Vec3>& points, const std:
     if (double(opposed) < kWallOpposed * double(table.k)) return;
     thread_local std::vector<int> idx;
     thread_local std::vector<std::pair<int, double>> cand;
-    tree.radius(points[i], reach_factor * std::sqrt(reach2), idx);
+    tree.radius_unsorted(points[i], reach_factor * std::sqrt(reach2), idx);
     // The wall's axis: the plane of the whole ball, which spans both sheets and is much wider than
     // the wall, so noise hardly tilts it (the point's own PCA normal can be 30° off there).
     const PlaneFit ball = fit_plane(points, idx.data(), idx.size());

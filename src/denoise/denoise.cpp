@@ -161,8 +161,8 @@ void filtered_neighbourhoods(Context& ctx, const KdTree& tree, const std::vector
   std::vector<std::vector<int>> lists(m);
   parallel_for(ctx, m, [&](std::size_t i) {
     std::vector<int> idx;
-    tree.radius(pts[i], prm.radius * delta, idx);
-    std::sort(idx.begin(), idx.end());  // radius() orders by distance; ties would depend on the tree
+    tree.radius_unsorted(pts[i], prm.radius * delta, idx);
+    std::sort(idx.begin(), idx.end());  // by index: the tree's order would depend on its build
     for (int j : idx)
       if (std::size_t(j) != i && nrm[i].dot(nrm[j]) >= cos_max) lists[i].push_back(j);
   });

@@ -53,7 +53,16 @@ bool intersect_beyond_shared(const std::array<int, 3>& fa, const std::array<int,
     const Point& s = b[3 - ib[0] - ib[1]];
     return CGAL::coplanar(p, q, r, s) && CGAL::coplanar_orientation(p, q, r, s) == CGAL::POSITIVE;
   }
-  // One shared corner: any further contact reaches the opposite edge of one of the two.
+  // One shared corner. If the other two corners of one triangle lie strictly on one side of the
+  // other's plane, only the corner is common; these two orientation tests settle most such pairs
+  // (untangle's rechecks on freeform, 0.5 %: 36 -> 23 ms).
+  const auto one_side = [](const Tri& t, const Point& p, const Point& q) {
+    const CGAL::Orientation o = CGAL::orientation(t[0], t[1], t[2], p);
+    return o != CGAL::COPLANAR && o == CGAL::orientation(t[0], t[1], t[2], q);
+  };
+  if (one_side(a, b[(ib[0] + 1) % 3], b[(ib[0] + 2) % 3]) || one_side(b, a[(ia[0] + 1) % 3], a[(ia[0] + 2) % 3]))
+    return false;
+  // Otherwise any further contact reaches the opposite edge of one of the two.
   const K::Segment_3 opp_a(a[(ia[0] + 1) % 3], a[(ia[0] + 2) % 3]);
   const K::Segment_3 opp_b(b[(ib[0] + 1) % 3], b[(ib[0] + 2) % 3]);
   return CGAL::do_intersect(opp_a, b) || CGAL::do_intersect(opp_b, a);

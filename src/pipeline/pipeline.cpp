@@ -302,6 +302,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   // The repairs guarantee topology, not geometry: smooth away what self-intersections they can
   // (feature points last), and count what is left so it is never silent.
   t0 = Clock::now();  // on the mesh as written, in the input frame
+  c0 = std::clock();
   std::vector<char> on_feature(out.mesh.vertices.size(), 0);
   if (auto it = out.mesh.vertex_labels.find("point"); it != out.mesh.vertex_labels.end())
     for (std::size_t v = 0; v < on_feature.size(); ++v)
@@ -342,6 +343,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                                        {"faces_reversed_to_outward", reversed},
                                        {"valid", valid.valid}};
   out.diagnostics["t5"]["seconds_validity"] = seconds_since(t0);
+  out.diagnostics["t5"]["cpu_seconds_validity"] = cpu_seconds_since(c0);
   if (!valid.closed_manifold)
     out.warnings.push_back(fmt::format("stage 5: the mesh is not a closed 2-manifold: {} boundary edges, {} non-manifold edges, "
                                        "{} non-manifold vertices, {} inconsistently oriented edges, {} duplicate faces "

@@ -40,10 +40,12 @@ FacePairs recheck(Context& ctx, const TriangleMesh& mesh, const std::vector<char
   return out;
 }
 
+// Both leave the mesh at the positions with the fewest pairs, and `pairs` the pairs there without
+// the left-alone ones (what a whole-mesh check would find; it is not run again).
 void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const UntangleParams& params,
-            const FacePairs& initial, const std::vector<char>& left_alone, UntangleResult& res);
+            const FacePairs& initial, const std::vector<char>& left_alone, UntangleResult& res, FacePairs& pairs);
 void snap(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const std::vector<Vec3>& on_surface,
-          const UntangleParams& params, const std::vector<char>& left_alone, UntangleResult& res);
+          const UntangleParams& params, const std::vector<char>& left_alone, UntangleResult& res, FacePairs& pairs);
 
 }  // namespace
 
@@ -75,13 +77,13 @@ UntangleResult untangle_self_intersections(Context& ctx, TriangleMesh& mesh, con
   res.pairs_before = all.size();
   res.pairs_after = res.pairs_after_smoothing = initial.size();
   if (!initial.empty()) {
-    if (params.max_rounds > 0) smooth(ctx, mesh, fixed, params, initial, left_alone, res);
+    FacePairs left = initial;
+    if (params.max_rounds > 0) smooth(ctx, mesh, fixed, params, initial, left_alone, res, left);
     res.pairs_after_smoothing = res.pairs_after;
     if (res.pairs_after > 0 && params.snap_rounds > 0 && !on_surface.empty())
-      snap(ctx, mesh, fixed, on_surface, params, left_alone, res);
+      snap(ctx, mesh, fixed, on_surface, params, left_alone, res, left);
     res.pairs_after_snapping = res.pairs_after;
     if (res.pairs_after > 0 && params.retriangulate_rings > 0) {
-      const FacePairs left = without(self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples, left_alone);
       res.retriangulated = retriangulate_crossings(ctx, mesh, left, params.retriangulate_rings);
       if (res.retriangulated.regions > 0 && all.size() == initial.size())
         res.pairs_after = self_intersections(ctx, mesh, 0).pairs;
@@ -128,7 +130,7 @@ std::vector<char> vertices_to_move(const TriangleMesh& mesh, const PointGraph& r
 
 // Rounds of Jacobi smoothing of the intersecting faces' vertices; keeps the best positions.
 void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const UntangleParams& params,
-            const FacePairs& initial, const std::vector<char>& left_alone, UntangleResult& res) {
+            const FacePairs& initial, const std::vector<char>& left_alone, UntangleResult& res, FacePairs& best_pairs) {
   const PointGraph ring = graph_from_mesh(mesh);
   const std::size_t nv = mesh.vertices.size();
   const std::vector<Vec3> original = mesh.vertices;
@@ -152,7 +154,7 @@ void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, co
       for (int v : mesh.faces[f]) face_moved[f] |= pick[std::size_t(v)];
     pairs = recheck(ctx, mesh, face_moved, initial, left_alone);
     res.rounds = round + 1;
-    if (pairs.size() < res.pairs_after) res.pairs_after = pairs.size(), best = mesh.vertices;
+    if (pairs.size() < res.pairs_after) res.pairs_after = pairs.size(), best = mesh.vertices, best_pairs = pairs;
     widen = pairs.size() >= last;
     last = pairs.size();
   }
@@ -166,14 +168,15 @@ void smooth(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, co
 // to cross a fill that spans two sheets (thin_plate at 1%: 13,179 -> 16,775 pairs on it when only
 // the others counted).
 void snap(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, const std::vector<Vec3>& on_surface,
-          const UntangleParams& params, const std::vector<char>& left_alone, UntangleResult& res) {
+          const UntangleParams& params, const std::vector<char>& left_alone, UntangleResult& res, FacePairs& best_pairs) {
   const PointGraph ring = graph_from_mesh(mesh);
   const std::size_t nv = mesh.vertices.size();
   const std::vector<Vec3> start = mesh.vertices;
   std::vector<Vec3> best = start;
   const FacePairs initial = self_intersections(ctx, mesh, std::numeric_limits<std::size_t>::max()).examples;
   FacePairs pairs = initial;
-  std::size_t best_total = initial.size(), best_count = without(initial, left_alone).size(), last = initial.size();
+  best_pairs = without(initial, left_alone);
+  std::size_t best_total = initial.size(), best_count = best_pairs.size(), last = initial.size();
   bool widen = false;
   std::vector<char> face_moved(mesh.faces.size(), 0);
   for (int round = 0; round < params.snap_rounds; ++round) {
@@ -187,7 +190,8 @@ void snap(Context& ctx, TriangleMesh& mesh, const std::vector<char>& fixed, cons
     pairs = recheck(ctx, mesh, face_moved, initial, {});
     if (pairs.size() < best_total) {
       best_total = pairs.size();
-      best_count = without(pairs, left_alone).size();
+      best_pairs = without(pairs, left_alone);
+      best_count = best_pairs.size();
       best = mesh.vertices;
     }
     widen = pairs.size() >= last;

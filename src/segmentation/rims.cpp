@@ -264,13 +264,16 @@ double edge_offset(const std::vector<double>& t, double sigma, double h, double 
   auto f = [&](double u, double sg) {
     return std::erfc(u / (sg * std::sqrt(2.0))) + (h / sg) * inv_sqrt_2pi * std::exp(-0.5 * u * u / (sg * sg));
   };
+  // t0 runs over ±2σ in steps of 0.02σ, σ over 0.8–2 times its estimate. The likelihood is smooth
+  // and single-peaked in t0, so each σ is searched every 0.1σ first and then every 0.02σ around the
+  // best; on thin_plate (50k, 0.5 %) that is a quarter of the full grid's cost and the same edges.
+  constexpr int kMax = 100, coarse = 5, steps = 200;
   double best = 0, best_ll = -std::numeric_limits<double>::infinity();
   for (int si = 0; si <= 12; ++si) {
     const double sg = sigma * (0.8 + 0.1 * si);
-    for (int k = -100; k <= 100; ++k) {
+    auto loglik = [&](int k) {
       const double t0 = 0.02 * k * sigma;
       double z = 0;
-      constexpr int steps = 200;
       for (int q = 0; q <= steps; ++q) {
         const double u = -window + 2 * window * q / steps;
         z += (q == 0 || q == steps ? 0.5 : 1.0) * f(u - t0, sg);
@@ -278,7 +281,17 @@ double edge_offset(const std::vector<double>& t, double sigma, double h, double 
       z *= 2 * window / steps;
       double ll = -double(t.size()) * std::log(z);
       for (double x : t) ll += std::log(std::max(1e-300, f(x - t0, sg)));
-      if (ll > best_ll) best_ll = ll, best = t0;
+      return ll;
+    };
+    int kc = -kMax;
+    double llc = -std::numeric_limits<double>::infinity();
+    for (int k = -kMax; k <= kMax; k += coarse) {
+      const double ll = loglik(k);
+      if (ll > llc) llc = ll, kc = k;
+    }
+    for (int k = std::max(-kMax, kc - coarse + 1); k <= std::min(kMax, kc + coarse - 1); ++k) {
+      const double ll = k == kc ? llc : loglik(k);
+      if (ll > best_ll) best_ll = ll, best = 0.02 * k * sigma;
     }
   }
   return best;
