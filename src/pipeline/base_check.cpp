@@ -82,6 +82,10 @@ BaseSurfaceCheckCounts move_onto_base_surface(Context& ctx, PointCloud& points, 
   parallel_for(ctx, queries.size(), [&](std::size_t q) {
     if (closest[q].distance <= m.max_offset || closest[q].face < 0) return;
     const std::size_t i = query_index[q];
+    if (m.trust_primitives > 0 && on_primitive[i] == kOnWallSheet) {
+      verdict[q] = 2;  // the base surface was made from the stage-1 normals the wall's fit overruled
+      return;
+    }
     if (m.trust_primitives > 0 && on_primitive[i] > 0 && on_primitive[i] <= m.trust_primitives) {
       // It still moves when the base surface faces another way at its foot: the point was projected
       // onto its primitive beyond the primitive's face (thin_plate's rims, a 4σ-wide face no patch
@@ -110,7 +114,7 @@ BaseSurfaceCheckCounts move_onto_base_surface(Context& ctx, PointCloud& points, 
       for (int j : near) {
         const auto k = std::size_t(j);
         const int s = (*segment)[k];
-        if (s < 0 || s == (*segment)[i] || (!on_primitive.empty() && on_primitive[k] != 1)) continue;
+        if (s < 0 || s == (*segment)[i] || (!on_primitive.empty() && on_primitive[k] != 1 && on_primitive[k] != kOnWallSheet)) continue;
         if (std::abs(points.normals[k].dot(points.normals[i])) < crease_cos) {
           verdict[q] = 4;
           return;

@@ -11,6 +11,12 @@
 
 namespace primrecon {
 
+// A projection flag set after project_onto_primitives on points projected onto a thin wall's fitted
+// sheet where the wall's fit overruled most of stage 1's signs (SegmentationResult::wall_sheet 2):
+// spared whatever the base surface says, since that surface was made from those signs
+// (docs/method.md "Wall sheets").
+inline constexpr char kOnWallSheet = 3;
+
 struct BaseSurfaceCheckCounts {
   std::size_t checked = 0;        // non-feature points beyond the margin round the feature points
   std::size_t moved = 0;          // of those, put onto the base surface

@@ -164,6 +164,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"rims_squared", seg.diagnostics.rims_squared},
                            {"rims_extended", seg.diagnostics.rims_extended},
                            {"rims_refined", seg.diagnostics.rims_refined},
+                           {"wall_sheets", seg.diagnostics.wall_sheets},
                            {"coaxial_snaps", seg.diagnostics.coaxial_snaps},
                            {"initial_energy", seg.diagnostics.initial_energy},
                            {"final_energy", seg.diagnostics.final_energy},
@@ -229,6 +230,11 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   std::vector<char> on_primitive;
   const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, patch_scale, feats, delta,
                                                              params.projection, den.bias, &on_primitive);
+  if (!seg.wall_sheet.empty()) {
+    const std::vector<int>& label = points.labels.at("segment");
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (on_primitive[i] == 1 && label[i] >= 0 && seg.wall_sheet[std::size_t(label[i])] == 2) on_primitive[i] = kOnWallSheet;
+  }
   const BaseSurfaceCheckCounts on_base = move_points_onto_base(ctx, points, stage1.base_surface, feats.positions,
                                                                on_primitive, params.projection, base_scale);
   const std::size_t fitted_smoothed =

@@ -255,6 +255,25 @@ struct RimSquaring {
 RimSquaring square_rims(std::span<const Vec3> points, std::span<const Vec3> outward, const std::vector<ThinWall>& walls,
                         const std::vector<int>& outline, const std::vector<int>& wall_of, double sigma, bool extend,
                         bool refine_edge, std::vector<int>& segment, std::vector<Primitive>& primitives);
+// For the output, after square_rims (docs/method.md "Wall sheets"): each wall's segments (faces in
+// its slab, normals within max_tilt of its normal, on its footprint) and the unassigned points next
+// to them are replaced by two planes, the sheets of a two-Gaussian fit of their offsets; each point
+// goes to the sheet its offset is likelier under and takes that sheet's outward normal (solid
+// between the sheets). Returns the walls resolved; `segment` and `primitives` are renumbered, and
+// `wall_sheet` (per segment) marks the sheets: 1 where `stage1` (the input normals) had at least
+// min_stage1_agreement of the wall's points on their sheet's side, 2 elsewhere.
+struct WallSheetParams {
+  double max_tilt_deg = 30;     // a wall segment's normals within this of the wall's (degrees)
+  double slab = 2.5;            // a wall segment's median offset from the mid-plane below slab × h
+  double min_separation = 0.5;  // the fitted sheets at least this many fitted σ apart
+  double min_share = 0.2;       // each sheet at least this share of the wall's points
+  int min_points = 200;         // the wall's segments hold at least this many points
+  double min_stage1_agreement = 0.8;  // wall_sheet 1 (stage 1 trusted) from this share on
+};
+int resolve_wall_sheets(std::span<const Vec3> points, const PointGraph& graph, const std::vector<ThinWall>& walls,
+                        const std::vector<int>& outline, std::span<const Vec3> stage1, double spacing, const WallSheetParams& params,
+                        std::vector<int>& segment, std::vector<Primitive>& primitives, std::vector<Vec3>& normals,
+                        std::vector<char>& wall_sheet);
 // After the GA: the `outline` points (thin_wall_rim_normals) are segmented on their own (greedy
 // expansion on the graph they induce); its patches of >= max(2m, 24) points join `ch` as new
 // patches, kept when E_fit drops after two boundary sweeps. Returns the patches added.

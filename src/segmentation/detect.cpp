@@ -73,6 +73,8 @@ void DetectionParams::visit(ParamVisitor& v) {
           "rim_square: outline points in no rim segment join the nearest squared rim within 2 sigma, for the output");
   v.field("rim_edge", rim_edge,
           "rim_square: squared rims move onto the footprint's edge (maximum likelihood across it), for the output");
+  v.field("wall_sheets", wall_sheets,
+          "rim_normals: each thin wall's segments become its two sheets (a two-Gaussian fit of its offsets), normals outward, for the output");
   v.field("coaxial_snap", coaxial_snap,
           "after the last refits: curved patches within this angle of a larger one's axis are refitted about it (degrees; 0 = off)");
   v.field("coaxial_snap_offset", coaxial_snap_offset,
@@ -406,6 +408,25 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
     Vec3 n = normal_at(result.primitives[std::size_t(l)], points[i]);
     if (n.dot(unit[i]) < 0) n = -n;
     result.normals[i] = n;
+  }
+  if (params.rim_normals && params.wall_sheets && !walls.empty()) {
+    diag.wall_sheets = seg::resolve_wall_sheets(points, graph, walls, outline, stage1_unit, diag.spacing, seg::WallSheetParams{},
+                                                result.segment, result.primitives, result.normals, result.wall_sheet);
+    if (diag.wall_sheets > 0) {  // the sheets' sizes and RMS from the new labels
+      const std::size_t K2 = result.primitives.size();
+      std::vector<double> sum_sq(K2, 0.0);
+      result.segment_size.assign(K2, 0);
+      result.segment_rms.assign(K2, 0.0);
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const int l = result.segment[i];
+        if (l < 0) continue;
+        const double d = signed_distance(result.primitives[std::size_t(l)], points[i]);
+        sum_sq[std::size_t(l)] += d * d;
+        ++result.segment_size[std::size_t(l)];
+      }
+      for (std::size_t k = 0; k < K2; ++k)
+        result.segment_rms[k] = result.segment_size[k] ? std::sqrt(sum_sq[k] / double(result.segment_size[k])) : 0.0;
+    }
   }
   diag.total_seconds = seconds_since(t0);
   ctx.report("segment", 1.0);

@@ -143,6 +143,11 @@ struct DetectionParams {
   // And each squared rim moves onto the footprint's edge, the maximum-likelihood offset of the wall's
   // points across it (two blurred sheets and the rim's line; default on).
   bool rim_edge = true;
+  // With rim_normals, for the output (departure, docs/method.md "Wall sheets", orient14): each thin
+  // wall's segments are replaced by its two sheets, fitted as a two-Gaussian mixture of the wall's
+  // offsets, every point on the sheet it is likelier on with that sheet's outward normal: at 1 %
+  // noise thin_plate's sheets are 1.7σ apart and stage 1 orients both one way (default off).
+  bool wall_sheets = false;
   // After the last refits (departure, docs/method.md "Coaxial snap"): a cylinder or cone patch whose
   // axis is within this angle of a larger cylinder's or cone's, passing it within
   // coaxial_snap_offset × its points' mean distance from its axis, is refitted about that axis
@@ -186,6 +191,7 @@ struct SegmentationDiagnostics {
   int rims_squared = 0;          // rim segments refitted perpendicular to their wall (rim_square)
   int rims_extended = 0;         // outline points relabelled onto a squared rim (rim_extend)
   int rims_refined = 0;          // squared rims moved onto the footprint's edge (rim_edge)
+  int wall_sheets = 0;           // walls whose segments became two fitted sheets (wall_sheets)
   int coaxial_snaps = 0;         // patches refitted about a larger one's axis (coaxial_snap)
   std::vector<double> best_energy;  // best E_fit of the initial population, then per generation
   double initial_energy = 0;     // best of the initial population
@@ -201,6 +207,10 @@ struct SegmentationResult {
   // Per point: the normal of its primitive at its projection, flipped to agree with the input
   // normal; the input normal for unassigned points.
   std::vector<Vec3> normals;
+  // Per segment (empty when no wall was resolved): a thin wall's fitted sheets (wall_sheets) are 1
+  // where stage 1 had most of their signs right, 2 where the fit overruled them (then what was built
+  // from stage 1's normals, the base surface, does not describe the sheets).
+  std::vector<char> wall_sheet;
   SegmentationDiagnostics diagnostics;
 };
 
