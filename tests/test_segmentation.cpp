@@ -748,6 +748,57 @@ TEST(Segmentation, ThinPlateRimsAreSquaredOntoTheirSides) {
   EXPECT_GT(squared.share, free_fit.share + 0.1) << squared.share << " vs " << free_fit.share;
 }
 
+// The same plate at 1 % noise: its sheets (z = ±0.01) are 1.7σ apart, and stage 1 orients both the
+// same way (its normals here all point to -z, as thin_plate's mostly do at 1 %). The GA cuts the
+// mixture into planes at about ±0.016 and 0 whose normals follow the input's; wall_sheets refits the
+// wall as two sheets (a two-Gaussian fit of the offsets) and gives each point the outward normal of
+// the sheet it is likelier on (at 1.7σ about 80 % of either sheet's points are on their own side).
+TEST(Segmentation, WallSheetsRecoverBothSheetsOfAThinPlateAtOnePercent) {
+  Context ctx;
+  LabeledCloud part = noisy_thin_plate(0.01);
+  const double sigma = 0.01 * bounding_box(part.points).diagonal();
+  std::vector<Vec3> normals = pca_normals_k(ctx, part.points, 16);
+  for (Vec3& n : normals)
+    if (n.z() > 0) n = -n;
+  const PointGraph graph = knn_graph(ctx, part.points, 8);
+  DetectionParams params;
+  EXPECT_TRUE(params.wall_sheets) << "the default";
+  const SegmentationResult on = detect_primitives(ctx, part.points, normals, graph, params);
+  params.wall_sheets = false;
+  const SegmentationResult off = detect_primitives(ctx, part.points, normals, graph, params);
+  EXPECT_EQ(off.diagnostics.wall_sheets, 0);
+  ASSERT_EQ(on.diagnostics.wall_sheets, 1);
+  ASSERT_EQ(on.wall_sheet.size(), on.primitives.size());
+  for (int sheet = 0; sheet < 2; ++sheet) {
+    const Vec3 out = sheet == 0 ? Vec3(-Vec3::UnitZ()) : Vec3(Vec3::UnitZ());
+    const double z = sheet == 0 ? -0.01 : 0.01;
+    int n = 0, right_off = 0, right_on = 0;
+    std::map<int, int> votes;
+    for (std::size_t i = 0; i < part.points.size(); ++i) {
+      const Vec3& p = part.points[i];
+      if (part.patch[i] != sheet || std::abs(p.x()) > 0.45 || std::abs(p.y()) > 0.25) continue;  // off the rims
+      ++n;
+      right_off += off.normals[i].dot(out) > 0.9;
+      right_on += on.normals[i].dot(out) > 0.9;
+      ++votes[on.segment[i]];
+    }
+    if (sheet == 1) {
+      EXPECT_LT(right_off, 0.1 * n) << "the mechanism: the top sheet keeps the input's -z";
+    }
+    EXPECT_GT(right_on, 0.72 * n) << "sheet " << sheet;
+    int best = -1;
+    for (const auto& [l, c] : votes)
+      if (best < 0 || c > votes[best]) best = l;
+    ASSERT_GE(best, 0);
+    EXPECT_GT(votes[best], 0.72 * n);
+    EXPECT_EQ(on.wall_sheet[std::size_t(best)], 2) << "stage 1 had most of the wall's signs wrong";
+    const Primitive& plane = on.primitives[std::size_t(best)];
+    ASSERT_EQ(plane.type, PrimitiveType::plane);
+    EXPECT_GT(plane.axis.normalized().dot(out), 0.999) << "outward, sheet " << sheet;
+    EXPECT_LT(std::abs(plane.origin.z() - z), 0.3 * sigma) << "sheet " << sheet << " at " << plane.origin.z();
+  }
+}
+
 // A box has no thin wall: rim_normals replaces no normal and changes nothing.
 TEST(Segmentation, RimNormalsLeaveABoxAlone) {
   Context ctx;

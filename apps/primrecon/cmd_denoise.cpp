@@ -105,6 +105,7 @@ void run(const DenoiseOptions& o, const ParamGroup& fgroup, const ParamGroup& dg
              "clipped onto sharp edges",
              pc.moved, pc.relabelled, pc.shifted, pc.clipped);
     if (!s.base_surface.empty()) {
+      mark_wall_sheets(out.labels.at("segment"), s.wall_sheet, on_primitive);
       const BaseSurfaceCheckCounts bc = move_points_onto_base(ctx, out, s.base_surface, f ? f->positions : std::vector<Vec3>{},
                                                               on_primitive, o.projection, base_scale);
       ctx.info("base surface: {} of {} points checked moved onto stage 1's surface ({} spared on their primitive)",

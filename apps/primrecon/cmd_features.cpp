@@ -56,6 +56,7 @@ SegmentedInput segment_raw(Context& ctx, const std::string& in, PointCloud cloud
   s.counts = std::move(sp.segment_size);
   s.edges = std::move(sp.edges);
   s.base_surface = std::move(sp.base_surface);
+  s.wall_sheet = std::move(sp.wall_sheet);
   return s;
 }
 

@@ -24,6 +24,7 @@ struct SegmentedInput {
   std::vector<int> counts;            // per segment id
   std::vector<Edge> edges;            // symmetric kNN graph
   TriangleMesh base_surface;          // stage 1's Poisson surface when stages 1-2 ran here, else empty
+  std::vector<char> wall_sheet;       // per segment id, when stages 1-2 ran here (SegmentationResult::wall_sheet)
 };
 
 // The parameters of stages 1 and 2, run when IN is raw points (flags --normals-*, --poisson-*,

@@ -169,4 +169,13 @@ std::size_t drop_features_off_base_surface(Context& ctx, FeatureResult& f, const
   return keep_features(f, keep);
 }
 
+void mark_wall_sheets(const std::vector<int>& segment, const std::vector<char>& wall_sheet, std::vector<char>& on_primitive) {
+  if (wall_sheet.empty()) return;
+  for (std::size_t i = 0; i < on_primitive.size() && i < segment.size(); ++i) {
+    const int l = segment[i];
+    if (on_primitive[i] == 1 && l >= 0 && std::size_t(l) < wall_sheet.size() && wall_sheet[std::size_t(l)] == 2)
+      on_primitive[i] = kOnWallSheet;
+  }
+}
+
 }  // namespace primrecon

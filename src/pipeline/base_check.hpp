@@ -17,6 +17,9 @@ namespace primrecon {
 // (docs/method.md "Wall sheets").
 inline constexpr char kOnWallSheet = 3;
 
+// Sets kOnWallSheet on the points flagged 1 (on their primitive) whose segment has wall_sheet 2.
+void mark_wall_sheets(const std::vector<int>& segment, const std::vector<char>& wall_sheet, std::vector<char>& on_primitive);
+
 struct BaseSurfaceCheckCounts {
   std::size_t checked = 0;        // non-feature points beyond the margin round the feature points
   std::size_t moved = 0;          // of those, put onto the base surface

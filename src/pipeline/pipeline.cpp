@@ -230,11 +230,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   std::vector<char> on_primitive;
   const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, patch_scale, feats, delta,
                                                              params.projection, den.bias, &on_primitive);
-  if (!seg.wall_sheet.empty()) {
-    const std::vector<int>& label = points.labels.at("segment");
-    for (std::size_t i = 0; i < points.size(); ++i)
-      if (on_primitive[i] == 1 && label[i] >= 0 && seg.wall_sheet[std::size_t(label[i])] == 2) on_primitive[i] = kOnWallSheet;
-  }
+  mark_wall_sheets(points.labels.at("segment"), seg.wall_sheet, on_primitive);
   const BaseSurfaceCheckCounts on_base = move_points_onto_base(ctx, points, stage1.base_surface, feats.positions,
                                                                on_primitive, params.projection, base_scale);
   const std::size_t fitted_smoothed =

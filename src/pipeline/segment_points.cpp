@@ -74,6 +74,7 @@ SegmentedPoints to_input_frame(const PipelineFrame& frame, const PointGraph& gra
   out.segment = scatter(std::move(seg.segment), frame.order);
   for (const Primitive& p : seg.primitives) out.primitives.push_back(inverse_transform(p, n.center, n.scale));
   out.segment_size = std::move(seg.segment_size);
+  out.wall_sheet = std::move(seg.wall_sheet);
   for (double r : seg.segment_rms) out.segment_rms.push_back(r / n.scale);
   out.spacing = frame.spacing / n.scale;
   out.diagnostics = std::move(seg.diagnostics);

@@ -60,6 +60,7 @@ struct SegmentedPoints {
   double spacing = 0;                 // average spacing δ, input length units
   TriangleMesh base_surface;          // stage 1's screened Poisson surface, for the base-surface checks
   std::size_t hidden_points = 0;      // points in no face of stage 1's graph
+  std::vector<char> wall_sheet;       // per segment (or empty): SegmentationResult::wall_sheet
   SegmentationDiagnostics diagnostics;  // stage 2's, lengths in the normalised frame
   double seconds_t1 = 0, seconds_t2 = 0;
 };

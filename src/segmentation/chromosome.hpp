@@ -256,8 +256,9 @@ RimSquaring square_rims(std::span<const Vec3> points, std::span<const Vec3> outw
                         const std::vector<int>& outline, const std::vector<int>& wall_of, double sigma, bool extend,
                         bool refine_edge, std::vector<int>& segment, std::vector<Primitive>& primitives);
 // For the output, after square_rims (docs/method.md "Wall sheets"): each wall's segments (faces in
-// its slab, normals within max_tilt of its normal, on its footprint) and the unassigned points next
-// to them are replaced by two planes, the sheets of a two-Gaussian fit of their offsets; each point
+// its slab, normals within max_tilt of its normal, on its footprint) and the unassigned points on
+// its footprint within 4 spreads of its mid-plane (outline points excepted) are replaced by two
+// planes, the sheets of a two-Gaussian fit of their offsets; each point
 // goes to the sheet its offset is likelier under and takes that sheet's outward normal (solid
 // between the sheets). Returns the walls resolved; `segment` and `primitives` are renumbered, and
 // `wall_sheet` (per segment) marks the sheets: 1 where `stage1` (the input normals) had at least
@@ -265,12 +266,12 @@ RimSquaring square_rims(std::span<const Vec3> points, std::span<const Vec3> outw
 struct WallSheetParams {
   double max_tilt_deg = 30;     // a wall segment's normals within this of the wall's (degrees)
   double slab = 2.5;            // a wall segment's median offset from the mid-plane below slab × h
-  double min_separation = 0.5;  // the fitted sheets at least this many fitted σ apart
-  double min_share = 0.2;       // each sheet at least this share of the wall's points
+  double min_separation = 1.2;  // the fitted sheets at least this many fitted σ apart
+  double min_share = 0.3;       // each sheet at least this share of the wall's points (a wall's two sides hold about as many)
   int min_points = 200;         // the wall's segments hold at least this many points
   double min_stage1_agreement = 0.8;  // wall_sheet 1 (stage 1 trusted) from this share on
 };
-int resolve_wall_sheets(std::span<const Vec3> points, const PointGraph& graph, const std::vector<ThinWall>& walls,
+int resolve_wall_sheets(std::span<const Vec3> points, const std::vector<ThinWall>& walls,
                         const std::vector<int>& outline, std::span<const Vec3> stage1, double spacing, const WallSheetParams& params,
                         std::vector<int>& segment, std::vector<Primitive>& primitives, std::vector<Vec3>& normals,
                         std::vector<char>& wall_sheet);

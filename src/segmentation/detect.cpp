@@ -410,7 +410,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
     result.normals[i] = n;
   }
   if (params.rim_normals && params.wall_sheets && !walls.empty()) {
-    diag.wall_sheets = seg::resolve_wall_sheets(points, graph, walls, outline, stage1_unit, diag.spacing, seg::WallSheetParams{},
+    diag.wall_sheets = seg::resolve_wall_sheets(points, walls, outline, stage1_unit, diag.spacing, seg::WallSheetParams{},
                                                 result.segment, result.primitives, result.normals, result.wall_sheet);
     if (diag.wall_sheets > 0) {  // the sheets' sizes and RMS from the new labels
       const std::size_t K2 = result.primitives.size();

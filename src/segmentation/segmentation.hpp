@@ -146,8 +146,10 @@ struct DetectionParams {
   // With rim_normals, for the output (departure, docs/method.md "Wall sheets", orient14): each thin
   // wall's segments are replaced by its two sheets, fitted as a two-Gaussian mixture of the wall's
   // offsets, every point on the sheet it is likelier on with that sheet's outward normal: at 1 %
-  // noise thin_plate's sheets are 1.7σ apart and stage 1 orients both one way (default off).
-  bool wall_sheets = false;
+  // noise thin_plate's sheets are 1.7σ apart and stage 1 orients both one way (default on: 50k mesh
+  // at 1 % F1 / NC 0.5765 / 0.5864 -> 0.9040 / 0.8937, crossing pairs 11,351 -> 10; at 0.5 %
+  // 0.9959 / 0.9789 / EF1 0.810 -> 0.9965 / 0.9812 / 0.846; every other part of the 16 identical).
+  bool wall_sheets = true;
   // After the last refits (departure, docs/method.md "Coaxial snap"): a cylinder or cone patch whose
   // axis is within this angle of a larger cylinder's or cone's, passing it within
   // coaxial_snap_offset × its points' mean distance from its axis, is refitted about that axis

@@ -69,7 +69,7 @@ TwoSheets fit_two_sheets(const std::vector<double>& t) {
 
 }  // namespace
 
-int resolve_wall_sheets(std::span<const Vec3> points, const PointGraph& graph, const std::vector<ThinWall>& walls,
+int resolve_wall_sheets(std::span<const Vec3> points, const std::vector<ThinWall>& walls,
                         const std::vector<int>& outline, std::span<const Vec3> stage1, double spacing, const WallSheetParams& wp,
                         std::vector<int>& segment, std::vector<Primitive>& primitives, std::vector<Vec3>& normals,
                         std::vector<char>& wall_sheet) {
@@ -107,8 +107,8 @@ int resolve_wall_sheets(std::span<const Vec3> points, const PointGraph& graph, c
       if (mid_of(off) <= wp.slab * w.h && mid_of(along) >= cos_tilt) cand.push_back(int(k));
     }
     if (cand.empty()) continue;
-    // (h is the probe's estimate of the separation: at 1 % on thin_plate 0.0117, the GA's outer
-    // planes at ±0.029; slab 2.5.)
+    // (h is the probe's estimate of the separation: at 1 % on thin_plate 0.0117, with the GA's
+    // outer planes at ±0.029.)
     // Only the pieces on the wall's footprint: grown from the largest, a segment joins when a
     // third of its members project (into the mid-plane) within 2δ of those already in (a coplanar
     // face elsewhere does not).
@@ -141,35 +141,41 @@ int resolve_wall_sheets(std::span<const Vec3> points, const PointGraph& graph, c
     }
     std::vector<char> in_wall(K, 0);
     for (int k : wall_segments) in_wall[std::size_t(k)] = 1;
-    // The wall's points: its segments' members, and unassigned points next to them in the slab
-    // that are not on the footprint's outline (those belong to rims).
+    // The mid-plane fitted to the segments' members (PCA: the footprint is much wider than thick).
     std::vector<int> pts;
     for (int k : wall_segments) pts.insert(pts.end(), members[std::size_t(k)].begin(), members[std::size_t(k)].end());
     const std::size_t assigned = pts.size();
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      if (segment[i] >= 0 || is_outline[i] || std::abs(n0.dot(points[i] - w.mid)) > wp.slab * w.h) continue;
-      for (int j : graph.neighbors(i))
-        if (segment[std::size_t(j)] >= 0 && in_wall[std::size_t(segment[std::size_t(j)])]) {
-          pts.push_back(int(i));
-          break;
-        }
-    }
     if (assigned < std::size_t(wp.min_points)) continue;
-    // The mid-plane refitted to the segments' members (PCA: the footprint is much wider than thick).
     Vec3 c = Vec3::Zero();
-    for (std::size_t s = 0; s < assigned; ++s) c += points[std::size_t(pts[s])];
+    for (int i : pts) c += points[std::size_t(i)];
     c /= double(assigned);
     Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (std::size_t s = 0; s < assigned; ++s) {
-      const Vec3 d = points[std::size_t(pts[s])] - c;
+    for (int i : pts) {
+      const Vec3 d = points[std::size_t(i)] - c;
       cov += d * d.transpose();
     }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
     Vec3 n = eig.eigenvectors().col(0).normalized();
     if (n.dot(n0) < 0) n = -n;
+    double spread = 0;
+    for (int i : pts) spread += std::pow(n.dot(points[std::size_t(i)] - c), 2);
+    spread = std::sqrt(spread / double(assigned));
+    // The fit needs the wall's offsets untruncated: the GA leaves the points beyond ~3 of its σ
+    // unassigned, and a truncated single sheet looks like two (flange's disc face at 1 %, 1.0 of
+    // their σ apart). So the unassigned points on the footprint within 4 spreads join, but not the
+    // footprint's outline points (the rims').
+    std::vector<Vec3> flat_members;
+    for (int i : pts) flat_members.push_back(flat(i));
+    const KdTree footprint(std::move(flat_members));
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (segment[i] >= 0 || is_outline[i] || std::abs(n.dot(points[i] - c)) > 4 * spread) continue;
+      double d2 = 0;
+      footprint.nearest(flat(int(i)), &d2);
+      if (d2 < 4 * spacing * spacing) pts.push_back(int(i));
+    }
     std::vector<double> t;
-    t.reserve(assigned);
-    for (std::size_t s = 0; s < assigned; ++s) t.push_back(n.dot(points[std::size_t(pts[s])] - c));
+    t.reserve(pts.size());
+    for (int i : pts) t.push_back(n.dot(points[std::size_t(i)] - c));
     const TwoSheets f = fit_two_sheets(t);
     // Two sheets the mixture can tell apart, each a real share of the wall.
     if (!(f.hi - f.lo >= wp.min_separation * f.sigma) || std::min(f.w_lo, 1 - f.w_lo) < wp.min_share) continue;
