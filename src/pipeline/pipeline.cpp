@@ -164,6 +164,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"rims_squared", seg.diagnostics.rims_squared},
                            {"rims_extended", seg.diagnostics.rims_extended},
                            {"rims_refined", seg.diagnostics.rims_refined},
+                           {"wall_sheets", seg.diagnostics.wall_sheets},
                            {"coaxial_snaps", seg.diagnostics.coaxial_snaps},
                            {"initial_energy", seg.diagnostics.initial_energy},
                            {"final_energy", seg.diagnostics.final_energy},
@@ -229,6 +230,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   std::vector<char> on_primitive;
   const ProjectionCounts projected = project_onto_primitives(ctx, points, seg, patch_scale, feats, delta,
                                                              params.projection, den.bias, &on_primitive);
+  mark_wall_sheets(points.labels.at("segment"), seg.wall_sheet, on_primitive);
   const BaseSurfaceCheckCounts on_base = move_points_onto_base(ctx, points, stage1.base_surface, feats.positions,
                                                                on_primitive, params.projection, base_scale);
   const std::size_t fitted_smoothed =
