@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 using namespace primrecon;
 
@@ -319,4 +320,65 @@ TEST(Untangle, RemovesAnOutwardShellInsideThePartWhenPairsAreLeft) {
   const UntangleResult q = untangle_self_intersections(ctx, kept, {}, no_local);
   EXPECT_EQ(q.inverted_shells.shells, 0u);
   EXPECT_EQ(q.pairs_after, q.pairs_before);
+}
+
+// A reversal reaches over the rest of its patch and no further: a bore (normals turned outwards,
+// as stage 1 gives anchor_dense's at 1%) of which a shell turned round only the bottom quarter
+// ends all inward; a neighbouring cap the shell took 1 point of stays as it was; a patch of two
+// close sheets, both turned, of which part of the top sheet was reached, gets its whole top sheet
+// turned and not the bottom sheet (its normals face the other way).
+TEST(Shells, AReversalGoesOnOverTheRestOfItsPatchOnly) {
+  std::vector<Vec3> pos, nrm, truth;
+  std::vector<int> seg;
+  std::vector<char> reversed;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.15, 0.15);  // normal noise, ~8.6 degrees
+  auto add = [&](const Vec3& p, const Vec3& true_normal, bool wrong, int s, bool seed) {
+    Vec3 n = (true_normal + Vec3(jitter(rng), jitter(rng), jitter(rng))).normalized();
+    if (wrong != seed) n = -n;  // a seed was wrong and has been turned round
+    pos.push_back(p), nrm.push_back(n), truth.push_back(true_normal), seg.push_back(s), reversed.push_back(seed);
+  };
+  constexpr double r = 0.1, kPi = 3.141592653589793;
+  constexpr int around = 40, along = 64;  // spacing ~0.0157 both ways
+  for (int k = 0; k < along; ++k)
+    for (int a = 0; a < around; ++a) {
+      const double t = 2 * kPi * a / around, z = (k + 0.5) / along;
+      add(Vec3(r * std::cos(t), r * std::sin(t), z), Vec3(-std::cos(t), -std::sin(t), 0), true, 0, z < 0.25);
+    }
+  const std::size_t bore = pos.size();
+  int cap_seeds = 0;
+  for (int i = -12; i <= 12; ++i)
+    for (int j = -12; j <= 12; ++j) {
+      const Vec3 p(0.0157 * i, 0.0157 * j, 1.0);
+      if (p.head<2>().norm() < r + 0.005) continue;
+      const bool seed = cap_seeds == 0 && p.x() > 0 && std::abs(p.y()) < 0.01 && p.x() < r + 0.02;
+      cap_seeds += seed;
+      add(p, Vec3::UnitZ(), false, 1, seed);
+    }
+  ASSERT_EQ(cap_seeds, 1);
+  const std::size_t cap_end = pos.size();
+  for (int sheet = 0; sheet < 2; ++sheet)
+    for (int i = 0; i < 20; ++i)
+      for (int j = 0; j < 20; ++j) {
+        const Vec3 p(0.5 + 0.0157 * i, 0.0157 * j, sheet == 0 ? 0.002 : -0.002);
+        add(p, Vec3(0, 0, sheet == 0 ? 1.0 : -1.0), true, 2, sheet == 0 && i < 6);
+      }
+  const std::vector<Vec3> given = nrm;
+  std::vector<char> none = reversed;
+  std::vector<Vec3> untouched = nrm;
+  EXPECT_EQ(reverse_rest_of_patches(pos, seg, 0.0, none, untouched), 0u) << "radius 0 is off";
+
+  const std::size_t turned = reverse_rest_of_patches(pos, seg, 2 * 0.0157, reversed, nrm);
+  std::size_t bore_right = 0, top_right = 0, cap_same = 0, bottom_same = 0, cap_n = 0, sheet_n = 0;
+  for (std::size_t i = 0; i < pos.size(); ++i) {
+    if (i < bore) bore_right += nrm[i].dot(truth[i]) > 0;
+    else if (i < cap_end) ++cap_n, cap_same += nrm[i] == given[i];
+    else if (pos[i].z() > 0) ++sheet_n, top_right += nrm[i].dot(truth[i]) > 0;
+    else bottom_same += nrm[i] == given[i];
+  }
+  EXPECT_EQ(bore_right, bore) << "the whole bore faces inwards";
+  EXPECT_EQ(cap_same, cap_n) << "1 point of the cap does not carry it";
+  EXPECT_EQ(top_right, sheet_n) << "the whole top sheet is turned";
+  EXPECT_EQ(bottom_same, sheet_n) << "the bottom sheet faces away from the top's old normals";
+  EXPECT_EQ(turned, bore * 3 / 4 + sheet_n * 14 / 20);
 }

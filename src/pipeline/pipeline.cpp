@@ -266,14 +266,19 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
   // A region whose normals came out reversed gives a closed piece inside the part (shells.hpp):
   // its points' normals are turned round and stage 5 runs again.
   InvertedShells reoriented;
-  std::size_t normals_reversed = 0;
+  std::size_t normals_reversed = 0, patch_normals_reversed = 0;
   std::size_t pieces = 0;
   if (params.untangle.reorient_inverted_shells) face_components(rec.mesh, &pieces);
   if (pieces > 1) {  // the crossing pairs, a costly search, are only looked for then
     const std::vector<char> shell =
         inverted_shell_faces(rec.mesh, self_intersections(ctx, rec.mesh, std::numeric_limits<std::size_t>::max()).examples, reoriented);
     if (reoriented.shells > 0) {
-      normals_reversed = reverse_shell_normals(rec.mesh, shell, points.normals);
+      std::vector<char> reversed;
+      normals_reversed = reverse_shell_normals(rec.mesh, shell, points.normals, &reversed);
+      if (params.untangle.reorient_patch_radius > 0)
+        patch_normals_reversed = reverse_rest_of_patches(points.positions, points.labels.at("segment"),
+                                                         params.untangle.reorient_patch_radius * delta, reversed,
+                                                         points.normals);
       rec = reconstruct_surface(ctx, points, delta, params.reconstruction);
     }
   }
@@ -292,6 +297,7 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"seconds_flips", rec.seconds_flips},
                            {"reoriented_shells", reoriented.shells},
                            {"reoriented_normals", normals_reversed},
+                           {"reoriented_patch_normals", patch_normals_reversed},
                            {"dual_mesh", topology_json(rec.topology)}};
 
   // Back to the input frame.

@@ -27,12 +27,18 @@ inline DenoiseParams pipeline_denoise_defaults() {
   return d;
 }
 
+// Stage 2's defaults in the pipeline: DetectionParams' with the coaxial snap on (10°, offset 0.5;
+// docs/method.md "Coaxial snap"), as in `primrecon segment`. What cost anchor_dense at 1% 0.13 F1
+// with it was stage 5 turning round only part of its reversed bore (UntangleParams::reorient_patch_radius).
+inline DetectionParams pipeline_detection_defaults() {
+  DetectionParams d;
+  d.coaxial_snap = 10.0;
+  return d;
+}
 
 struct PipelineParams {
   ConnectivityParams connectivity;   // T1
-  // T2. The coaxial snap stays off here (docs/method.md "Coaxial snap": with stage 4's scatter rule
-  // it cost anchor_dense at 1% 0.13 F1); `primrecon segment` turns it on.
-  DetectionParams detection;
+  DetectionParams detection = pipeline_detection_defaults();  // T2
   FeatureParams features;            // T3
   // T4. The free-form fallback (denoise freeform_radius) is on in the pipeline, where the projection
   // smooths its points (ProjectionParams::freeform_smooth_radius); `primrecon denoise` starts from the same defaults.

@@ -3,9 +3,11 @@
 
 #include "core/mesh_topology.hpp"
 #include "pipeline/retriangulate.hpp"
+#include "spatial/kdtree.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <unordered_map>
 
 namespace primrecon {
@@ -93,16 +95,59 @@ std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vect
   return in_shell;
 }
 
-std::size_t reverse_shell_normals(const TriangleMesh& mesh, const std::vector<char>& shell, std::vector<Vec3>& normals) {
+std::size_t reverse_shell_normals(const TriangleMesh& mesh, const std::vector<char>& shell, std::vector<Vec3>& normals,
+                                  std::vector<char>* reversed) {
   std::vector<char> flip(normals.size(), 0);
   const std::vector<int>& point = mesh.vertex_labels.at("point");
   for (std::size_t f = 0; f < shell.size(); ++f)
     if (shell[f])
       for (int v : mesh.faces[f]) flip[std::size_t(point[std::size_t(v)])] = 1;
-  std::size_t reversed = 0;
+  std::size_t count = 0;
   for (std::size_t i = 0; i < flip.size(); ++i)
-    if (flip[i]) normals[i] = -normals[i], ++reversed;
-  return reversed;
+    if (flip[i]) normals[i] = -normals[i], ++count;
+  if (reversed) *reversed = std::move(flip);
+  return count;
+}
+
+std::size_t reverse_rest_of_patches(const std::vector<Vec3>& positions, const std::vector<int>& segment,
+                                    double radius, std::vector<char>& reversed, std::vector<Vec3>& normals) {
+  const std::size_t n = positions.size();
+  if (reversed.size() != n || segment.size() != n || normals.size() != n || !(radius > 0)) return 0;
+  constexpr double cos_same = 0.5;  // 60 degrees: the patch's normal noise is far below, a crease far above
+  // Only patches the shell holds a share of: a shell's few points of a neighbouring patch (its rim
+  // runs along the crease) would otherwise turn that whole patch round.
+  constexpr double min_share = 0.05;
+  constexpr std::size_t min_points = 10;
+  int nseg = 0;
+  for (int s : segment) nseg = std::max(nseg, s + 1);
+  std::vector<std::size_t> size(std::size_t(nseg), 0), held(std::size_t(nseg), 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (segment[i] >= 0) ++size[std::size_t(segment[i])], held[std::size_t(segment[i])] += reversed[i] != 0;
+  auto carried = [&](int s) {
+    const auto k = std::size_t(s);
+    return s >= 0 && held[k] >= min_points && double(held[k]) >= min_share * double(size[k]);
+  };
+  const KdTree tree(positions);
+  std::deque<std::size_t> queue;
+  for (std::size_t i = 0; i < n; ++i)
+    if (reversed[i] && carried(segment[i])) queue.push_back(i);
+  std::size_t added = 0;
+  std::vector<int> near;
+  while (!queue.empty()) {
+    const std::size_t i = queue.front();
+    queue.pop_front();
+    const Vec3 before = -normals[i];  // i's normal before it was turned round
+    tree.radius(positions[i], radius, near);
+    for (int jj : near) {
+      const auto j = std::size_t(jj);
+      if (reversed[j] || segment[j] != segment[i] || normals[j].dot(before) < cos_same) continue;
+      normals[j] = -normals[j];
+      reversed[j] = 1;
+      ++added;
+      queue.push_back(j);
+    }
+  }
+  return added;
 }
 
 InvertedShells remove_inverted_shells(TriangleMesh& mesh, const std::vector<std::pair<int, int>>& pairs,

@@ -39,7 +39,21 @@ std::vector<char> inverted_shell_faces(const TriangleMesh& mesh, const std::vect
                                        InvertedShells& counts, double flat_thickness = 0);
 
 // Turns round the normals of the points (mesh.vertex_labels "point", indices into `normals`) of the
-// faces with shell[f] != 0, each point once; returns how many.
-std::size_t reverse_shell_normals(const TriangleMesh& mesh, const std::vector<char>& shell, std::vector<Vec3>& normals);
+// faces with shell[f] != 0, each point once; returns how many. With `reversed`, marks those points
+// there (sized to normals).
+std::size_t reverse_shell_normals(const TriangleMesh& mesh, const std::vector<char>& shell, std::vector<Vec3>& normals,
+                                  std::vector<char>* reversed = nullptr);
+
+// Carries a reversal over the rest of each patch it reached: from every point in `reversed`, a
+// point of the same segment (>= 0) within `radius` whose normal lies within 60 degrees of the
+// reached point's normal before the reversal is turned round too, and reaches on. A shell can cover
+// only part of a wrongly oriented patch (anchor_dense at 1% with the coaxial snap: 689 of the bore's
+// 2,700 points), and a wall half turned round is worse than none: the second Poisson surface then
+// bulges between the two halves. Only patches the shell holds at least 10 points and 5% of are
+// carried over (a shell's rim can take a few points of the next patch). Points of the patch whose
+// normals already agree with the turned ones are not reached (the growth needs the old
+// orientation), nor are other patches. Deterministic (one queue in index order). Returns how many more were turned; marks them in `reversed`.
+std::size_t reverse_rest_of_patches(const std::vector<Vec3>& positions, const std::vector<int>& segment,
+                                    double radius, std::vector<char>& reversed, std::vector<Vec3>& normals);
 
 }  // namespace primrecon

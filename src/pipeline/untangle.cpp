@@ -54,6 +54,9 @@ void validate(const UntangleParams& params) {
   if (params.snap_rounds < 0) throw UsageError("untangle: snap_rounds must be >= 0, got " + std::to_string(params.snap_rounds));
   if (params.retriangulate_rings < 0)
     throw UsageError("untangle: retriangulate_rings must be >= 0, got " + std::to_string(params.retriangulate_rings));
+  if (!(params.reorient_patch_radius >= 0 && params.reorient_patch_radius <= 100))
+    throw UsageError("untangle: reorient_patch_radius must be in [0, 100] (x delta; 0 = off), got " +
+                     std::to_string(params.reorient_patch_radius));
   if (!(params.flat_shell_thickness >= 0 && params.flat_shell_thickness < 1))
     throw UsageError("untangle: flat_shell_thickness must be in [0, 1), got " + std::to_string(params.flat_shell_thickness));
 }

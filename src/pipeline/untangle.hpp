@@ -36,6 +36,12 @@ struct UntangleParams {
   // meshes with such a piece change). anchor_dense at 1%: a bore's wall, 2,227 points, 4,454 faces
   // crossing themselves; F1 0.8026 -> 0.8183, NC 0.846 -> 0.855, crossing pairs 328 -> 2.
   bool reorient_inverted_shells = true;
+  // With it, the reversal goes on over the rest of each patch it reached: points of the same
+  // segment within this x delta of a turned point, their normals within 60 degrees of its old one,
+  // are turned too, and reach on (shells.hpp, reverse_rest_of_patches; default 2 delta; 0 = off).
+  // anchor_dense at 1% with the coaxial snap: the shell held 689 of the bore's ~2,700 reversed
+  // points, and the half-turned wall took F1 0.8307 (no reorientation) to 0.7403: docs/method.md.
+  double reorient_patch_radius = 2.0;
   // Last, when pairs still cross: remove such pieces (default true). On anchor_dense at 1% without
   // the reorientation: 328 -> 2 pairs, F1 0.8026 -> 0.7972, EF1 0.131 -> 0.145.
   bool remove_inverted_shells = true;
@@ -52,6 +58,7 @@ struct UntangleParams {
     v.field("step", step, "fraction of the way to the 1-ring mean a vertex moves per round");
     v.field("retriangulate_rings", retriangulate_rings, "rings of faces cut out round a pair smoothing leaves, triangulated again (0 = off)");
     v.field("reorient_inverted_shells", reorient_inverted_shells, "in stage 5's first mesh, turn round the normals of the points of closed pieces with a crossing face inside which the winding number is 2 or -1, and run stage 5 again");
+    v.field("reorient_patch_radius", reorient_patch_radius, "with reorient_inverted_shells, also turn round the rest of each patch a reversal reached: same-segment points within this x delta whose normals agree with a turned point's old one (0 = off)");
     v.field("remove_inverted_shells", remove_inverted_shells, "remove closed pieces with a crossing face inside which the winding number is 2 or -1, when pairs are left");
     v.field("flat_shell_thickness", flat_shell_thickness, "with remove_inverted_shells, also remove closed crossing pieces thinner (3|V|/A) than this fraction of sqrt(area) (0 = off)");
   }
