@@ -457,11 +457,12 @@ TEST(Denoise, FreeFormFallbackMovesNoPointNextToAFeature) {
   DenoiseParams dp;
   dp.freeform_radius = 10;
   dp.freeform_min_fraction = 0.05;
+  dp.freeform_move_margin = 3;  // as wide as the decision's margin (the default up to session 13)
   for (int own : {0, 1}) {
     std::vector<int> segment = s.segment;
     if (own == 0) std::replace(segment.begin(), segment.end(), 1, 0);
     const DenoiseResult r = denoise(ctx, {s.points, s.normals, segment, s.rms, {}, feature, s.plane}, dp);
-    const double margin = dp.freeform_feature_margin * r.diagnostics.delta;
+    const double margin = dp.freeform_move_margin * r.diagnostics.delta;
     std::size_t near_moved = 0, near = 0, bump_moved = 0, bump = 0;
     double slope = 0, normal_error = 0;  // radians, over the moved bump points
     for (std::size_t k = 0; k < r.points.size(); ++k) {
@@ -486,6 +487,56 @@ TEST(Denoise, FreeFormFallbackMovesNoPointNextToAFeature) {
     else EXPECT_GT(double(near_moved), 0.5 * double(near)) << near;
     EXPECT_GT(double(bump_moved), 0.5 * double(bump)) << bump;
   }
+}
+
+TEST(Denoise, FreeFormFallbackMovesThePointsOfAnApproximatingPatchUpToTheMoveMargin) {
+  // The bump of the test above with the feature line on the border with another patch (segment 1,
+  // on its primitive). Which patch approximates is decided outside freeform_feature_margin (3δ)
+  // either way; the default move margin (0) then puts the bump's points between the curve and 3δ
+  // on their fits too, where the plane is farthest off the bump (fandisk's and freeform's faces
+  // beside their curves at 0.5% noise, docs/method.md): they end closer to the true surface.
+  Context ctx;
+  const auto height = [](double x, double y) { return 0.024 * std::exp(-(x * x + y * y) / 0.05); };
+  Sheet s = noisy_sheet(4000, 0.008, height);
+  std::vector<int> feature(s.points.size(), 0);
+  for (int k = -10; k <= 10; ++k) {
+    s.points.push_back(Vec3(0.01 * k, 0.0, height(0.01 * k, 0.0)));
+    s.normals.push_back(Vec3::UnitZ());
+    s.segment.push_back(1);
+    feature.push_back(1);
+  }
+  s.plane.push_back(Primitive{PrimitiveType::plane, Vec3::Zero(), Vec3::UnitY(), 0, 0});
+  s.rms.push_back(0.008);
+  DenoiseParams narrow;
+  narrow.freeform_radius = 10;
+  narrow.freeform_min_fraction = 0.05;
+  ASSERT_EQ(narrow.freeform_move_margin, 0.0);
+  DenoiseParams wide = narrow;
+  wide.freeform_move_margin = 3;
+  const DenoiseInput in{s.points, s.normals, s.segment, s.rms, {}, feature, s.plane};
+  DenoiseParams band = narrow;  // every patch a band: the wide margin stays
+  band.freeform_move_min_interior = 1.0;
+  const DenoiseResult a = denoise(ctx, in, narrow), b = denoise(ctx, in, wide), c = denoise(ctx, in, band);
+  EXPECT_EQ(c.bias, b.bias);
+  EXPECT_EQ(a.diagnostics.freeform_patches, 1u);
+  EXPECT_EQ(a.diagnostics.freeform_patches, b.diagnostics.freeform_patches);
+  EXPECT_GT(a.diagnostics.freeform_points, b.diagnostics.freeform_points);
+  ASSERT_EQ(a.index, b.index);
+  const double margin = 3 * a.diagnostics.delta;
+  std::size_t near = 0, moved = 0;
+  double err_a = 0, err_b = 0;  // squared distance to the bump, over the points within 0.8 × 3δ of the curve
+  for (std::size_t k = 0; k < a.points.size(); ++k) {
+    const auto i = std::size_t(a.index[k]);
+    const Vec3& p = s.points[i];
+    if (feature[i] || std::abs(p.y()) > 0.8 * margin || std::abs(p.x()) > 0.1) continue;
+    ++near, moved += a.bias[k] != 0;
+    EXPECT_EQ(b.bias[k], 0.0);
+    err_a += std::pow(a.points[k].z() - height(a.points[k].x(), a.points[k].y()), 2);
+    err_b += std::pow(b.points[k].z() - height(b.points[k].x(), b.points[k].y()), 2);
+  }
+  ASSERT_GT(near, 20u);
+  EXPECT_GT(double(moved), 0.5 * double(near)) << near;
+  EXPECT_LT(err_a, 0.5 * err_b) << std::sqrt(err_a / double(near)) << " vs " << std::sqrt(err_b / double(near));
 }
 
 TEST(Denoise, FreeFormFallbackKeepsTheTwoSheetsOfAThinWallApart) {

@@ -56,8 +56,13 @@ void DenoiseParams::visit(ParamVisitor& v) {
                                                         "of its patch's noise scale and median fit is not used, nor any "
                                                         "fit of a patch whose median fit exceeds this x its noise scale (0 = off)");
   v.field("freeform_max_radius", freeform_max_radius, "upper bound on the local fit's radius (x the bounding-box diagonal; 0 = none)");
-  v.field("freeform_feature_margin", freeform_feature_margin, "points this close to a feature point of a patch "
-                                                              "on its primitive are not moved (x delta)");
+  v.field("freeform_feature_margin", freeform_feature_margin, "points this close to a feature point do not count "
+                                                              "for which patches are off their primitive (x delta)");
+  v.field("freeform_move_margin", freeform_move_margin, "points this close to a feature point of a patch on its "
+                                                        "primitive are not moved (x delta)");
+  v.field("freeform_move_min_interior", freeform_move_min_interior, "a patch with fewer than this fraction of its "
+                                                                    "points outside freeform_feature_margin keeps that "
+                                                                    "margin for the move (a band)");
   v.field("delta", delta, "average spacing (length); 0 = computed from the points");
 }
 
@@ -185,10 +190,15 @@ void validate(const DenoiseParams& prm) {
     throw UsageError("denoise: freeform_radius must be >= 0 (0 = off) and freeform_threshold > 0");
   if (!(prm.freeform_min_fraction >= 0 && prm.freeform_min_fraction <= 1))
     throw UsageError("denoise: freeform_min_fraction must be in [0, 1]");
-  if (!(prm.freeform_min_offset >= 0) || !(prm.freeform_feature_margin >= 0) || !(prm.freeform_min_offset_delta >= 0))
-    throw UsageError("denoise: freeform_min_offset, freeform_min_offset_delta and freeform_feature_margin must be >= 0");
+  if (!(prm.freeform_min_offset >= 0) || !(prm.freeform_feature_margin >= 0) || !(prm.freeform_min_offset_delta >= 0) ||
+      !(prm.freeform_move_margin >= 0))
+    throw UsageError("denoise: freeform_min_offset, freeform_min_offset_delta, freeform_feature_margin and "
+                     "freeform_move_margin must be >= 0");
   if (!(prm.freeform_max_scatter >= 0))
     throw UsageError("denoise: freeform_max_scatter must be >= 0 (0 = off), got " + std::to_string(prm.freeform_max_scatter));
+  if (!(prm.freeform_move_min_interior >= 0 && prm.freeform_move_min_interior <= 1))
+    throw UsageError("denoise: freeform_move_min_interior must be in [0, 1], got " +
+                     std::to_string(prm.freeform_move_min_interior));
   if (!(prm.freeform_max_radius >= 0))
     throw UsageError("denoise: freeform_max_radius must be >= 0 (0 = no cap), got " + std::to_string(prm.freeform_max_radius));
 }

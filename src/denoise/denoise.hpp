@@ -86,8 +86,14 @@ struct DenoiseParams {
                                       // 7-9 (docs/method.md)
   double freeform_max_radius = 0.0;  // × the bounding-box diagonal, default 0 = no cap: an upper bound on the fit
                                      // radius (10δ is 0.2 of the diagonal at 2,500 points; 0.08 did not help there)
-  double freeform_feature_margin = 3.0;  // × δ, default 3: points this close to a feature point do not count and
-                                         // are not moved, unless that feature's patch is itself off its primitive
+  double freeform_feature_margin = 3.0;  // × δ, default 3: points this close to a feature point do not count for
+                                         // which patches approximate (a one-sided fit, misoriented points)
+  double freeform_move_margin = 0.0;     // × δ, default 0 (3 = freeform_feature_margin up to session 13; ff14):
+                                         // points of an approximating patch this close to a feature point are not
+                                         // moved, unless that feature's patch is itself approximating
+  double freeform_move_min_interior = 0.1;  // fraction, default 0.1: a patch with fewer of its points outside
+                                            // freeform_feature_margin is a band (a rim, a chamfer): its points keep
+                                            // that wider margin for the move too
   double delta = 0.0;             // length, default 0 = computed: average spacing δ
 
   void visit(ParamVisitor& v);

@@ -194,24 +194,24 @@ LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<V
   const double R = fit_radius(pts, delta, prm);
   if (!(R > 0)) return out;
   const double cos_max = std::cos(prm.max_normal_angle_deg * std::numbers::pi / 180.0);
-  // Points within the margin of a feature point, of those features whose `keep(s)` holds for
+  // Points within `margin` (× δ) of a feature point, of those features whose `keep(s)` holds for
   // their segment s.
-  auto near_features = [&](auto&& keep) {
+  auto near_features = [&](auto&& keep, double margin) {
     std::vector<char> near(m, 0);
-    if (!(prm.freeform_feature_margin > 0)) return near;
+    if (!(margin > 0)) return near;
     std::vector<Vec3> fp;
     for (std::size_t i = 0; i < m; ++i)
       if (feature[i] && keep(seg[i])) fp.push_back(pts[i]);
     if (fp.empty()) return near;
     const KdTree ft(fp);
-    const double margin2 = std::pow(prm.freeform_feature_margin * delta, 2);
+    const double margin2 = std::pow(margin * delta, 2);
     parallel_for(ctx, m, [&](std::size_t i) {
       double d2 = 0;
       near[i] = ft.nearest(pts[i], &d2) >= 0 && d2 < margin2;
     });
     return near;
   };
-  std::vector<char> near_feature = near_features([](int) { return true; });
+  std::vector<char> near_feature = near_features([](int) { return true; }, prm.freeform_feature_margin);
   auto eligible = [&](std::size_t i) {
     return !feature[i] && !near_feature[i] && seg[i] >= 0 && std::size_t(seg[i]) < np;
   };
@@ -264,7 +264,26 @@ LocalFit local_quadric_fit(Context& ctx, const KdTree& tree, const std::vector<V
   // Where both sides of a feature curve are approximating patches the curve is likely one of §3.8's
   // false features between primitives over one free-form face (freeform: a third of the points off
   // were within 4δ of one): the margin keeps only the curves of patches that are not approximating.
-  near_feature = near_features([&](int s) { return s < 0 || std::size_t(s) >= np || !approximating[std::size_t(s)]; });
+  // Which points move is decided on the narrower freeform_move_margin: an approximating patch's points between
+  // it and the decision margin lie where its primitive is farthest off the face it approximates (fandisk at
+  // 0.5%: 316 of its 630 far points on a primitive were within 6δ of a curve, docs/method.md). Not in a band
+  // (fewer than freeform_move_min_interior of its points outside the decision margin: thin_plate's rims, 2-3%,
+  // decided on 1-3 fits): there every fit spans the band's width and the wide margin stays.
+  const auto keep_margin = [&](int s) { return s < 0 || std::size_t(s) >= np || !approximating[std::size_t(s)]; };
+  std::vector<double> n_points(np, 0.0), n_interior(np, 0.0);
+  for (std::size_t i = 0; i < m; ++i)
+    if (!feature[i] && seg[i] >= 0 && std::size_t(seg[i]) < np)
+      n_points[std::size_t(seg[i])] += 1, n_interior[std::size_t(seg[i])] += !near_feature[i];
+  const std::vector<char> near_wide = near_features(keep_margin, prm.freeform_feature_margin);
+  const std::vector<char> near_narrow = prm.freeform_move_margin == prm.freeform_feature_margin
+                                            ? near_wide
+                                            : near_features(keep_margin, prm.freeform_move_margin);
+  for (std::size_t i = 0; i < m; ++i) {
+    const int s = seg[i];
+    const bool band = s >= 0 && std::size_t(s) < np &&
+                      n_interior[std::size_t(s)] < prm.freeform_move_min_interior * n_points[std::size_t(s)];
+    near_feature[i] = band ? near_wide[i] : near_narrow[i];
+  }
   // The fits usable by the other points: those of approximating patches.
   std::vector<Vec3> at;
   std::vector<std::size_t> at_fit;
