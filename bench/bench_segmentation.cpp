@@ -185,8 +185,8 @@ Row evaluate(Context& ctx, const Dataset& d, const std::vector<Vec3>& pts, const
 void print_diagnostics(const std::string& part, const SegmentationDiagnostics& d) {
   std::fprintf(stderr, "%s: sigma/delta %.2f sigma_a %.1f deg; E", part.c_str(), d.noise / d.spacing, d.normal_noise);
   for (double e : d.best_energy) std::fprintf(stderr, " %.5f", e);
-  std::fprintf(stderr, " -> %.5f; %d generations; %d crease splits; %d rim normals; %d coaxial snaps; init %.2f s, GA %.2f s, total %.2f s\n",
-               d.final_energy, d.generations, d.crease_splits, d.rim_normals, d.coaxial_snaps, d.init_seconds, d.ga_seconds, d.total_seconds);
+  std::fprintf(stderr, " -> %.5f; %d generations; %d crease splits; %d rim normals; %d coaxial snaps; %d corner points, %d chamfers; init %.2f s, GA %.2f s, total %.2f s\n",
+               d.final_energy, d.generations, d.crease_splits, d.rim_normals, d.coaxial_snaps, d.corner_points, d.corner_chamfers, d.init_seconds, d.ga_seconds, d.total_seconds);
 }
 
 // One line of primitives.json per segment, in the format `primrecon segment` writes.

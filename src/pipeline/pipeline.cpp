@@ -165,6 +165,8 @@ PipelineResult run_pipeline(Context& ctx, const PointCloud& raw, const PipelineP
                            {"rims_extended", seg.diagnostics.rims_extended},
                            {"rims_refined", seg.diagnostics.rims_refined},
                            {"coaxial_snaps", seg.diagnostics.coaxial_snaps},
+                           {"corner_points", seg.diagnostics.corner_points},
+                           {"corner_chamfers", seg.diagnostics.corner_chamfers},
                            {"initial_energy", seg.diagnostics.initial_energy},
                            {"final_energy", seg.diagnostics.final_energy},
                            {"noise", seg.diagnostics.noise},

@@ -198,6 +198,20 @@ int keep_coaxial(const Problem& pb, Chromosome& ch, const std::vector<CoaxialPie
 // free fit tilts with the stage-1 normals that rotate across it (hex_nut: 2°, its apex 0.03 off the
 // bore's axis), is coaxial with the part's bore or shaft. Returns the patches snapped.
 int snap_coaxial(const Problem& pb, Chromosome& ch, double max_angle, double max_offset);
+// For the output: for each pair of adjacent patches about one axis (the larger cylinder's or cone's;
+// the other a plane normal to it or a cylinder or cone within max_angle of it) whose profiles are
+// straight lines meeting at a corner where their boundary is, the points within `rings` graph rings
+// of the boundary go to the nearer face with its extent (the polyline of the two profile rays from
+// the corner, positions only: the Bayes rule at equal priors). With `chamfers`, a cut of the corner
+// (the chamfer's two ends on the two rays, a σ/2 grid up to 12σ) becomes a patch of its own, a
+// cone, plane or cylinder about the axis, when it lowers Σ min((d/σ)², T) over the zone by more
+// than (1 + pb.crease_margin) patch priors, holds >= max(2m, 24) points and meets both faces at
+// >= pb.crease. Primitives are kept (the chamfer's is the cut's line); costs are recomputed.
+// Returns the points moved; `inserted` counts the chamfers.
+// With `planes`, two planes meeting at >= pb.crease are such a pair too, in the cross-section
+// normal to their crease line.
+int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double max_angle, bool chamfers, bool planes,
+                           int* inserted);
 void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
 void contract_patch(const Problem& pb, Chromosome& ch, int patch);
 void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps);

@@ -78,6 +78,10 @@ void DetectionParams::visit(ParamVisitor& v) {
   v.field("coaxial_snap_offset", coaxial_snap_offset,
           "coaxial_snap: largest distance between the two axes, x the patch's mean distance from its axis");
   v.field("final_sweeps", final_sweeps, "boundary fine-tuning sweeps before the output (each moves a boundary by one graph ring)");
+  v.field("profile_corners", profile_corners,
+          "output: graph rings each side of the boundary of two coaxial faces settled by the nearer profile ray (0 = off)");
+  v.field("corner_chamfers", corner_chamfers, "profile_corners: a cut corner of the profile becomes a chamfer patch");
+  v.field("corner_planes", corner_planes, "profile_corners: also two planes meeting at a crease, in the cross-section normal to it");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -110,6 +114,7 @@ void validate(const DetectionParams& p) {
     throw UsageError("segmentation: coaxial_snap must be in [0, 90) degrees (0 turns it off)");
   if (!(p.coaxial_snap_offset > 0)) throw UsageError("segmentation: coaxial_snap_offset must be positive");
   if (p.final_sweeps < 0) throw UsageError("segmentation: final_sweeps must be >= 0");
+  if (p.profile_corners < 0) throw UsageError("segmentation: profile_corners must be >= 0 (0 turns it off)");
   if (p.band_rings < 0) throw UsageError("segmentation: band_rings must be >= 0 (0 turns the band search off)");
   if (p.population < 1 || p.offspring < 1 || p.generations < 0 || p.stagnation < 1 || p.average_individuals < 0)
     throw UsageError("segmentation: population and offspring >= 1, generations >= 0, stagnation >= 1");
@@ -359,6 +364,9 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   if (!pieces.empty()) seg::keep_coaxial(pb, best, pieces);
   if (params.coaxial_snap > 0)
     diag.coaxial_snaps = seg::snap_coaxial(pb, best, params.coaxial_snap * std::numbers::pi / 180, params.coaxial_snap_offset);
+  if (params.profile_corners > 0)
+    diag.corner_points = seg::settle_profile_corners(pb, best, params.profile_corners, 5 * std::numbers::pi / 180,
+                                                     params.corner_chamfers, params.corner_planes, &diag.corner_chamfers);
   diag.final_energy = best.energy;
   if (params.assign_leftovers) seg::assign_leftovers(pb, best);
 

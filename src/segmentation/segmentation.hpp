@@ -158,6 +158,18 @@ struct DetectionParams {
   // ring; it stops early when nothing moves) (default 2; `primrecon segment` and bench_segmentation
   // set 8).
   int final_sweeps = 2;
+  // For the output (departure, docs/method.md "Profile corners"): adjacent patches about one axis
+  // (a plane normal to a cylinder's or cone's axis, two coaxial cylinders or cones) whose profiles
+  // meet at a corner along their boundary share the points within this many graph rings of it by
+  // the Bayes rule on positions with each face's extent (the nearer of the two profile rays from the
+  // corner), and a cut corner becomes a chamfer patch (stepped_shaft's bottom chamfer, which no
+  // patch found: within 1.8σ of the end plane or the cylinder everywhere) (rings, default 0 = off).
+  int profile_corners = 0;
+  // profile_corners: also insert the chamfers of cut corners (default true).
+  bool corner_chamfers = true;
+  // profile_corners: also two planes meeting at a crease (>= crease_split), in the cross-section
+  // normal to their crease line (default false).
+  bool corner_planes = false;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
@@ -187,6 +199,8 @@ struct SegmentationDiagnostics {
   int rims_extended = 0;         // outline points relabelled onto a squared rim (rim_extend)
   int rims_refined = 0;          // squared rims moved onto the footprint's edge (rim_edge)
   int coaxial_snaps = 0;         // patches refitted about a larger one's axis (coaxial_snap)
+  int corner_points = 0;         // points moved by profile_corners
+  int corner_chamfers = 0;       // chamfer patches inserted by profile_corners
   std::vector<double> best_energy;  // best E_fit of the initial population, then per generation
   double initial_energy = 0;     // best of the initial population
   double final_energy = 0;
