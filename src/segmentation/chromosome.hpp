@@ -209,9 +209,11 @@ int snap_coaxial(const Problem& pb, Chromosome& ch, double max_angle, double max
 // >= pb.crease. Primitives are kept (the chamfer's is the cut's line); costs are recomputed.
 // Returns the points moved; `inserted` counts the chamfers.
 // With `planes`, two planes meeting at >= pb.crease are such a pair too, in the cross-section
-// normal to their crease line.
+// normal to their crease line. With `spheres`, a sphere and a plane, cylinder or cone whose axis
+// passes through its centre are such a pair, the sphere's profile an arc of its great circle.
+// Points in `outline` (rim_normals' thin-wall outlines) keep their labels.
 int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double max_angle, bool chamfers, bool planes,
-                           int* inserted);
+                           bool spheres, const std::vector<int>& outline, int* inserted);
 void expand_patch(const Problem& pb, Chromosome& ch, int patch, int rings);
 void contract_patch(const Problem& pb, Chromosome& ch, int patch);
 void fine_tune_boundaries(const Problem& pb, Chromosome& ch, int sweeps);

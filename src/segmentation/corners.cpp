@@ -86,12 +86,29 @@ double segment_distance(const P2& x, const P2& p, const P2& q) {
   return (x - (p + t * e)).norm();
 }
 
-// The corner polyline: face A's ray from K + u·eA along eA, the chamfer from there to K + v·eB,
-// face B's ray from there along eB. Returns 0, 1 or 2 (A, chamfer, B) for the nearest piece.
-int nearest_piece(const P2& x, const P2& K, const P2& eA, const P2& eB, double u, double v, double* dist) {
-  const P2 pa = K + u * eA, pb = K + v * eB;
-  const double da = ray_distance(x, pa, eA), db = ray_distance(x, pb, eB);
-  const double dc = (u > 0 || v > 0) ? segment_distance(x, pa, pb) : std::numeric_limits<double>::infinity();
+// One face's side of the corner K in the profile: a ray from K along e (a line), or an arc of the
+// circle (C, R) from K, on the side `turn` (±1) of K as seen from C (a sphere centred on the axis).
+struct Leg {
+  bool arc = false;
+  P2 e = P2::UnitX(), C = P2::Zero();
+  double R = 0, turn = 1;
+  // Signed angle from K to x about C (arcs).
+  double angle(const P2& x, const P2& K) const {
+    const P2 k = K - C, v = x - C;
+    return std::atan2(k.x() * v.y() - k.y() * v.x(), k.dot(v));
+  }
+  // Distance from x to the face's side, the ray starting at K + u·e.
+  double distance(const P2& x, const P2& K, double u) const {
+    if (!arc) return ray_distance(x, K + u * e, e);
+    return turn * angle(x, K) >= 0 ? std::abs((x - C).norm() - R) : (x - K).norm();
+  }
+};
+
+// The corner polyline: face A's side from K + u·eA, the chamfer from there to K + v·eB, face B's
+// side from there (u = v = 0 for arcs). Returns 0, 1 or 2 (A, chamfer, B) for the nearest piece.
+int nearest_piece(const P2& x, const P2& K, const Leg& A, const Leg& B, double u, double v, double* dist) {
+  const double da = A.distance(x, K, u), db = B.distance(x, K, v);
+  const double dc = (u > 0 || v > 0) ? segment_distance(x, K + u * A.e, K + v * B.e) : std::numeric_limits<double>::infinity();
   int k = da <= db ? 0 : 2;
   double d = std::min(da, db);
   if (dc < d) k = 1, d = dc;
@@ -139,8 +156,11 @@ Primitive line_primitive(const Frame& f, P2 c, P2 d, double facing) {
 }  // namespace
 
 int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double max_angle, bool chamfers, bool planes,
-                           int* inserted) {
+                           bool spheres, const std::vector<int>& outline, int* inserted) {
   if (rings <= 0) return 0;
+  // A thin wall's outline points stay where rim_normals put them (their rims are squared later).
+  std::vector<char> held(pb.size(), 0);
+  for (int i : outline) held[std::size_t(i)] = 1;
   const auto pairs = adjacent_pairs(pb, ch);
   const double s = pb.sigma, T = pb.truncation;
   const std::size_t m_chamfer = std::size_t(std::max(2 * pb.min_size, 24));
@@ -196,7 +216,37 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
     };
     auto straight = [&] { return la.valid && lb.valid && la.rms <= 1.5 * s && lb.rms <= 1.5 * s; };
     bool found = false;
-    if (A.type == PrimitiveType::plane && B.type == PrimitiveType::plane) {
+    const bool sphere_a = A.type == PrimitiveType::sphere, sphere_b = B.type == PrimitiveType::sphere;
+    int sphere = -1;  // the pair's sphere patch, centred on the other face's axis
+    if (sphere_a && sphere_b) continue;
+    if (sphere_a || sphere_b) {
+      // A sphere and a plane, or a cylinder or cone whose axis passes through its centre: the axis
+      // through the centre along the plane's normal or the other face's axis.
+      const Primitive& S = sphere_a ? A : B;
+      const Primitive& O = sphere_a ? B : A;
+      if (!spheres) continue;
+      fr.a = O.axis.normalized();
+      if (O.type == PrimitiveType::plane) {
+        fr.o = S.origin;
+      } else {
+        const Vec3 d = S.origin - O.origin;
+        fr.o = O.origin + d.dot(fr.a) * fr.a;
+        if ((S.origin - fr.o).norm() > 2 * s) continue;
+      }
+      sphere = sphere_a ? a : b;
+      const int l = sphere_a ? b : a;
+      Line& lo = sphere_a ? lb : la;
+      lo = leg(l);
+      double sq = 0;
+      std::size_t n = 0;
+      const PreparedPrimitive sp(S);
+      for (int i : ch.patches[std::size_t(sphere)].members)
+        if (ch.label[std::size_t(i)] == sphere) {
+          const double d = sp.distance(pb.points[std::size_t(i)]);
+          if (std::abs(d) < 3 * s) sq += d * d, ++n;
+        }
+      found = lo.valid && lo.rms <= 1.5 * s && n > 0 && std::sqrt(sq / double(n)) <= 1.5 * s;
+    } else if (A.type == PrimitiveType::plane && B.type == PrimitiveType::plane) {
       // Two planes: the cross-section normal to their crease line, through the boundary.
       if (!planes || std::abs(A.axis.dot(B.axis)) > std::cos(min_crease)) continue;
       Vec3 c = Vec3::Zero();
@@ -227,14 +277,40 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
       }
     }
     if (!found) continue;
-    const double cross = la.d.x() * lb.d.y() - la.d.y() * lb.d.x();
-    if (std::abs(cross) < std::sin(min_crease)) continue;
-    // The corner K = la ∩ lb.
-    const P2 w = lb.c - la.c;
-    const double ta = (w.x() * lb.d.y() - w.y() * lb.d.x()) / cross;
-    const P2 K = la.c + ta * la.d;
     std::vector<P2> q(zone.size());
     for (std::size_t z = 0; z < zone.size(); ++z) q[z] = fr.of(pb.points[std::size_t(zone[z])]);
+    P2 mid = P2::Zero();
+    for (std::size_t z = 0; z < boundary; ++z) mid += q[z];
+    mid /= double(boundary);
+    // The corner K where the two profiles meet (for a sphere, the crossing nearer the boundary)
+    // and the angle they meet at.
+    Leg LA, LB;
+    P2 K;
+    double sin_crease = 0;
+    if (sphere < 0) {
+      const double cross = la.d.x() * lb.d.y() - la.d.y() * lb.d.x();
+      const P2 w = lb.c - la.c;
+      K = la.c + (w.x() * lb.d.y() - w.y() * lb.d.x()) / cross * la.d;
+      sin_crease = std::abs(cross);
+      LA.e = la.d, LB.e = lb.d;
+    } else {
+      const Primitive& S = ch.patches[std::size_t(sphere)].prim.primitive();
+      Leg& arc = sphere == a ? LA : LB;
+      Leg& ray = sphere == a ? LB : LA;
+      const Line& l = sphere == a ? lb : la;
+      arc.arc = true;
+      arc.C = P2(fr.of(S.origin).x(), 0.0);
+      arc.R = S.radius;
+      const P2 w = l.c - arc.C;
+      const double bq = w.dot(l.d), disc = bq * bq - (w.squaredNorm() - arc.R * arc.R);
+      if (disc < 0) continue;  // the line misses the circle: no corner
+      const P2 k1 = l.c + (-bq - std::sqrt(disc)) * l.d, k2 = l.c + (-bq + std::sqrt(disc)) * l.d;
+      K = (k1 - mid).norm() < (k2 - mid).norm() ? k1 : k2;
+      const P2 r = (K - arc.C).normalized();
+      sin_crease = std::abs(l.d.dot(r));  // the tangent is normal to r
+      ray.e = l.d;
+    }
+    if (sin_crease < std::sin(min_crease)) continue;
     // The boundary must be at the corner (the faces meet there), and each face on one side of it.
     {
       std::vector<double> dk;
@@ -242,18 +318,20 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
       std::nth_element(dk.begin(), dk.begin() + std::ptrdiff_t(dk.size() / 2), dk.end());
       if (dk[dk.size() / 2] > 8 * s) continue;
     }
-    P2 eA = la.d, eB = lb.d;
+    auto side = [&](const Leg& L, const P2& x) { return L.arc ? L.angle(x, K) * L.R : (x - K).dot(L.e); };
     int on_a = 0, on_b = 0, n_a = 0, n_b = 0;
     double sum_a = 0, sum_b = 0;
     for (std::size_t z = 0; z < zone.size(); ++z) {
-      if (ch.label[std::size_t(zone[z])] == a) sum_a += (q[z] - K).dot(eA), ++n_a;
-      else sum_b += (q[z] - K).dot(eB), ++n_b;
+      if (ch.label[std::size_t(zone[z])] == a) sum_a += side(LA, q[z]), ++n_a;
+      else sum_b += side(LB, q[z]), ++n_b;
     }
-    if (sum_a < 0) eA = -eA;
-    if (sum_b < 0) eB = -eB;
+    auto flip = [](Leg& L) { L.arc ? void(L.turn = -1) : void(L.e = -L.e); };
+    if (sum_a < 0) flip(LA);
+    if (sum_b < 0) flip(LB);
+    auto on = [&](const Leg& L, const P2& x) { return L.arc ? L.turn * side(L, x) : side(L, x); };
     for (std::size_t z = 0; z < zone.size(); ++z) {
-      if (ch.label[std::size_t(zone[z])] == a) on_a += (q[z] - K).dot(eA) > -2 * s;
-      else on_b += (q[z] - K).dot(eB) > -2 * s;
+      if (ch.label[std::size_t(zone[z])] == a) on_a += on(LA, q[z]) > -2 * s;
+      else on_b += on(LB, q[z]) > -2 * s;
     }
     if (n_a == 0 || n_b == 0 || on_a < 0.7 * n_a || on_b < 0.7 * n_b) continue;
 
@@ -262,14 +340,14 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
       double c = 0;
       for (const P2& x : q) {
         double d;
-        nearest_piece(x, K, eA, eB, u, v, &d);
+        nearest_piece(x, K, LA, LB, u, v, &d);
         c += std::min(d * d / (s * s), T);
       }
       return c;
     };
     const double sharp = cost(0, 0);
     double bu = 0, bv = 0, best = sharp;
-    if (chamfers) {
+    if (chamfers && sphere < 0) {
       for (int iu = 1; iu <= 24; ++iu)
         for (int iv = 1; iv <= 24; ++iv) {
           const double c = cost(0.5 * s * iu, 0.5 * s * iv);
@@ -281,9 +359,9 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
     bool chamfer = false;
     std::size_t n_c = 0;
     if (bu > 0) {
-      for (const P2& x : q) n_c += nearest_piece(x, K, eA, eB, bu, bv, nullptr) == 1;
-      const P2 dc = ((K + bv * eB) - (K + bu * eA)).normalized();
-      const double sin_a = std::abs(dc.x() * eA.y() - dc.y() * eA.x()), sin_b = std::abs(dc.x() * eB.y() - dc.y() * eB.x());
+      for (const P2& x : q) n_c += nearest_piece(x, K, LA, LB, bu, bv, nullptr) == 1;
+      const P2 dc = ((K + bv * LB.e) - (K + bu * LA.e)).normalized();
+      const double sin_a = std::abs(dc.x() * LA.e.y() - dc.y() * LA.e.x()), sin_b = std::abs(dc.x() * LB.e.y() - dc.y() * LB.e.x());
       const double min_sin = std::sin(min_crease);
       chamfer = (sharp - best) / T > pb.patch_cost && n_c >= m_chamfer && sin_a >= min_sin &&
                 sin_b >= min_sin;
@@ -293,7 +371,7 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
     if (chamfer) {
       c_label = int(ch.patches.size());
       ch.patches.emplace_back();
-      const P2 p1 = K + bu * eA, p2 = K + bv * eB;
+      const P2 p1 = K + bu * LA.e, p2 = K + bv * LB.e;
       double facing = 0;
       for (int i : zone) facing += pb.normals[std::size_t(i)].dot(fr.a);
       ch.patches.back().prim = PreparedPrimitive(line_primitive(fr, 0.5 * (p1 + p2), (p2 - p1).normalized(), facing));
@@ -302,7 +380,8 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
     }
     // The Bayes rule on positions: each zone point to the nearest piece of the polyline.
     for (std::size_t z = 0; z < zone.size(); ++z) {
-      const int k = nearest_piece(q[z], K, eA, eB, bu, bv, nullptr);
+      if (held[std::size_t(zone[z])]) continue;
+      const int k = nearest_piece(q[z], K, LA, LB, bu, bv, nullptr);
       const int l = k == 0 ? a : k == 2 ? b : c_label;
       if (ch.label[std::size_t(zone[z])] != l) ch.set(zone[z], l), ++moved;
     }

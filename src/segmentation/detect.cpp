@@ -82,6 +82,8 @@ void DetectionParams::visit(ParamVisitor& v) {
           "output: graph rings each side of the boundary of two coaxial faces settled by the nearer profile ray (0 = off)");
   v.field("corner_chamfers", corner_chamfers, "profile_corners: a cut corner of the profile becomes a chamfer patch");
   v.field("corner_planes", corner_planes, "profile_corners: also two planes meeting at a crease, in the cross-section normal to it");
+  v.field("corner_spheres", corner_spheres,
+          "profile_corners: also a sphere and a plane, cylinder or cone about an axis through its centre");
   v.field("assign_leftovers", assign_leftovers,
           "output: unassigned points within sqrt(truncation) sigma of an adjacent patch's primitive join it");
   v.field("merge_equivalent", merge_equivalent,
@@ -366,7 +368,8 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
     diag.coaxial_snaps = seg::snap_coaxial(pb, best, params.coaxial_snap * std::numbers::pi / 180, params.coaxial_snap_offset);
   if (params.profile_corners > 0)
     diag.corner_points = seg::settle_profile_corners(pb, best, params.profile_corners, 5 * std::numbers::pi / 180,
-                                                     params.corner_chamfers, params.corner_planes, &diag.corner_chamfers);
+                                                     params.corner_chamfers, params.corner_planes, params.corner_spheres, outline,
+                                                     &diag.corner_chamfers);
   diag.final_energy = best.energy;
   if (params.assign_leftovers) seg::assign_leftovers(pb, best);
 

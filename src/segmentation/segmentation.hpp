@@ -170,6 +170,9 @@ struct DetectionParams {
   // profile_corners: also two planes meeting at a crease (>= crease_split), in the cross-section
   // normal to their crease line (default false).
   bool corner_planes = false;
+  // profile_corners: also a sphere and a plane, or a cylinder or cone whose axis passes through the
+  // sphere's centre (the sphere's profile an arc) (default false).
+  bool corner_spheres = false;
   // Output: unassigned points within √truncation·σ of the primitive of an adjacent patch join the
   // nearest one, whatever their normal (stage-1 normals blend the faces along sharp edges)
   // (default false: the pipeline's later stages expect the energy's own noise points; `primrecon
