@@ -266,6 +266,9 @@ DetectionParams ga_params = [] {  // --population, --generations, --offspring
   d.band_rings = 4;
   d.coaxial_snap = 10;  // as `primrecon segment` (off in reconstruct)
   d.final_sweeps = 8;  // as `primrecon segment`
+  d.profile_corners = 4;  // as `primrecon segment`
+  d.corner_planes = true;
+  d.corner_spheres = true;
   return d;
 }();
 

@@ -62,8 +62,8 @@ std::pair<double, double> recall_precision(const Part& p, const seg::Chromosome&
   return {double(got) / double(std::max(1, n)), double(got) / double(std::max(1, in_l))};
 }
 
-int run(const seg::Problem& pb, seg::Chromosome& ch, bool chamfers, bool planes, int* inserted) {
-  return seg::settle_profile_corners(pb, ch, 4, 5 * kPi / 180, chamfers, planes, false, {}, inserted);
+int run(const seg::Problem& pb, seg::Chromosome& ch, bool chamfers, bool planes, int* inserted, bool spheres = false) {
+  return seg::settle_profile_corners(pb, ch, 4, 5 * kPi / 180, chamfers, planes, spheres, {}, inserted);
 }
 
 }  // namespace
@@ -145,6 +145,38 @@ TEST(Segmentation, AProfileCornerOfTwoPlanesNeedsThePlanesOption) {
   EXPECT_GT(recall_precision(p, ch, 0, 0).first, before);
   EXPECT_GT(recall_precision(p, ch, 0, 0).first, 0.99);
   EXPECT_GT(recall_precision(p, ch, 1, 1).first, 0.99);
+}
+
+// A spherical cap on a plane (box_sphere's sphere against a face; centre below the plane, a sharp
+// circular edge), the boundary put 3σ inside the cap: with `spheres` the sphere's profile is its
+// great circle about the plane's normal through the centre, and the points go back.
+TEST(Segmentation, AProfileCornerOfASphereAndAPlaneNeedsTheSpheresOption) {
+  Context ctx;
+  const Vec3 c(0, 0, -0.15);
+  const double r = 0.4, rc = std::sqrt(r * r - 0.15 * 0.15);
+  const double kept = 1.0 - kPi * rc * rc;
+  const Part p = make(ctx, sample("dome", {rect(Vec3(-0.5, -0.5, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3::UnitZ(),
+                                                [=](const Vec3& x) { return std::hypot(x.x(), x.y()) > rc; }, kept),
+                                           sphere_cap(c, r, 0.0)},
+                                  9000, 14));
+  const seg::Problem pb = problem(p);
+  std::vector<int> label(p.cloud.points.size());
+  for (std::size_t i = 0; i < label.size(); ++i)
+    label[i] = std::hypot(p.cloud.points[i].x(), p.cloud.points[i].y()) < rc - 3 * p.sigma ? 1 : 0;
+  seg::Chromosome ch = labelled(pb, label);
+  ASSERT_EQ(ch.patches.size(), 2u);
+  ASSERT_EQ(ch.patches[1].prim.primitive().type, PrimitiveType::sphere);
+  int inserted = 0;
+  seg::Chromosome off = ch;
+  EXPECT_EQ(run(pb, off, true, true, &inserted, false), 0);
+  const double before = recall_precision(p, ch, 1, 1).first;
+  EXPECT_GT(run(pb, ch, true, true, &inserted, true), 0);
+  EXPECT_EQ(inserted, 0);
+  // Measured: the cap's recall 0.811 -> 0.963, its precision 0.999.
+  EXPECT_GT(recall_precision(p, ch, 1, 1).first, before + 0.1);
+  EXPECT_GT(recall_precision(p, ch, 1, 1).first, 0.95);
+  EXPECT_GT(recall_precision(p, ch, 1, 1).second, 0.99);
+  EXPECT_GT(recall_precision(p, ch, 0, 0).first, 0.98);
 }
 
 TEST(Segmentation, ProfileCornersRejectNegativeRings) {

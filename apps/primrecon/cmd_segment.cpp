@@ -38,6 +38,9 @@ struct SegmentOptions {
     d.band_rings = 4;           // and narrow bands (chamfers) two faces shared as patches of their own
     d.coaxial_snap = 10;        // and chamfers refitted about their part's bore or shaft axis (off in reconstruct)
     d.final_sweeps = 8;         // and the last boundary sweeps until nothing moves (at most 8)
+    d.profile_corners = 4;      // and the boundaries of coaxial faces, plane pairs and spheres by the
+    d.corner_planes = true;     // Bayes rule with each face's extent, cut corners as chamfers
+    d.corner_spheres = true;    // (off in reconstruct; docs/method.md "Profile corners")
     return d;
   }();
   ConnectivityParams stage1;

@@ -262,15 +262,21 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
       la = leg(a), lb = leg(b);
       found = straight();
     } else {
-      // Faces of revolution: the axis of the first of the axial patches, largest first, along which
+      // Faces of revolution: the axis of the first of the three largest axial patches along which
       // both faces' profiles are straight lines (the pair's own cylinder or cone may be a chamfer
       // fitted tilted; the part's bore or shaft is not).
       if (!along(A, B.axis)) continue;
-      int tried = 0;
+      // Then the pair's own (a bolt hole's cylinder, coaxial with no larger patch).
+      std::vector<int> candidates;
       for (int k : by_size) {
         const Primitive& R = ch.patches[std::size_t(k)].prim.primitive();
+        if (candidates.size() < 3 && is_axial(R) && along(A, R.axis) && along(B, R.axis)) candidates.push_back(k);
+      }
+      for (int k : {a, b})
+        if (std::find(candidates.begin(), candidates.end(), k) == candidates.end()) candidates.push_back(k);
+      for (int k : candidates) {
+        const Primitive& R = ch.patches[std::size_t(k)].prim.primitive();
         if (!is_axial(R) || !along(A, R.axis) || !along(B, R.axis)) continue;
-        if (tried++ == 3) break;
         fr.o = R.origin, fr.a = R.axis.normalized();
         la = leg(a), lb = leg(b);
         if ((found = straight())) break;
