@@ -205,15 +205,11 @@ TEST(Pipeline, FreeFormPointsEndOnTheirLocalFitsSmoothed) {
   EXPECT_EQ(on.diagnostics["t5"]["self_intersecting_pairs"].get<std::size_t>(), 0u);
 }
 
-// reconstruct runs stage 2 with the coaxial snap on, as `primrecon segment` does (10°, offset 0.5),
-// and stage 5 carries a shell's reversal over the rest of each patch it reached (2 delta): with both,
-// the 50k matrix gains at 0.5 % (hex_nut, pipe_tee, screw, stepped_shaft EF1) and anchor_dense at
-// 1 % no longer loses its bore's wall half turned round (docs/method.md "Coaxial snap").
-TEST(Pipeline, TheCoaxialSnapIsOnByDefault) {
+// reconstruct runs stage 2 without the coaxial snap (see pipeline_detection_defaults), and stage 5
+// carries a shell's reversal over the rest of each patch it reached (2 delta).
+TEST(Pipeline, StageTwoAndFiveDefaultsOfReconstruct) {
   const PipelineParams defaults;
-  EXPECT_EQ(defaults.detection.coaxial_snap, 10.0);
-  EXPECT_EQ(defaults.detection.coaxial_snap_offset, 0.5);
-  EXPECT_EQ(DetectionParams{}.coaxial_snap, 0.0) << "the stage's own default is unchanged";
+  EXPECT_EQ(defaults.detection.coaxial_snap, 0.0);
   EXPECT_TRUE(defaults.untangle.reorient_inverted_shells);
   EXPECT_EQ(defaults.untangle.reorient_patch_radius, 2.0);
 }

@@ -323,7 +323,9 @@ TEST(Segmentation, TheDefaultCreaseMarginSplitsASmallEndChamferFromItsDisc) {
       const Primitive& got = ch.patches[std::size_t(label)].prim.primitive();
       EXPECT_EQ(got.type, face == 2 ? PrimitiveType::plane : PrimitiveType::cone) << "face " << face;
       EXPECT_GT(std::abs(got.axis.z()), std::cos(2 * kPi / 180)) << "face " << face;
-      if (face == 1) EXPECT_NEAR(got.angle * 180 / kPi, 45.0, 5.0);
+      if (face == 1) {
+        EXPECT_NEAR(got.angle * 180 / kPi, 45.0, 5.0);
+      }
     }
   }
 }

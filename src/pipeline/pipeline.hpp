@@ -27,14 +27,12 @@ inline DenoiseParams pipeline_denoise_defaults() {
   return d;
 }
 
-// Stage 2's defaults in the pipeline: DetectionParams' with the coaxial snap on (10°, offset 0.5;
-// docs/method.md "Coaxial snap"), as in `primrecon segment`. What cost anchor_dense at 1% 0.13 F1
-// with it was stage 5 turning round only part of its reversed bore (UntangleParams::reorient_patch_radius).
-inline DetectionParams pipeline_detection_defaults() {
-  DetectionParams d;
-  d.coaxial_snap = 10.0;
-  return d;
-}
+// Stage 2's defaults in the pipeline: DetectionParams' own, so the coaxial snap is off here while
+// `primrecon segment` snaps (docs/method.md "Coaxial snap"). With it on and stage 4's free-form move
+// margin 0 (ff14) both, anchor_dense at 1 % loses its reversed bore again (no inverted shell found,
+// two surface retries: F1 0.8298, 60 crossing pairs; either one alone 0.890-0.895, closed, none);
+// the margin keeps fandisk and freeform at 0.5 % at F1 0.990 / 0.991, the snap would add 0.012 EF1.
+inline DetectionParams pipeline_detection_defaults() { return DetectionParams{}; }
 
 struct PipelineParams {
   ConnectivityParams connectivity;   // T1
