@@ -127,6 +127,12 @@ void merge_equivalent(const Problem& pb, Chromosome& ch);
 // Pairs (a, b), a < b, of adjacent patches with the number of graph edges they share, most shared
 // first (ties in (a, b) order, so the order is deterministic).
 std::vector<std::pair<std::pair<int, int>, int>> adjacent_pairs(const Problem& pb, const Chromosome& ch);
+// The points of patches a and b within `rings` graph rings of their common boundary, in
+// breadth-first order (the boundary points first: `boundary`, if given, receives how many).
+// `depth` (one entry per point, -1 outside) receives each zone point's ring; the caller resets
+// it to -1 on the zone afterwards.
+std::vector<int> boundary_zone(const Problem& pb, const Chromosome& ch, int a, int b, int rings, std::vector<int>& depth,
+                               std::size_t* boundary = nullptr);
 // Merges two non-plane patches that do not touch but share a neighbour patch when one refitted
 // primitive for both lowers E_fit and the gap between them lies on it: the pieces of a narrow band (a chamfer ring) that its wider
 // neighbour cut apart where the band is narrowest, which no merge of adjacent patches can join.

@@ -180,24 +180,8 @@ int settle_profile_corners(const Problem& pb, Chromosome& ch, int rings, double 
       return p.type != PrimitiveType::sphere && std::abs(p.axis.dot(axis)) >= cos_max;
     };
     // The zone: points of a and b within `rings` graph rings of their common boundary.
-    std::vector<int> zone;
-    for (int i : ch.patches[std::size_t(a)].members) {
-      if (ch.label[std::size_t(i)] != a) continue;
-      for (int j : pb.graph.neighbors(std::size_t(i)))
-        if (ch.label[std::size_t(j)] == b) {
-          if (depth[std::size_t(i)] < 0) depth[std::size_t(i)] = 0, zone.push_back(i);
-          if (depth[std::size_t(j)] < 0) depth[std::size_t(j)] = 0, zone.push_back(j);
-        }
-    }
-    const std::size_t boundary = zone.size();
-    for (std::size_t h = 0; h < zone.size(); ++h) {
-      const int i = zone[h];
-      if (depth[std::size_t(i)] >= rings) continue;
-      for (int j : pb.graph.neighbors(std::size_t(i))) {
-        const int l = ch.label[std::size_t(j)];
-        if ((l == a || l == b) && depth[std::size_t(j)] < 0) depth[std::size_t(j)] = depth[std::size_t(i)] + 1, zone.push_back(j);
-      }
-    }
+    std::size_t boundary = 0;
+    const std::vector<int> zone = boundary_zone(pb, ch, a, b, rings, depth, &boundary);
     for (int i : zone) depth[std::size_t(i)] = -1;
     if (zone.size() < 16) continue;
 

@@ -127,6 +127,24 @@ void validate(const DetectionParams& p) {
 
 namespace {
 
+// Each segment's size and RMS distance to its primitive, from the labels (after the output passes
+// changed primitives or members).
+void segment_statistics(const std::vector<Vec3>& points, SegmentationResult& result) {
+  const std::size_t K = result.primitives.size();
+  std::vector<double> sum_sq(K, 0.0);
+  result.segment_size.assign(K, 0);
+  result.segment_rms.assign(K, 0.0);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const int l = result.segment[i];
+    if (l < 0) continue;
+    const double d = signed_distance(result.primitives[std::size_t(l)], points[i]);
+    sum_sq[std::size_t(l)] += d * d;
+    ++result.segment_size[std::size_t(l)];
+  }
+  for (std::size_t k = 0; k < K; ++k)
+    result.segment_rms[k] = result.segment_size[k] ? std::sqrt(sum_sq[k] / double(result.segment_size[k])) : 0.0;
+}
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -400,16 +418,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
       result.segment_rms[k] = p.members.empty() ? 0.0 : std::sqrt(s / double(p.members.size()));
     }
   } else {  // the rims' primitives and members changed
-    std::vector<double> sum_sq(K, 0.0);
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      const int l = result.segment[i];
-      if (l < 0) continue;
-      const double d = signed_distance(result.primitives[std::size_t(l)], points[i]);
-      sum_sq[std::size_t(l)] += d * d;
-      ++result.segment_size[std::size_t(l)];
-    }
-    for (std::size_t k = 0; k < K; ++k)
-      result.segment_rms[k] = result.segment_size[k] ? std::sqrt(sum_sq[k] / double(result.segment_size[k])) : 0.0;
+    segment_statistics(points, result);
   }
   result.normals = params.rim_normals ? stage1_unit : unit;
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -423,21 +432,7 @@ SegmentationResult detect_primitives(Context& ctx, const std::vector<Vec3>& poin
   if (params.rim_normals && params.wall_sheets && !walls.empty()) {
     diag.wall_sheets = seg::resolve_wall_sheets(points, walls, outline, stage1_unit, diag.spacing, seg::WallSheetParams{},
                                                 result.segment, result.primitives, result.normals, result.wall_sheet);
-    if (diag.wall_sheets > 0) {  // the sheets' sizes and RMS from the new labels
-      const std::size_t K2 = result.primitives.size();
-      std::vector<double> sum_sq(K2, 0.0);
-      result.segment_size.assign(K2, 0);
-      result.segment_rms.assign(K2, 0.0);
-      for (std::size_t i = 0; i < points.size(); ++i) {
-        const int l = result.segment[i];
-        if (l < 0) continue;
-        const double d = signed_distance(result.primitives[std::size_t(l)], points[i]);
-        sum_sq[std::size_t(l)] += d * d;
-        ++result.segment_size[std::size_t(l)];
-      }
-      for (std::size_t k = 0; k < K2; ++k)
-        result.segment_rms[k] = result.segment_size[k] ? std::sqrt(sum_sq[k] / double(result.segment_size[k])) : 0.0;
-    }
+    if (diag.wall_sheets > 0) segment_statistics(points, result);  // the sheets' sizes and RMS from the new labels
   }
   diag.total_seconds = seconds_since(t0);
   ctx.report("segment", 1.0);

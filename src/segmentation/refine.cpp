@@ -135,6 +135,29 @@ double smoothed_offset(const Problem& pb, const Chromosome& ch, int i) {
 
 }  // namespace
 
+std::vector<int> boundary_zone(const Problem& pb, const Chromosome& ch, int a, int b, int rings, std::vector<int>& depth,
+                               std::size_t* boundary) {
+  std::vector<int> zone;
+  for (int i : ch.patches[std::size_t(a)].members) {
+    if (ch.label[std::size_t(i)] != a) continue;
+    for (int j : pb.graph.neighbors(std::size_t(i)))
+      if (ch.label[std::size_t(j)] == b) {
+        if (depth[std::size_t(i)] < 0) depth[std::size_t(i)] = 0, zone.push_back(i);
+        if (depth[std::size_t(j)] < 0) depth[std::size_t(j)] = 0, zone.push_back(j);
+      }
+  }
+  if (boundary) *boundary = zone.size();
+  for (std::size_t h = 0; h < zone.size(); ++h) {
+    const int i = zone[h];
+    if (depth[std::size_t(i)] >= rings) continue;
+    for (int j : pb.graph.neighbors(std::size_t(i))) {
+      const int l = ch.label[std::size_t(j)];
+      if ((l == a || l == b) && depth[std::size_t(j)] < 0) depth[std::size_t(j)] = depth[std::size_t(i)] + 1, zone.push_back(j);
+    }
+  }
+  return zone;
+}
+
 bool insert_bands(const Problem& pb, Chromosome& ch, int rings) {
   if (!(pb.split_offset > 0)) return false;
   const std::size_t m = std::size_t(std::max(pb.min_size, 8));
@@ -145,24 +168,7 @@ bool insert_bands(const Problem& pb, Chromosome& ch, int rings) {
   for (const auto& [ab, count] : pairs) {
     const auto [a, b] = ab;
     if (count < 4 || a >= int(ch.patches.size()) || b >= int(ch.patches.size())) continue;
-    // The zone: points of a and b within `rings` graph rings of their common boundary.
-    std::vector<int> zone;
-    for (int i : ch.patches[std::size_t(a)].members) {
-      if (ch.label[std::size_t(i)] != a) continue;
-      for (int j : pb.graph.neighbors(std::size_t(i)))
-        if (ch.label[std::size_t(j)] == b) {
-          if (depth[std::size_t(i)] < 0) depth[std::size_t(i)] = 0, zone.push_back(i);
-          if (depth[std::size_t(j)] < 0) depth[std::size_t(j)] = 0, zone.push_back(j);
-        }
-    }
-    for (std::size_t h = 0; h < zone.size(); ++h) {
-      const int i = zone[h];
-      if (depth[std::size_t(i)] >= rings) continue;
-      for (int j : pb.graph.neighbors(std::size_t(i))) {
-        const int l = ch.label[std::size_t(j)];
-        if ((l == a || l == b) && depth[std::size_t(j)] < 0) depth[std::size_t(j)] = depth[std::size_t(i)] + 1, zone.push_back(j);
-      }
-    }
+    const std::vector<int> zone = boundary_zone(pb, ch, a, b, rings, depth);
     // The band: zone points off their own primitive, connected across the boundary.
     for (int i : zone) off[std::size_t(i)] = std::abs(smoothed_offset(pb, ch, i)) > pb.split_offset;
     std::vector<int> best, piece;
