@@ -20,10 +20,13 @@
 
 namespace primrecon {
 
-// Stage 4's defaults in the pipeline: DenoiseParams' with the free-form fallback on (R = 10δ).
+// Stage 4's defaults in the pipeline: DenoiseParams' with the free-form fallback on (R = 10δ), and a
+// patch approximating once 5 % of its fits are off it (docs/method.md "Free-form move margin": with
+// the move margin 0 it lifts fandisk's mesh F1 at 0.5 % 0.9898 -> 0.9908, every part of the 16 >= 0.99).
 inline DenoiseParams pipeline_denoise_defaults() {
   DenoiseParams d;
   d.freeform_radius = 10.0;
+  d.freeform_min_fraction = 0.05;
   return d;
 }
 
