@@ -43,14 +43,6 @@ seg::Problem problem(const Part& p) {
   return pb;
 }
 
-seg::Chromosome labelled(const seg::Problem& pb, const std::vector<int>& label) {
-  seg::Chromosome ch;
-  ch.label = label;
-  ch.patches.resize(std::size_t(*std::max_element(label.begin(), label.end()) + 1));
-  seg::refresh(pb, ch);
-  return ch;
-}
-
 // Fraction of true face `face`'s points whose label is `l`, and of label l's points on that face.
 std::pair<double, double> recall_precision(const Part& p, const seg::Chromosome& ch, int face, int l) {
   int n = 0, got = 0, in_l = 0;

@@ -60,14 +60,6 @@ seg::Problem problem(const Shoulder& s, double crease_deg) {
   return pb;
 }
 
-seg::Chromosome labelled(const seg::Problem& pb, const std::vector<int>& label) {
-  seg::Chromosome ch;
-  ch.label = label;
-  ch.patches.resize(std::size_t(*std::max_element(label.begin(), label.end()) + 1));
-  seg::refresh(pb, ch);
-  return ch;
-}
-
 // The patch holding most of the points of true face `face`: its label (-1 if none), that count, and
 // the face's size.
 std::tuple<int, int, int> majority_patch(const Shoulder& s, const seg::Chromosome& ch, int face) {

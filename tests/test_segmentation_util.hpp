@@ -6,6 +6,7 @@
 #include "core/context.hpp"
 #include "core/parallel.hpp"
 #include "primitives/primitive.hpp"
+#include "segmentation/chromosome.hpp"
 #include "spatial/kdtree.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -16,6 +17,15 @@
 #include <vector>
 
 namespace primrecon::testparts {
+
+// A chromosome with the given labels (patch ids 0..max), its patches refitted.
+inline seg::Chromosome labelled(const seg::Problem& pb, const std::vector<int>& label) {
+  seg::Chromosome ch;
+  ch.label = label;
+  ch.patches.resize(std::size_t(*std::max_element(label.begin(), label.end()) + 1));
+  seg::refresh(pb, ch);
+  return ch;
+}
 
 inline std::vector<Vec3> pca_normals_k(Context& ctx, const std::vector<Vec3>& pts, int k) {
   const KdTree tree(pts);
